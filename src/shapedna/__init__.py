@@ -1,0 +1,49 @@
+"""shapedna: Shape-DNA fingerprints from Laplace–Beltrami spectra computed by FEM.
+
+Data flows one way: :mod:`shapedna.geometry` (what the shape is) →
+:mod:`shapedna.fem` (how it is discretized) → :mod:`shapedna.solve` (the
+eigenproblem) → fingerprints and the command line at the edge.
+"""
+
+from __future__ import annotations
+
+import logging
+from importlib.metadata import PackageNotFoundError, version
+
+try:
+    __version__ = version("shapedna")
+except PackageNotFoundError:  # running from a source tree without installation
+    __version__ = "0+unknown"
+
+from .errors import (
+    DegenerateMeshError,
+    EigenNoConvergence,
+    MeshError,
+    MeshFormatError,
+    MissingDependencyError,
+    NonManifoldError,
+    ShapeDNAError,
+)
+from .geometry import TriangleMesh, mesh_from_spec, read_mesh
+from .pipeline import compute_spectrum, load_shape
+from .solve import Spectrum, smallest_eigenpairs
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = [
+    "DegenerateMeshError",
+    "EigenNoConvergence",
+    "MeshError",
+    "MeshFormatError",
+    "MissingDependencyError",
+    "NonManifoldError",
+    "ShapeDNAError",
+    "Spectrum",
+    "TriangleMesh",
+    "__version__",
+    "compute_spectrum",
+    "load_shape",
+    "mesh_from_spec",
+    "read_mesh",
+    "smallest_eigenpairs",
+]

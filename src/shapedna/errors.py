@@ -1,0 +1,90 @@
+"""Exceptions raised by shapedna.
+
+Every exception subclasses a builtin so that callers can catch broadly
+(``except ValueError``) or precisely (``except DegenerateMeshError``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "DegenerateMeshError",
+    "EigenNoConvergence",
+    "EmptyMeshError",
+    "MeshError",
+    "MeshFormatError",
+    "MissingDependencyError",
+    "NonManifoldError",
+    "ShapeDNAError",
+    "ShapeSpecError",
+]
+
+
+class ShapeDNAError(Exception):
+    """Base class of all shapedna errors."""
+
+
+class MeshError(ShapeDNAError, ValueError):
+    """A mesh is invalid for the requested computation."""
+
+
+class EmptyMeshError(MeshError):
+    """A mesh has no points or no cells."""
+
+
+class MeshFormatError(MeshError):
+    """A mesh file cannot be parsed."""
+
+
+class DegenerateMeshError(MeshError):
+    """A mesh contains cells of zero (or numerically zero) measure.
+
+    Attributes
+    ----------
+    cells : numpy.ndarray
+        Indices of the offending cells.
+    """
+
+    def __init__(self, message: str, cells: Any = None) -> None:
+        super().__init__(message)
+        self.cells = cells
+
+
+class NonManifoldError(MeshError):
+    """A surface mesh has edges shared by more than two triangles.
+
+    Attributes
+    ----------
+    edges : numpy.ndarray
+        The offending edges as vertex pairs, shape ``(n, 2)``.
+    """
+
+    def __init__(self, message: str, edges: Any = None) -> None:
+        super().__init__(message)
+        self.edges = edges
+
+
+class ShapeSpecError(ShapeDNAError, ValueError):
+    """A built-in shape specification such as ``torus:R=2,r=1`` is malformed."""
+
+
+class EigenNoConvergence(ShapeDNAError, RuntimeError):
+    """The eigensolver did not deliver all requested eigenpairs.
+
+    Attributes
+    ----------
+    eigenvalues : numpy.ndarray
+        The eigenvalues that did converge (ascending), possibly empty.
+    eigenvectors : numpy.ndarray or None
+        Their eigenvectors, if they were requested.
+    """
+
+    def __init__(self, message: str, eigenvalues: Any = None, eigenvectors: Any = None) -> None:
+        super().__init__(message)
+        self.eigenvalues = eigenvalues
+        self.eigenvectors = eigenvectors
+
+
+class MissingDependencyError(ShapeDNAError, ImportError):
+    """An optional dependency is needed but not installed."""

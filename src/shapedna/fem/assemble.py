@@ -1,0 +1,171 @@
+"""Assembly of the stiffness and mass matrices of the Laplace–Beltrami operator.
+
+For a cell map with Jacobian ``J`` (``s × d``: 3×2 for a surface in R³, 3×3
+for a solid) the metric is ``G = JᵀJ``, the measure ``dA = √det G dξ`` and the
+tangential gradient of a basis function ``φ`` is ``J G⁻¹ ∇ξφ``; hence
+
+    A_ij = ∫ ∇ξφ_iᵀ G⁻¹ ∇ξφ_j √det G dξ,     B_ij = ∫ φ_i φ_j √det G dξ.
+
+Everything is vectorized over cells × quadrature points; local matrices go
+to a COO array whose conversion to CSR sums the contributions.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import DegenerateMeshError
+from .dofmap import DofMap
+from .lagrange import LagrangeElement
+from .mapping import CellMap
+from .quadrature import simplex_quadrature
+
+__all__ = ["assemble_laplace", "local_matrices", "metric", "scatter"]
+
+logger = logging.getLogger(__name__)
+
+
+def metric(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Area/volume element and inverse metric from Jacobians.
+
+    Parameters
+    ----------
+    jac : (..., s, d) array
+
+    Returns
+    -------
+    sqrt_det : (...) array
+        ``√det(JᵀJ)``.
+    ginv : (..., d, d) array
+        ``(JᵀJ)⁻¹``; NaN where the metric is singular.
+    """
+    g = np.einsum("...sa,...sb->...ab", jac, jac)
+    d = g.shape[-1]
+    if d == 1:
+        det = g[..., 0, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ginv = 1.0 / g
+    elif d == 2:
+        det = g[..., 0, 0] * g[..., 1, 1] - g[..., 0, 1] * g[..., 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ginv = np.stack(
+                [np.stack([g[..., 1, 1], -g[..., 0, 1]], -1), np.stack([-g[..., 1, 0], g[..., 0, 0]], -1)],
+                -2,
+            ) / det[..., None, None]
+    else:
+        det = np.linalg.det(g)
+        good = det > 0
+        ginv = np.full_like(g, np.nan)
+        ginv[good] = np.linalg.inv(g[good])
+    return np.sqrt(np.maximum(det, 0.0)), ginv
+
+
+def _check_measure(sqrt_det: np.ndarray, scale: float) -> None:
+    per_cell = sqrt_det.reshape(len(sqrt_det), -1).min(axis=1)
+    bad = np.flatnonzero(~(per_cell > 1e-12 * scale))
+    if len(bad):
+        shown = ", ".join(str(i) for i in bad[:5]) + (", ..." if len(bad) > 5 else "")
+        raise DegenerateMeshError(
+            f"{len(bad)} cells have a (numerically) singular map, i.e. zero area/volume "
+            f"(cells {shown}); remove or fix them",
+            cells=bad,
+        )
+
+
+def local_matrices(
+    element: LagrangeElement, cell_map: CellMap, *, quadrature_degree: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local stiffness and mass matrices of every cell.
+
+    Parameters
+    ----------
+    element : LagrangeElement
+    cell_map : CellMap
+        ``cell_map.ref_dim`` must equal ``element.dim``.
+    quadrature_degree : int, optional
+        Exact degree of the quadrature.  Affine maps integrate exactly with
+        ``2p``; curved maps default to ``2p + 4`` (the integrand is not
+        polynomial there, so it is a margin, not exactness).
+
+    Returns
+    -------
+    a_loc, b_loc : (m, n_basis, n_basis) arrays
+    """
+    if cell_map.ref_dim != element.dim:
+        raise ValueError(f"map of reference dim {cell_map.ref_dim} with a dim-{element.dim} element")
+    p = element.degree
+    if cell_map.is_affine:
+        rule = simplex_quadrature(element.dim, max(2 * p, quadrature_degree or 0))
+        phi, dphi = element.tabulate(rule.points)
+        w = rule.weights
+        mass_ref = np.einsum("q,qi,qj->ij", w, phi, phi)
+        stiff_ref = np.einsum("q,qia,qjb->abij", w, dphi, dphi)
+        _, jac = cell_map.evaluate(rule.points[:1])
+        sqrt_det, ginv = metric(jac[:, 0])
+        _check_measure(sqrt_det, _scale(jac[:, 0]))
+        b_loc = sqrt_det[:, None, None] * mass_ref
+        a_loc = np.einsum("m,mab,abij->mij", sqrt_det, ginv, stiff_ref, optimize=True)
+    else:
+        rule = simplex_quadrature(element.dim, quadrature_degree or 2 * p + 4)
+        phi, dphi = element.tabulate(rule.points)
+        _, jac = cell_map.evaluate(rule.points)
+        sqrt_det, ginv = metric(jac)
+        _check_measure(sqrt_det, _scale(jac))
+        wdet = sqrt_det * rule.weights
+        b_loc = np.einsum("mq,qi,qj->mij", wdet, phi, phi, optimize=True)
+        t = np.einsum("mqab,qjb->mqaj", ginv, dphi, optimize=True)
+        a_loc = np.einsum("mq,qia,mqaj->mij", wdet, dphi, t, optimize=True)
+    a_loc = 0.5 * (a_loc + a_loc.transpose(0, 2, 1))
+    return a_loc, b_loc
+
+
+def _scale(jac: np.ndarray) -> float:
+    """Typical |J|^d, the reference for 'numerically zero' measure."""
+    d = jac.shape[-1]
+    return float(np.median(np.linalg.norm(jac.reshape(-1, jac.shape[-2] * d), axis=1)) ** d) or 1.0
+
+
+def scatter(local: np.ndarray, cell_dofs: np.ndarray, n_dofs: int) -> sp.csr_array:
+    """Sum local matrices ``(m, nb, nb)`` into a global CSR array."""
+    _m, nb = cell_dofs.shape
+    rows = np.repeat(cell_dofs, nb, axis=1).ravel()
+    cols = np.tile(cell_dofs, (1, nb)).ravel()
+    mat = sp.coo_array((local.ravel(), (rows, cols)), shape=(n_dofs, n_dofs)).tocsr()
+    mat.sum_duplicates()
+    return mat
+
+
+def assemble_laplace(
+    element: LagrangeElement,
+    dofmap: DofMap,
+    cell_map: CellMap,
+    *,
+    quadrature_degree: int | None = None,
+) -> tuple[sp.csr_array, sp.csr_array]:
+    """Global stiffness matrix A and mass matrix B (no boundary conditions applied).
+
+    Parameters
+    ----------
+    element : LagrangeElement
+    dofmap : DofMap
+        Built for the same cells (in the same, sorted, vertex order) as ``cell_map``.
+    cell_map : CellMap
+    quadrature_degree : int, optional
+        See :func:`local_matrices`.
+
+    Returns
+    -------
+    A, B : scipy.sparse.csr_array
+        Symmetric; A is positive semi-definite with ``A @ 1 = 0``, B positive
+        definite with ``1ᵀ B 1`` the area (volume).
+    """
+    if cell_map.n_cells != len(dofmap.cell_dofs):
+        raise ValueError("cell map and DOF map describe different numbers of cells")
+    a_loc, b_loc = local_matrices(element, cell_map, quadrature_degree=quadrature_degree)
+    a = scatter(a_loc, dofmap.cell_dofs, dofmap.n_dofs)
+    b = scatter(b_loc, dofmap.cell_dofs, dofmap.n_dofs)
+    logger.debug("assembled P%d: %d dofs, nnz(A)=%d", element.degree, dofmap.n_dofs, a.nnz)
+    return a, b

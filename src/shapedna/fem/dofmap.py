@@ -1,0 +1,125 @@
+"""Global numbering of the degrees of freedom of a Lagrange space on a simplicial mesh.
+
+DOFs are numbered by entity: first one per used vertex, then ``C(p−1, 1)``
+per edge, ``C(p−1, 2)`` per face (tetrahedral meshes), and finally the cell
+interiors.  Cells are used with their vertices sorted by global number, which
+orients every shared edge and face the same way from both sides.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import comb
+
+import numpy as np
+
+from ..geometry.topology import entity_ids, local_entities
+from .lagrange import LagrangeElement
+
+__all__ = ["DofMap", "build_dofmap", "sorted_cells"]
+
+
+def sorted_cells(cells: np.ndarray) -> np.ndarray:
+    """Cells with their vertex indices sorted ascending (the orientation the DOF map uses)."""
+    return np.sort(np.asarray(cells), axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class DofMap:
+    """Cell-to-DOF map of a Lagrange space.
+
+    Attributes
+    ----------
+    cells : (m, d+1) int array
+        Cells with sorted vertices (the geometry must be evaluated on these).
+    cell_dofs : (m, n_basis) int array
+        Global DOF of each local basis function.
+    n_dofs : int
+        Number of global DOFs.
+    vertex_dofs : (n_points,) int array
+        DOF of each mesh vertex, ``-1`` for vertices no cell uses.
+    boundary_dofs : (b,) int array
+        DOFs on boundary facets (facets belonging to one cell only), sorted.
+    n_boundary_facets : int
+        Number of boundary facets.
+    """
+
+    cells: np.ndarray
+    cell_dofs: np.ndarray
+    n_dofs: int
+    vertex_dofs: np.ndarray
+    boundary_dofs: np.ndarray
+    n_boundary_facets: int
+
+
+def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> DofMap:
+    """Number the DOFs of ``element`` on the mesh ``cells``.
+
+    Parameters
+    ----------
+    n_points : int
+        Number of mesh points (some may be unused).
+    cells : (m, dim+1) int array
+        Simplices; their vertex order does not matter.
+    element : LagrangeElement
+        The reference element; ``element.dim + 1`` must equal ``cells.shape[1]``.
+    """
+    dim, p = element.dim, element.degree
+    cells = sorted_cells(cells)
+    m = len(cells)
+    if cells.shape[1] != dim + 1:
+        raise ValueError(f"a dim-{dim} element needs cells with {dim + 1} vertices, got {cells.shape[1]}")
+    cell_dofs = np.empty((m, element.n_basis), dtype=np.intp)
+
+    used = np.unique(cells)
+    vertex_dofs = np.full(n_points, -1, dtype=np.intp)
+    vertex_dofs[used] = np.arange(len(used))
+    for j, dofs in enumerate(element.entity_dofs[0]):
+        cell_dofs[:, dofs[0]] = vertex_dofs[cells[:, j]]
+    offset = len(used)
+
+    # facets (entities of dimension dim-1) identify the boundary
+    facet_loc = local_entities(cells, dim)
+    facets, facet_inv = entity_ids(facet_loc.reshape(-1, dim))
+    facet_count = np.bincount(facet_inv, minlength=len(facets))
+    boundary_facets = facets[facet_count == 1]
+
+    boundary: list[np.ndarray] = [vertex_dofs[np.unique(boundary_facets)]]
+    for edim in range(1, dim):
+        per = comb(p - 1, edim)
+        loc = local_entities(cells, edim + 1)  # (m, n_ent, edim+1)
+        n_ent = loc.shape[1]
+        if edim == dim - 1:
+            ents, inv = facets, facet_inv
+        else:
+            ents, inv = entity_ids(loc.reshape(-1, edim + 1))
+        inv = inv.reshape(m, n_ent)
+        if per:
+            for j in range(n_ent):
+                local = list(element.entity_dofs[edim][j])
+                cell_dofs[:, local] = offset + inv[:, j, None] * per + np.arange(per)
+            # entities of this dimension lying on the boundary
+            if edim == dim - 1:
+                on_b = np.flatnonzero(facet_count == 1)
+            else:
+                sub = local_entities(boundary_facets, edim + 1).reshape(-1, edim + 1)
+                on_b = _lookup_rows(ents, sub)
+            boundary.append((offset + on_b[:, None] * per + np.arange(per)).ravel())
+        offset += len(ents) * per
+    per = comb(p - 1, dim)
+    if per:
+        cell_dofs[:, list(element.entity_dofs[dim][0])] = offset + np.arange(m)[:, None] * per + np.arange(per)
+        offset += m * per
+    bdofs = np.unique(np.concatenate(boundary)) if boundary else np.zeros(0, dtype=np.intp)
+    for arr in (cells, cell_dofs, vertex_dofs, bdofs):
+        arr.setflags(write=False)
+    return DofMap(cells, cell_dofs, int(offset), vertex_dofs, bdofs, len(boundary_facets))
+
+
+def _lookup_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Indices in ``table`` (sorted unique rows) of the sorted ``rows``."""
+    both, inv = entity_ids(np.vstack([table, rows]))
+    # table rows are unique and come first, so their ids are a permutation
+    pos = np.empty(len(both), dtype=np.intp)
+    pos[inv[: len(table)]] = np.arange(len(table))
+    return np.unique(pos[inv[len(table):]])

@@ -1,0 +1,239 @@
+"""Reading surface meshes from files.
+
+OFF (including comments, ``COFF``/``NOFF``/``CNOFF`` headers, colours and
+polygonal faces) is read by shapedna itself; OBJ, PLY, STL, VTK, VTU and the
+other formats meshio knows go through meshio (extra ``io``).  Quads and
+polygons are triangulated — quads along their shorter diagonal, larger
+polygons by ear clipping in their best-fit plane — and the mesh's ``notes``
+say so.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .._optional import require
+from ..errors import MeshError, MeshFormatError
+from .mesh import TriangleMesh
+
+__all__ = ["MESHIO_SURFACE_TYPES", "read_mesh", "read_off", "triangulate_faces"]
+
+logger = logging.getLogger(__name__)
+
+MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
+_COMMENT = re.compile(r"#[^\n]*")
+
+
+def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMesh:
+    """Read a surface mesh file into a :class:`TriangleMesh`.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``.off`` is read natively; other extensions via meshio.
+    allow_degenerate : bool
+        Passed to :class:`TriangleMesh`.
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    MeshFormatError
+        The file is not a readable surface mesh.
+    MeshError
+        The mesh it holds is invalid.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file not found: {path}")
+    if path.suffix.lower() == ".off":
+        points, faces = read_off(path)
+    else:
+        points, faces = _read_meshio(path)
+    tris, notes = triangulate_faces(points, faces)
+    for note in notes:
+        logger.info("%s: %s", path.name, note)
+    return TriangleMesh(points, tris, source=str(path), notes=tuple(notes), allow_degenerate=allow_degenerate)
+
+
+def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Parse an OFF file.
+
+    Returns
+    -------
+    points : (n, 3) float array
+    faces : list of (f_k, k) int arrays
+        Faces grouped by number of vertices.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as err:
+        raise MeshFormatError(f"cannot read {path}: {err}") from err
+    if "#" in text:
+        text = _COMMENT.sub("", text)
+    lines = [ln for ln in (s.strip() for s in text.splitlines()) if ln]
+    if not lines:
+        raise MeshFormatError(f"{path} is empty")
+    head = lines[0].split()
+    keyword = head[0].upper()
+    if not keyword.endswith("OFF"):
+        raise MeshFormatError(f"{path} does not start with an OFF header (found {head[0]!r})")
+    prefix = keyword[:-3]
+    if not set(prefix) <= set("STCN") or "4" in prefix:
+        raise MeshFormatError(f"{path}: OFF variant {head[0]!r} is not supported (only 3-D OFF, COFF, NOFF, STOFF)")
+    counts = head[1:]
+    rest = lines[1:]
+    if not counts:
+        if not rest:
+            raise MeshFormatError(f"{path}: missing vertex/face counts after the OFF header")
+        counts, rest = rest[0].split(), rest[1:]
+    try:
+        nv, nf = int(counts[0]), int(counts[1])
+    except (ValueError, IndexError):
+        raise MeshFormatError(
+            f"{path}: bad counts line {' '.join(counts)!r}; expected 'n_vertices n_faces n_edges'"
+        ) from None
+    if len(rest) < nv + nf:
+        raise MeshFormatError(
+            f"{path} is truncated: header promises {nv} vertices and {nf} faces, file has {len(rest)} data lines"
+        )
+    try:
+        points = _parse_rows(rest[:nv], float)[:, :3]
+    except (ValueError, IndexError):
+        raise MeshFormatError(f"{path}: a vertex line does not hold three numbers") from None
+    if points.shape[1] != 3:
+        raise MeshFormatError(f"{path}: vertices need 3 coordinates, found {points.shape[1]}")
+    faces = _parse_faces(rest[nv : nv + nf], path)
+    return points, faces
+
+
+def _parse_rows(lines: list[str], dtype: type) -> np.ndarray:
+    """Rows of numbers; fast path when all rows have the same length, else the common prefix."""
+    if not lines:
+        return np.zeros((0, 3), dtype=dtype)
+    toks = [ln.split() for ln in lines]
+    width = min(len(t) for t in toks)
+    if all(len(t) == width for t in toks):
+        return np.array(" ".join(lines).split(), dtype=dtype).reshape(len(lines), width)
+    return np.array([t[:width] for t in toks], dtype=dtype)
+
+
+def _parse_faces(lines: list[str], path: Path) -> list[np.ndarray]:
+    toks = [ln.split() for ln in lines]
+    try:
+        sizes = np.array([int(t[0]) for t in toks], dtype=np.intp)
+        groups: dict[int, list[list[str]]] = {}
+        for t, k in zip(toks, sizes, strict=False):
+            if len(t) < k + 1:
+                raise MeshFormatError(f"{path}: face line {' '.join(t)!r} lists fewer than {k} vertices")
+            groups.setdefault(int(k), []).append(t[1 : k + 1])
+        faces = [np.array(g, dtype=np.intp) for _, g in sorted(groups.items())]
+    except ValueError:
+        raise MeshFormatError(f"{path}: a face line holds something that is not a vertex index") from None
+    if np.any(sizes < 3):
+        raise MeshFormatError(f"{path}: {int(np.sum(sizes < 3))} faces have fewer than 3 vertices")
+    return faces
+
+
+def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray]]:
+    meshio = require("meshio", extra="io", purpose=f"reading {path.suffix or 'this'} files")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            m = meshio.read(path)
+    except Exception as err:  # meshio raises many types; turn them into one
+        raise MeshFormatError(f"cannot read {path}: {type(err).__name__}: {err}") from err
+    faces = [np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type in MESHIO_SURFACE_TYPES]
+    faces += [
+        np.asarray(c.data, dtype=np.intp)
+        for c in m.cells
+        if c.type.startswith("polygon") and c.type != "polygon"
+    ]
+    if not faces:
+        kinds = ", ".join(sorted({c.type for c in m.cells})) or "none"
+        if any(c.type.startswith("tetra") for c in m.cells):
+            raise MeshFormatError(f"{path} is a volume (tetrahedral) mesh; surface meshes need triangles")
+        raise MeshFormatError(f"{path} holds no surface cells (cell types: {kinds})")
+    return np.asarray(m.points, dtype=np.float64), faces
+
+
+def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.ndarray, list[str]]:
+    """Triangles from faces grouped by size, and notes on what was triangulated.
+
+    Quads are split along the shorter diagonal; faces with more vertices by ear
+    clipping in the plane of the face (Newell normal), which handles
+    non-convex polygons.
+    """
+    tris: list[np.ndarray] = []
+    notes: list[str] = []
+    for group in faces:
+        if group.size == 0:
+            continue
+        k = group.shape[1]
+        if group.min() < 0 or group.max() >= len(points):
+            raise MeshError(
+                f"face vertex indices must lie in [0, {len(points) - 1}], found {group.min()}..{group.max()}"
+            )
+        if k == 3:
+            tris.append(group)
+        elif k == 4:
+            p = points[group]
+            d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
+            d13 = np.linalg.norm(p[:, 3] - p[:, 1], axis=1)
+            use02 = d02 <= d13
+            a = np.where(use02[:, None], group[:, [0, 1, 2]], group[:, [0, 1, 3]])
+            b = np.where(use02[:, None], group[:, [0, 2, 3]], group[:, [1, 2, 3]])
+            tris += [a, b]
+            notes.append(f"triangulated {len(group)} quads along their shorter diagonal")
+        else:
+            out = [_ear_clip(points, f) for f in group]
+            tris.append(np.vstack(out))
+            notes.append(f"triangulated {len(group)} {k}-gons by ear clipping")
+    if not tris:
+        return np.zeros((0, 3), dtype=np.intp), notes
+    return np.vstack(tris), notes
+
+
+def _ear_clip(points: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """Ear-clipping triangulation of one simple polygon (vertex indices ``face``)."""
+    p3 = points[face]
+    normal = np.sum(np.cross(p3, np.roll(p3, -1, axis=0)), axis=0)  # Newell
+    axis = int(np.argmax(np.abs(normal)))
+    keep = [i for i in range(3) if i != axis]
+    p = p3[:, keep]
+    signed_area = np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
+    if signed_area < 0:  # make the projected polygon counter-clockwise
+        p = p[:, ::-1]
+    idx = list(range(len(face)))
+    out: list[tuple[int, int, int]] = []
+
+    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
+
+    guard = 0
+    while len(idx) > 3 and guard < 10 * len(face) ** 2:
+        guard += 1
+        n = len(idx)
+        for j in range(n):
+            i0, i1, i2 = idx[j - 1], idx[j], idx[(j + 1) % n]
+            if cross(p[i0], p[i1], p[i2]) <= 0:
+                continue
+            inside = any(
+                cross(p[i0], p[i1], p[q]) >= 0 and cross(p[i1], p[i2], p[q]) >= 0 and cross(p[i2], p[i0], p[q]) >= 0
+                for q in idx
+                if q not in (i0, i1, i2)
+            )
+            if not inside:
+                out.append((i0, i1, i2))
+                idx.pop(j)
+                break
+        else:
+            raise MeshError(f"polygon face {face.tolist()} is not simple; cannot triangulate it")
+    out.append(tuple(idx))  # type: ignore[arg-type]
+    return face[np.array(out, dtype=np.intp)]

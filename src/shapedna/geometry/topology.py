@@ -1,0 +1,208 @@
+"""Combinatorial topology of simplicial meshes, vectorized with numpy/scipy.
+
+All functions take a cell array of shape ``(m, k)`` with vertex indices and
+work without Python loops over cells.
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+__all__ = [
+    "count_vertex_fans",
+    "edge_face_incidence",
+    "entity_ids",
+    "is_consistently_oriented",
+    "is_orientable",
+    "local_entities",
+    "unique_edges",
+    "vertex_components",
+]
+
+
+def local_entities(cells: np.ndarray, size: int) -> np.ndarray:
+    """Sub-entities with ``size`` vertices of every cell, in the cell's local order.
+
+    Parameters
+    ----------
+    cells : (m, k) int array
+    size : int
+        Number of vertices of the entity (2 for edges, 3 for faces).
+
+    Returns
+    -------
+    (m, C(k, size), size) int array
+        Vertex indices of each local entity; the local entities are the
+        ``size``-subsets of ``range(k)`` in lexicographic order.
+    """
+    combos = np.array(list(combinations(range(cells.shape[1]), size)), dtype=np.intp)
+    return cells[:, combos]
+
+
+def entity_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Number the distinct vertex tuples in ``rows``.
+
+    Each row is sorted first, so ``(a, b)`` and ``(b, a)`` are the same entity.
+
+    Parameters
+    ----------
+    rows : (n, s) int array
+
+    Returns
+    -------
+    unique : (u, s) int array
+        The distinct sorted rows, in lexicographic order.
+    inverse : (n,) int array
+        ``unique[inverse] == sort(rows, axis=1)``.
+    """
+    srt = np.sort(rows, axis=1).astype(np.int64, copy=False)
+    if srt.size == 0:
+        return srt.reshape(0, rows.shape[1]), np.zeros(0, dtype=np.intp)
+    base = int(srt.max()) + 1
+    if base ** srt.shape[1] < 2**62:
+        key = np.zeros(srt.shape[0], dtype=np.int64)
+        for j in range(srt.shape[1]):
+            key = key * base + srt[:, j]
+        _ukey, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return srt[first], inverse.ravel()
+    unique, inverse = np.unique(srt, axis=0, return_inverse=True)
+    return unique, inverse.ravel()
+
+
+def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of a simplicial mesh.
+
+    Returns
+    -------
+    edges : (e, 2) int array
+        Sorted vertex pairs.
+    cell_edges : (m, C(k, 2)) int array
+        Edge index of each local edge of each cell.
+    """
+    loc = local_entities(cells, 2)
+    edges, inv = entity_ids(loc.reshape(-1, 2))
+    return edges, inv.reshape(loc.shape[:2])
+
+
+def edge_face_incidence(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Edges of a triangle mesh with the number of triangles at each edge.
+
+    Returns
+    -------
+    edges : (e, 2) int array
+    tri_edges : (m, 3) int array
+        Edge index of the local edges ``(0,1), (0,2), (1,2)``.
+    counts : (e,) int array
+        Number of triangles containing each edge.
+    """
+    edges, tri_edges = unique_edges(triangles)
+    counts = np.bincount(tri_edges.ravel(), minlength=len(edges))
+    return edges, tri_edges, counts
+
+
+def vertex_components(n_points: int, cells: np.ndarray) -> tuple[int, np.ndarray]:
+    """Connected components of the vertices used by ``cells``.
+
+    Returns
+    -------
+    n_components : int
+        Number of components among the *used* vertices.
+    labels : (n_points,) int array
+        Component label of each vertex, ``-1`` for vertices no cell uses.
+    """
+    k = cells.shape[1]
+    rows = np.repeat(cells[:, 0], k - 1)
+    cols = cells[:, 1:].ravel()
+    graph = sp.coo_array(
+        (np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n_points, n_points)
+    )
+    _, labels = connected_components(graph, directed=False)
+    used = np.zeros(n_points, dtype=bool)
+    used[cells.ravel()] = True
+    labels = labels.astype(np.intp)
+    relabel = np.full(labels.max() + 1 if n_points else 0, -1, dtype=np.intp)
+    ulab = np.unique(labels[used])
+    relabel[ulab] = np.arange(len(ulab))
+    out = np.where(used, relabel[labels], -1)
+    return len(ulab), out
+
+
+def _manifold_edge_pairs(
+    triangles: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For every edge shared by exactly two triangles: the two triangles and the edge.
+
+    Returns ``(f, g, a, b)``: triangle indices and the edge's vertices.
+    """
+    edges, tri_edges, counts = edge_face_incidence(triangles)
+    flat = tri_edges.ravel()
+    order = np.argsort(flat, kind="stable")
+    sorted_edges = flat[order]
+    tri_of = order // 3
+    two = np.flatnonzero(counts == 2)
+    start = np.searchsorted(sorted_edges, two)
+    f, g = tri_of[start], tri_of[start + 1]
+    return f, g, edges[two, 0], edges[two, 1]
+
+
+def _edge_direction(triangles: np.ndarray, faces: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """+1 where triangle ``faces`` traverses edge ``(a, b)`` as a→b, −1 for b→a."""
+    tri = triangles[faces]
+    nxt = np.roll(tri, -1, axis=1)
+    forward = np.any((tri == a[:, None]) & (nxt == b[:, None]), axis=1)
+    return np.where(forward, 1, -1)
+
+
+def _orientation_signs(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    f, g, a, b = _manifold_edge_pairs(triangles)
+    # consistent neighbours traverse their shared edge in opposite directions
+    consistent = _edge_direction(triangles, f, a, b) != _edge_direction(triangles, g, a, b)
+    return f, g, consistent
+
+
+def is_consistently_oriented(triangles: np.ndarray) -> bool:
+    """Whether every interior manifold edge is traversed in opposite directions by its two triangles."""
+    _, _, consistent = _orientation_signs(triangles)
+    return bool(np.all(consistent))
+
+
+def is_orientable(triangles: np.ndarray) -> bool:
+    """Whether the triangles can be oriented consistently (by flipping some of them).
+
+    Uses the orientation double cover: node ``f`` and ``f + m`` stand for
+    triangle ``f`` kept and flipped; the surface is orientable iff no triangle
+    is connected to its own flip.  Non-manifold edges are ignored.
+    """
+    m = len(triangles)
+    f, g, consistent = _orientation_signs(triangles)
+    r = np.concatenate([f, f + m])
+    c = np.concatenate([np.where(consistent, g, g + m), np.where(consistent, g + m, g)])
+    graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(2 * m, 2 * m))
+    _, labels = connected_components(graph, directed=False)
+    return bool(np.all(labels[:m] != labels[m:]))
+
+
+def count_vertex_fans(n_points: int, triangles: np.ndarray) -> np.ndarray:
+    """Number of edge-connected triangle fans around each vertex.
+
+    A vertex of a manifold surface has exactly one fan; a vertex where two
+    sheets touch ("bow-tie") has more.  Unused vertices get 0.
+    """
+    m = len(triangles)
+    corners = triangles.ravel()  # corner c = 3*f + j sits at vertex corners[c]
+    f, g, a, b = _manifold_edge_pairs(triangles)
+
+    def corner(faces: np.ndarray, v: np.ndarray) -> np.ndarray:
+        j = np.argmax(triangles[faces] == v[:, None], axis=1)
+        return 3 * faces + j
+
+    r = np.concatenate([corner(f, a), corner(f, b)])
+    c = np.concatenate([corner(g, a), corner(g, b)])
+    graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(3 * m, 3 * m))
+    _, labels = connected_components(graph, directed=False)
+    pairs = np.unique(np.stack([corners, labels]), axis=1)
+    return np.bincount(pairs[0], minlength=n_points)

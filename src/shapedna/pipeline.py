@@ -1,0 +1,171 @@
+"""From a shape to its spectrum: load → discretize → assemble → solve."""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import ShapeSpecError
+from .fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_element
+from .geometry import TriangleMesh, mesh_from_spec, read_mesh, remove_degenerate_triangles
+from .solve import Spectrum, smallest_eigenpairs
+from .solve.spectrum import BOUNDARY_CONDITIONS
+
+__all__ = ["REPAIRS", "compute_spectrum", "discretize", "load_shape"]
+
+logger = logging.getLogger(__name__)
+
+REPAIRS = ("drop-degenerate",)
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def load_shape(
+    shape: TriangleMesh | str | Path,
+    *,
+    h: float | None = None,
+    resolution: int | None = None,
+    repair: str | None = None,
+) -> TriangleMesh:
+    """A mesh from a mesh object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
+
+    A string names a file if such a file exists, else a built-in shape.
+    ``repair="drop-degenerate"`` removes zero-area triangles (and says so in
+    the mesh's notes); without it they are an error.
+    """
+    if repair is not None and repair not in REPAIRS:
+        raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
+    if isinstance(shape, TriangleMesh):
+        mesh = shape
+        if repair == "drop-degenerate" and len(mesh.degenerate_triangles()):
+            mesh, _ = remove_degenerate_triangles(mesh)
+        return mesh
+    path = Path(shape)
+    if path.is_file():
+        mesh = read_mesh(path, allow_degenerate=repair == "drop-degenerate")
+        if repair == "drop-degenerate":
+            mesh, _ = (remove_degenerate_triangles(mesh) if len(mesh.degenerate_triangles()) else (mesh, None))
+        return mesh
+    text = str(shape)
+    looks_like_file = path.suffix.lower() in {".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh"}
+    if looks_like_file or "/" in text:
+        raise FileNotFoundError(f"mesh file not found: {text}")
+    try:
+        return mesh_from_spec(text, h=h, resolution=resolution)
+    except ShapeSpecError as err:
+        raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
+
+
+def discretize(mesh: TriangleMesh, degree: int) -> tuple[sp.csr_array, sp.csr_array, object]:
+    """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``mesh``."""
+    element = lagrange_element(2, degree)
+    dofmap = build_dofmap(mesh.n_points, mesh.cells, element)
+    cell_map = AffineSimplexMap(mesh.points, dofmap.cells)
+    a, b = assemble_laplace(element, dofmap, cell_map)
+    return a, b, dofmap
+
+
+def _geometry_hash(mesh: TriangleMesh) -> str:
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(mesh.points).tobytes())
+    h.update(np.ascontiguousarray(mesh.cells, dtype=np.int64).tobytes())
+    return h.hexdigest()
+
+
+def compute_spectrum(
+    shape: TriangleMesh | str | Path,
+    *,
+    k: int = 50,
+    degree: int = 1,
+    bc: str = "neumann",
+    vectors: bool = False,
+    h: float | None = None,
+    resolution: int | None = None,
+    repair: str | None = None,
+    allow_nonmanifold: bool = False,
+    backend: str = "auto",
+    check: str = "deflation",
+    seed: int = 0,
+) -> Spectrum:
+    """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
+
+    Parameters
+    ----------
+    shape : TriangleMesh, path, or shape spec
+        See :func:`load_shape`.
+    k : int
+        Number of eigenvalues.
+    degree : int
+        Lagrange degree p (1–8); the error of smooth eigenvalues falls like h^(2p).
+    bc : {"neumann", "dirichlet"}
+        Boundary condition on the boundary edges.  Closed surfaces have no
+        boundary, so both give the same problem there (a note says so).
+    vectors : bool
+        Also return B-orthonormal eigenvectors.
+    h, resolution : optional
+        Mesh size of built-in shapes.
+    repair : {"drop-degenerate"}, optional
+        Repair to apply on request; reported in ``Spectrum.notes``.
+    allow_nonmanifold : bool
+        Accept edges with more than two triangles.
+    backend, check, seed
+        Passed to :func:`shapedna.solve.smallest_eigenpairs`.
+    """
+    bc = bc.lower()
+    if bc not in BOUNDARY_CONDITIONS:
+        raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
+    t0 = time.perf_counter()
+    mesh = load_shape(shape, h=h, resolution=resolution, repair=repair)
+    if not allow_nonmanifold:
+        mesh.check_manifold_edges()
+    notes = list(mesh.notes)
+    if len(mesh.nonmanifold_vertices):
+        notes.append(f"{len(mesh.nonmanifold_vertices)} non-manifold (bow-tie) vertices")
+        logger.warning("%s: %s", mesh.source, notes[-1])
+    t1 = time.perf_counter()
+    a, b, dofmap = discretize(mesh, degree)
+    measure = float(b.sum())
+    t2 = time.perf_counter()
+    has_boundary = dofmap.n_boundary_facets > 0
+    free = None
+    if bc == "dirichlet":
+        if has_boundary:
+            free = np.setdiff1d(np.arange(dofmap.n_dofs), dofmap.boundary_dofs)
+            a, b = a[free][:, free], b[free][:, free]
+        else:
+            notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
+            logger.info(notes[-1])
+    result = smallest_eigenpairs(a, b, k, vectors=vectors, backend=backend, check=check, seed=seed)
+    vecs = result.eigenvectors
+    if vecs is not None and free is not None:
+        full = np.zeros((dofmap.n_dofs, vecs.shape[1]))
+        full[free] = vecs
+        vecs = full
+    timings = {"load": t1 - t0, "assemble": t2 - t1, **result.info.timings}
+    return Spectrum(
+        eigenvalues=result.eigenvalues,
+        degree=degree,
+        n_dofs=dofmap.n_dofs,
+        boundary=bc,
+        measure=measure,
+        dim=2,
+        has_boundary=has_boundary,
+        n_components=mesh.n_components,
+        eigenvectors=vecs,
+        vertex_dofs=dofmap.vertex_dofs if vectors else None,
+        solver=result.info,
+        source=mesh.source,
+        source_hash=_geometry_hash(mesh),
+        notes=tuple(notes),
+        timings=timings,
+        version=_version(),
+    )

@@ -1,0 +1,118 @@
+"""Sparse factorizations of the shifted matrix ``A − σB`` (symmetric positive definite).
+
+Backends, fastest first (measured on a 200k-vertex sphere, k = 50): cholespy
+(CHOLMOD in a plain wheel, extra ``fast``), scikit-sparse's CHOLMOD, SciPy's
+SuperLU.  ``"auto"`` takes the first one installed.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._optional import available, require
+
+__all__ = ["BACKENDS", "Factorization", "available_backends", "count_eigenvalues_below", "factorize"]
+
+logger = logging.getLogger(__name__)
+
+BACKENDS = ("cholespy", "cholmod", "superlu")
+_MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "scipy.sparse.linalg"}
+
+
+@dataclass(frozen=True)
+class Factorization:
+    """A factorized SPD matrix: ``solve(b)`` returns ``M⁻¹ b`` for vectors or ``(n, r)`` blocks."""
+
+    solve: Callable[[np.ndarray], np.ndarray]
+    backend: str
+    n: int
+
+
+def available_backends() -> list[str]:
+    """Backends importable here, fastest first."""
+    return [b for b in BACKENDS if available(_MODULES[b])]
+
+
+def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factorization:
+    """Factorize a sparse symmetric positive definite matrix.
+
+    Parameters
+    ----------
+    matrix : sparse (n, n)
+    backend : {"auto", "cholespy", "cholmod", "superlu"}
+
+    Raises
+    ------
+    ValueError
+        Unknown backend, or the matrix is not positive definite (Cholesky backends).
+    MissingDependencyError
+        The requested backend is not installed.
+    """
+    if backend == "auto":
+        backend = available_backends()[0]
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
+    n = matrix.shape[0]
+    if backend == "cholespy":
+        cholespy = require("cholespy", extra="fast", purpose="the cholespy backend")
+        csr = sp.csr_array(matrix)
+        csr.sum_duplicates()
+        csr.sort_indices()
+        # cholespy copies CSR input (it modifies CSC input in place); symmetric, so CSR = CSC of Aᵀ
+        solver = cholespy.CholeskySolverD(
+            n,
+            csr.indptr.astype(np.int32),
+            csr.indices.astype(np.int32),
+            csr.data.astype(np.float64),
+            cholespy.MatrixType.CSR,
+        )
+
+        def solve(b: np.ndarray) -> np.ndarray:
+            b = np.ascontiguousarray(b, dtype=np.float64)
+            x = np.empty_like(b)
+            solver.solve(b, x)
+            return x
+
+        return Factorization(solve, backend, n)
+    if backend == "cholmod":
+        cholmod = require("sksparse.cholmod", extra="cholmod", purpose="the CHOLMOD backend")
+        factor = cholmod.cholesky(sp.csc_matrix(matrix))
+        return Factorization(lambda b: factor(np.asarray(b, dtype=np.float64)), backend, n)
+    from scipy.sparse.linalg import splu
+
+    lu = splu(
+        sp.csc_matrix(matrix),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+    return Factorization(lambda b: lu.solve(np.asarray(b, dtype=np.float64)), backend, n)
+
+
+def count_eigenvalues_below(a: sp.sparray, b: sp.sparray, mu: float) -> int | None:
+    """Number of eigenvalues of ``A u = λ B u`` below ``mu`` (Sylvester's law of inertia).
+
+    Factorizes ``A − μB = P L D Lᵀ Pᵀ`` with a symmetric permutation and
+    diagonal pivots (SuperLU in symmetric mode) and counts the negative
+    pivots.  Returns ``None`` if SuperLU had to pivot off the diagonal (then
+    the count would not be an inertia) or hit a zero pivot.
+    """
+    from scipy.sparse.linalg import splu
+
+    shifted = sp.csc_matrix(a - mu * b)
+    try:
+        lu = splu(shifted, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    except RuntimeError:  # exactly singular
+        return None
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        logger.debug("inertia count: SuperLU pivoted off the diagonal; no count")
+        return None
+    d = lu.U.diagonal()
+    if np.any(d == 0):
+        return None
+    return int(np.count_nonzero(d < 0))

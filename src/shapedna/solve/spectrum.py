@@ -1,0 +1,152 @@
+"""The :class:`Spectrum` result object and its plain-data form."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .eigen import SolverInfo
+
+__all__ = ["BOUNDARY_CONDITIONS", "Spectrum"]
+
+BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
+
+
+def _readonly(a: Any) -> np.ndarray | None:
+    if a is None:
+        return None
+    arr = np.array(a, dtype=np.float64, copy=True)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Spectrum:
+    """Eigenvalues of the Laplace–Beltrami operator of a shape, with provenance.
+
+    Attributes
+    ----------
+    eigenvalues : (k,) array
+        Ascending; for Neumann and closed surfaces the first one per connected
+        component is zero up to round-off (it is not clipped).
+    degree : int
+        Polynomial degree p of the Lagrange elements.
+    n_dofs : int
+        Number of degrees of freedom of the discrete space (before Dirichlet
+        DOFs are removed).
+    boundary : str
+        ``"neumann"`` or ``"dirichlet"`` as requested.  On a closed surface both
+        are the same problem (there is no boundary); ``has_boundary`` tells.
+    measure : float
+        ``1ᵀB1``: the area (surfaces) or volume (solids) of the discrete shape.
+    dim : int
+        2 for surfaces, 3 for solids.
+    has_boundary : bool
+        Whether the shape has a boundary.
+    n_components : int
+        Connected components of the shape.
+    eigenvectors : (n_dofs, k) array or None
+        Eigenfunctions as DOF coefficient vectors, B-orthonormal
+        (``UᵀBU = I``), zero on Dirichlet DOFs, each with its largest entry
+        positive.  Vertex values are ``eigenvectors[vertex_dofs]``.
+    vertex_dofs : (n_points,) int array or None
+        DOF of each mesh vertex (``-1`` if unused); with ``eigenvectors``.
+    solver : SolverInfo
+    source : str
+        Path or shape spec.
+    source_hash : str
+        SHA-256 of the discrete geometry (points and cells).
+    notes : tuple of str
+        What happened on the way (triangulation, repairs, boundary remarks).
+    timings : dict
+        Seconds per phase (``load``, ``assemble``, ``factorize``, ``lanczos``, ``check``).
+    version : str
+        shapedna version that computed it.
+    """
+
+    eigenvalues: np.ndarray
+    degree: int
+    n_dofs: int
+    boundary: str
+    measure: float
+    dim: int = 2
+    has_boundary: bool = False
+    n_components: int = 1
+    eigenvectors: np.ndarray | None = None
+    vertex_dofs: np.ndarray | None = None
+    solver: SolverInfo | None = None
+    source: str = ""
+    source_hash: str = ""
+    notes: tuple[str, ...] = ()
+    timings: dict[str, float] = field(default_factory=dict)
+    version: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "eigenvalues", _readonly(self.eigenvalues))
+        object.__setattr__(self, "eigenvectors", _readonly(self.eigenvectors))
+        if self.vertex_dofs is not None:
+            vd = np.array(self.vertex_dofs, dtype=np.intp, copy=True)
+            vd.setflags(write=False)
+            object.__setattr__(self, "vertex_dofs", vd)
+        if self.boundary not in BOUNDARY_CONDITIONS:
+            raise ValueError(f"boundary must be one of {BOUNDARY_CONDITIONS}, got {self.boundary!r}")
+
+    def __len__(self) -> int:
+        return len(self.eigenvalues)
+
+    def __repr__(self) -> str:
+        head = np.array2string(self.eigenvalues[:5], precision=6, separator=", ")
+        return (
+            f"Spectrum(k={len(self)}, degree={self.degree}, n_dofs={self.n_dofs}, "
+            f"boundary={self.boundary!r}, measure={self.measure:.6g}, eigenvalues={head[:-1]}, ...])"
+        )
+
+    def to_dict(self, *, eigenvectors: bool = False) -> dict[str, Any]:
+        """Plain JSON-ready data (eigenvectors only if asked)."""
+        out: dict[str, Any] = {
+            "eigenvalues": self.eigenvalues.tolist(),
+            "degree": self.degree,
+            "n_dofs": self.n_dofs,
+            "boundary": self.boundary,
+            "dim": self.dim,
+            "measure": self.measure,
+            "has_boundary": self.has_boundary,
+            "n_components": self.n_components,
+            "source": self.source,
+            "source_hash": self.source_hash,
+            "notes": list(self.notes),
+            "timings": dict(self.timings),
+            "version": self.version,
+            "solver": dataclasses.asdict(self.solver) if self.solver else None,
+        }
+        if eigenvectors and self.eigenvectors is not None:
+            out["eigenvectors"] = self.eigenvectors.tolist()
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Spectrum:
+        """Inverse of :meth:`to_dict`; only ``eigenvalues`` and ``boundary`` are required."""
+        missing = [key for key in ("eigenvalues", "boundary") if key not in data]
+        if missing:
+            raise ValueError(f"spectrum data lacks the field(s) {', '.join(missing)}")
+        solver = data.get("solver")
+        return cls(
+            eigenvalues=np.asarray(data["eigenvalues"], dtype=np.float64),
+            degree=int(data.get("degree", 1)),
+            n_dofs=int(data.get("n_dofs", 0)),
+            boundary=str(data["boundary"]),
+            measure=float(data.get("measure", float("nan"))),
+            dim=int(data.get("dim", 2)),
+            has_boundary=bool(data.get("has_boundary", False)),
+            n_components=int(data.get("n_components", 1)),
+            eigenvectors=data.get("eigenvectors"),
+            solver=SolverInfo(**solver) if solver else None,
+            source=str(data.get("source", "")),
+            source_hash=str(data.get("source_hash", "")),
+            notes=tuple(data.get("notes", ())),
+            timings=dict(data.get("timings", {})),
+            version=str(data.get("version", "")),
+        )
