@@ -1,2 +1,133 @@
-def main(argv=None) -> int:
+"""``shapedna`` command line: ``main(argv) -> int``; each subcommand is a function."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+
+from .. import __version__
+from ..errors import ShapeDNAError
+from ..geometry.shapes import SHAPES
+
+__all__ = ["main", "build_parser"]
+
+
+def _shape_help() -> str:
+    rows = [f"  {name:<10} {info.description}" for name, info in SHAPES.items()]
+    return "built-in shapes (INPUT = NAME or NAME:key=value,...):\n" + "\n".join(rows)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with all subcommands."""
+    parser = argparse.ArgumentParser(
+        prog="shapedna",
+        description="Shape-DNA: Laplace–Beltrami spectra of surfaces by finite elements of degree 1–8.",
+    )
+    parser.add_argument("--version", action="version", version=f"shapedna {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    sp = sub.add_parser(
+        "spectrum",
+        help="compute the lowest eigenvalues of a shape",
+        description="Compute the k lowest Laplace–Beltrami eigenvalues of a mesh file or a built-in shape.",
+        epilog=_shape_help()
+        + "\n\nmesh files: .off (native), .obj .ply .stl .vtk .vtu ... (via meshio, extra 'io')"
+        + "\n\nexamples:\n  shapedna spectrum sphere:radius=2 --degree 2 -k 20\n"
+        "  shapedna spectrum bunny.off -k 50 --output bunny.json\n"
+        "  shapedna spectrum rectangle:a=1,b=2 --bc dirichlet --h 0.05 --output rect.ev",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sp.add_argument("input", metavar="INPUT", help="mesh file or built-in shape spec, e.g. torus:R=2,r=1")
+    sp.add_argument("-p", "--degree", type=int, default=1, help="Lagrange element degree p, 1–8 (default 1)")
+    sp.add_argument("-k", type=int, default=50, help="number of eigenvalues (default 50)")
+    sp.add_argument(
+        "--bc", choices=("neumann", "dirichlet"), default="neumann", help="boundary condition (default neumann)"
+    )
+    size = sp.add_mutually_exclusive_group()
+    size.add_argument("--h", type=float, help="target edge length of built-in shapes")
+    size.add_argument("--resolution", type=int, help="mesh resolution of built-in shapes (divisions/level)")
+    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
+    sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
+    sp.add_argument(
+        "--repair",
+        choices=("drop-degenerate",),
+        help="repair on request: drop zero-area triangles (changes the mesh; reported)",
+    )
+    sp.add_argument("--allow-nonmanifold", action="store_true", help="accept edges shared by >2 triangles")
+    sp.add_argument(
+        "--backend",
+        default="auto",
+        choices=("auto", "cholespy", "cholmod", "superlu"),
+        help="sparse factorization (default: fastest installed)",
+    )
+    sp.add_argument(
+        "--check",
+        default="deflation",
+        choices=("deflation", "inertia", "none"),
+        help="completeness check of the eigensolver (default deflation; inertia also counts by Sylvester's law)",
+    )
+    sp.set_defaults(func=cmd_spectrum)
+    return parser
+
+
+def cmd_spectrum(args: argparse.Namespace) -> int:
+    """``shapedna spectrum``: print a table or write a file."""
+    from ..pipeline import compute_spectrum
+    from ..spectrum_io import write_spectrum
+
+    spec = compute_spectrum(
+        args.input,
+        k=args.k,
+        degree=args.degree,
+        bc=args.bc,
+        vectors=args.vectors,
+        h=args.h,
+        resolution=args.resolution,
+        repair=args.repair,
+        allow_nonmanifold=args.allow_nonmanifold,
+        backend=args.backend,
+        check=args.check,
+    )
+    t = spec.timings
+    info = spec.solver
+    print(f"# {spec.source}: P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, area {spec.measure:.10g}")
+    for note in spec.notes:
+        print(f"# note: {note}")
+    if info is not None:
+        print(
+            f"# solver: {info.method} ({info.backend}), check={info.check}, "
+            f"recovered={info.n_recovered}, max backward error {info.max_residual:.1e}"
+        )
+    print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()))
+    if args.output:
+        path = write_spectrum(spec, args.output, eigenvectors=args.vectors)
+        print(f"# wrote {path}")
+    print(f"{'i':>5}  {'eigenvalue':>22}")
+    for i, lam in enumerate(spec.eigenvalues):
+        print(f"{i:>5}  {lam:>22.12g}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 ok, 1 error, 2 usage)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return int(args.func(args))
+    except (ShapeDNAError, ValueError, OSError, ImportError) as err:
+        msg = " ".join(str(err).split())
+        print(f"shapedna: error: {msg}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("shapedna: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -145,7 +145,10 @@ def _residuals(a: sp.sparray, b: sp.sparray, lam: np.ndarray, vecs: np.ndarray) 
 
 def _dense(a, b, k: int, vectors: bool, t0: float) -> EigenResult:
     lam, vec = sla.eigh(a.toarray(), b.toarray(), subset_by_index=[0, k - 1])
-    info = SolverInfo("dense", "lapack", 0.0, k, k, "exact", timings={"lanczos": time.perf_counter() - t0})
+    res = _residuals(a, b, lam, vec)
+    info = SolverInfo(
+        "dense", "lapack", 0.0, k, k, "exact", max_residual=float(res.max()), timings={"lanczos": time.perf_counter() - t0}
+    )
     return EigenResult(lam, _fix_signs(vec) if vectors else None, info)
 
 

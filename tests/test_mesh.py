@@ -1,0 +1,131 @@
+import numpy as np
+import pytest
+
+from shapedna.errors import DegenerateMeshError, EmptyMeshError, MeshError, NonManifoldError
+from shapedna.geometry import TriangleMesh, remove_degenerate_triangles
+from shapedna.geometry.shapes import disk_mesh, icosphere, square_mesh, torus_mesh
+
+TRI = np.array([[0, 1, 2], [0, 2, 3]])
+PTS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)
+
+
+def test_valid_mesh_is_immutable():
+    m = TriangleMesh(PTS, TRI)
+    assert m.n_points == 4 and m.n_cells == 2
+    with pytest.raises(ValueError):
+        m.points[0, 0] = 5.0
+    with pytest.raises(AttributeError):
+        m.points = PTS
+    assert m.area == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    ("points", "cells", "error", "words"),
+    [
+        (np.zeros((0, 3)), np.zeros((0, 3), int), EmptyMeshError, "empty"),
+        (PTS, np.zeros((0, 3), int), EmptyMeshError, "empty"),
+        (PTS[:, :1], TRI, MeshError, "shape"),
+        (PTS, TRI[:, :2], MeshError, "shape"),
+        (np.where(np.arange(12).reshape(4, 3) == 4, np.nan, PTS), TRI, MeshError, "non-finite"),
+        (PTS, np.array([[0, 1, 4]]), MeshError, "indices"),
+        (PTS, np.array([[0, 1, -1]]), MeshError, "indices"),
+        (PTS, np.array([[0, 1, 1]]), MeshError, "repeat"),
+        (np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0]], float), np.array([[0, 1, 2]]), DegenerateMeshError, "zero area"),
+    ],
+)
+def test_invalid_input_raises_typed_error(points, cells, error, words):
+    with pytest.raises(error, match=words):
+        TriangleMesh(points, cells)
+
+
+def test_degenerate_error_names_cells_and_repair_reports():
+    pts = np.vstack([PTS, [[2, 0, 0], [3, 0, 0]]])
+    cells = np.vstack([TRI, [[1, 4, 5]]])
+    with pytest.raises(DegenerateMeshError) as info:
+        TriangleMesh(pts, cells)
+    assert list(info.value.cells) == [2]
+    assert "drop-degenerate" in str(info.value)
+    mesh = TriangleMesh(pts, cells, allow_degenerate=True)
+    fixed, report = remove_degenerate_triangles(mesh)
+    assert fixed.n_cells == 2 and list(report.removed_cells) == [2]
+    assert any("removed 1" in n for n in fixed.notes)
+
+
+@pytest.mark.parametrize(
+    ("mesh", "chi", "closed"),
+    [
+        (icosphere(resolution=2), 2, True),
+        (torus_mesh(resolution=8), 0, True),
+        (square_mesh(resolution=5), 1, False),
+        (disk_mesh(resolution=4), 1, False),
+    ],
+)
+def test_topology_of_builtin_shapes(mesh, chi, closed):
+    assert mesh.euler_characteristic == chi
+    assert mesh.is_closed == closed
+    assert mesh.is_manifold and mesh.is_orientable and mesh.is_consistently_oriented
+    assert mesh.n_components == 1
+
+
+def test_boundary_edges_of_square():
+    m = square_mesh(resolution=5)
+    assert len(m.boundary_edges) == 20
+    assert m.boundary_edges.shape == (20, 2)
+
+
+def test_components_of_disjoint_union():
+    a = icosphere(resolution=1)
+    pts = np.vstack([a.points, a.points + 5])
+    cells = np.vstack([a.cells, a.cells + a.n_points])
+    m = TriangleMesh(pts, cells)
+    assert m.n_components == 2
+    assert set(np.unique(m.component_labels)) == {0, 1}
+    assert m.euler_characteristic == 4
+
+
+def test_nonmanifold_edge_and_bowtie_vertex():
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
+    fin = TriangleMesh(pts, np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]]))
+    assert not fin.is_manifold
+    assert fin.nonmanifold_edges.tolist() == [[0, 1]]
+    with pytest.raises(NonManifoldError, match="more than two triangles"):
+        fin.check_manifold_edges()
+    bow = TriangleMesh(
+        np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [-1, 0, 0], [-1, -1, 0]], float), np.array([[0, 1, 2], [0, 3, 4]])
+    )
+    assert bow.nonmanifold_vertices.tolist() == [0]
+    assert not bow.is_manifold
+
+
+def test_mobius_strip_is_not_orientable():
+    n = 12
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    pts = []
+    for s in (-0.3, 0.3):
+        pts.append(
+            np.column_stack(
+                [(1 + s * np.cos(t / 2)) * np.cos(t), (1 + s * np.cos(t / 2)) * np.sin(t), s * np.sin(t / 2)]
+            )
+        )
+    pts = np.vstack(pts)
+    cells = []
+    for i in range(n):
+        j = (i + 1) % n
+        a, b = i, n + i
+        if j == 0:  # the half twist swaps the two rims
+            c, d = n + j, j
+        else:
+            c, d = j, n + j
+        cells += [[a, c, b], [b, c, d]]
+    m = TriangleMesh(pts, np.array(cells))
+    assert m.is_manifold
+    assert not m.is_orientable
+    assert m.euler_characteristic == 0
+
+
+def test_flipped_triangle_is_orientable_but_inconsistent():
+    m = icosphere(resolution=1)
+    cells = m.cells.copy()
+    cells[3] = cells[3, ::-1]
+    flipped = TriangleMesh(m.points, cells)
+    assert flipped.is_orientable and not flipped.is_consistently_oriented
