@@ -53,7 +53,7 @@ def load_shape(
     if path.is_file():
         mesh = read_mesh(path, allow_degenerate=repair == "drop-degenerate")
         if repair == "drop-degenerate":
-            mesh, _ = (remove_degenerate_triangles(mesh) if len(mesh.degenerate_triangles()) else (mesh, None))
+            mesh, _ = remove_degenerate_triangles(mesh) if len(mesh.degenerate_triangles()) else (mesh, None)
         return mesh
     text = str(shape)
     looks_like_file = path.suffix.lower() in {".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh"}

@@ -12,7 +12,7 @@ import numpy as np
 from .errors import ShapeDNAError
 from .solve import Spectrum
 
-__all__ = ["write_spectrum", "read_spectrum", "SPECTRUM_FORMATS"]
+__all__ = ["SPECTRUM_FORMATS", "read_spectrum", "write_spectrum"]
 
 SPECTRUM_FORMATS = (".json", ".csv", ".ev")
 

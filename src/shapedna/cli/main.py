@@ -6,12 +6,13 @@ import argparse
 import logging
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from .. import __version__
 from ..errors import ShapeDNAError
 from ..geometry.shapes import SHAPES
 
-__all__ = ["main", "build_parser"]
+__all__ = ["build_parser", "main"]
 
 
 def _shape_help() -> str:
@@ -77,8 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file."""
     from ..pipeline import compute_spectrum
-    from ..spectrum_io import write_spectrum
+    from ..spectrum_io import SPECTRUM_FORMATS, write_spectrum
 
+    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
+        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
     spec = compute_spectrum(
         args.input,
         k=args.k,

@@ -51,10 +51,13 @@ def metric(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     elif d == 2:
         det = g[..., 0, 0] * g[..., 1, 1] - g[..., 0, 1] * g[..., 1, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
-            ginv = np.stack(
-                [np.stack([g[..., 1, 1], -g[..., 0, 1]], -1), np.stack([-g[..., 1, 0], g[..., 0, 0]], -1)],
-                -2,
-            ) / det[..., None, None]
+            ginv = (
+                np.stack(
+                    [np.stack([g[..., 1, 1], -g[..., 0, 1]], -1), np.stack([-g[..., 1, 0], g[..., 0, 0]], -1)],
+                    -2,
+                )
+                / det[..., None, None]
+            )
     else:
         det = np.linalg.det(g)
         good = det > 0

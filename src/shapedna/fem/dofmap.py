@@ -122,4 +122,4 @@ def _lookup_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
     # table rows are unique and come first, so their ids are a permutation
     pos = np.empty(len(both), dtype=np.intp)
     pos[inv[: len(table)]] = np.arange(len(table))
-    return np.unique(pos[inv[len(table):]])
+    return np.unique(pos[inv[len(table) :]])

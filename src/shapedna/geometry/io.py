@@ -126,19 +126,21 @@ def _parse_rows(lines: list[str], dtype: type) -> np.ndarray:
 
 def _parse_faces(lines: list[str], path: Path) -> list[np.ndarray]:
     toks = [ln.split() for ln in lines]
+    groups: dict[int, list[list[str]]] = {}
+    for t in toks:
+        try:
+            k = int(t[0])
+        except ValueError:
+            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} does not start with a vertex count") from None
+        if k < 3:
+            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} has fewer than 3 vertices")
+        if len(t) < k + 1:
+            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} lists fewer than {k} vertices")
+        groups.setdefault(k, []).append(t[1 : k + 1])
     try:
-        sizes = np.array([int(t[0]) for t in toks], dtype=np.intp)
-        groups: dict[int, list[list[str]]] = {}
-        for t, k in zip(toks, sizes, strict=False):
-            if len(t) < k + 1:
-                raise MeshFormatError(f"{path}: face line {' '.join(t)!r} lists fewer than {k} vertices")
-            groups.setdefault(int(k), []).append(t[1 : k + 1])
-        faces = [np.array(g, dtype=np.intp) for _, g in sorted(groups.items())]
+        return [np.array(g, dtype=np.intp) for _, g in sorted(groups.items())]
     except ValueError:
         raise MeshFormatError(f"{path}: a face line holds something that is not a vertex index") from None
-    if np.any(sizes < 3):
-        raise MeshFormatError(f"{path}: {int(np.sum(sizes < 3))} faces have fewer than 3 vertices")
-    return faces
 
 
 def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -151,9 +153,7 @@ def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray]]:
         raise MeshFormatError(f"cannot read {path}: {type(err).__name__}: {err}") from err
     faces = [np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type in MESHIO_SURFACE_TYPES]
     faces += [
-        np.asarray(c.data, dtype=np.intp)
-        for c in m.cells
-        if c.type.startswith("polygon") and c.type != "polygon"
+        np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type.startswith("polygon") and c.type != "polygon"
     ]
     if not faces:
         kinds = ", ".join(sorted({c.type for c in m.cells})) or "none"

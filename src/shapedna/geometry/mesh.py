@@ -100,15 +100,13 @@ class TriangleMesh:
             )
         if tri.min() < 0 or tri.max() >= len(pts):
             raise MeshError(
-                f"triangle vertex indices must lie in [0, {len(pts) - 1}], found range "
-                f"[{tri.min()}, {tri.max()}]"
+                f"triangle vertex indices must lie in [0, {len(pts) - 1}], found range [{tri.min()}, {tri.max()}]"
             )
         rep = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 0] == tri[:, 2])
         if rep.any():
             idx = np.flatnonzero(rep)
             raise MeshError(
-                f"{len(idx)} triangles repeat a vertex (first: triangle {idx[0]} = "
-                f"{tri[idx[0]].tolist()}); remove them"
+                f"{len(idx)} triangles repeat a vertex (first: triangle {idx[0]} = {tri[idx[0]].tolist()}); remove them"
             )
         object.__setattr__(self, "points", _frozen(pts))
         object.__setattr__(self, "cells", _frozen(tri))

@@ -99,14 +99,45 @@ _ICO_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 def _icosahedron() -> tuple[np.ndarray, np.ndarray]:
     t = (1 + 5**0.5) / 2
     v = np.array(
-        [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-         [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]],
+        [
+            [-1, t, 0],
+            [1, t, 0],
+            [-1, -t, 0],
+            [1, -t, 0],
+            [0, -1, t],
+            [0, 1, t],
+            [0, -1, -t],
+            [0, 1, -t],
+            [t, 0, -1],
+            [t, 0, 1],
+            [-t, 0, -1],
+            [-t, 0, 1],
+        ],
         dtype=float,
     )
     f = np.array(
-        [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-         [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-         [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]],
+        [
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ],
     )
     return v / np.linalg.norm(v, axis=1, keepdims=True), f
 
@@ -224,9 +255,7 @@ def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
         if not eq:
             raise ShapeSpecError(f"shape parameter {item!r} in {spec!r} must be written key=value")
         if key not in allowed:
-            raise ShapeSpecError(
-                f"shape {name!r} has no parameter {key!r}; it accepts: {', '.join(sorted(allowed))}"
-            )
+            raise ShapeSpecError(f"shape {name!r} has no parameter {key!r}; it accepts: {', '.join(sorted(allowed))}")
         try:
             params[key] = int(value) if key == "resolution" else float(value)
         except ValueError:

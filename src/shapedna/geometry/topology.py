@@ -117,9 +117,7 @@ def vertex_components(n_points: int, cells: np.ndarray) -> tuple[int, np.ndarray
     k = cells.shape[1]
     rows = np.repeat(cells[:, 0], k - 1)
     cols = cells[:, 1:].ravel()
-    graph = sp.coo_array(
-        (np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n_points, n_points)
-    )
+    graph = sp.coo_array((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n_points, n_points))
     _, labels = connected_components(graph, directed=False)
     used = np.zeros(n_points, dtype=bool)
     used[cells.ravel()] = True

@@ -147,7 +147,14 @@ def _dense(a, b, k: int, vectors: bool, t0: float) -> EigenResult:
     lam, vec = sla.eigh(a.toarray(), b.toarray(), subset_by_index=[0, k - 1])
     res = _residuals(a, b, lam, vec)
     info = SolverInfo(
-        "dense", "lapack", 0.0, k, k, "exact", max_residual=float(res.max()), timings={"lanczos": time.perf_counter() - t0}
+        "dense",
+        "lapack",
+        0.0,
+        k,
+        k,
+        "exact",
+        max_residual=float(res.max()),
+        timings={"lanczos": time.perf_counter() - t0},
     )
     return EigenResult(lam, _fix_signs(vec) if vectors else None, info)
 
@@ -166,6 +173,7 @@ def smallest_eigenpairs(
     seed: int = 0,
     blas_threads: int | None = 1,
     max_rounds: int = 10,
+    maxiter: int | None = None,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -194,6 +202,8 @@ def smallest_eigenpairs(
         leaves the setting alone).  Needs threadpoolctl to take effect.
     max_rounds : int
         Deflation rounds before giving up.
+    maxiter : int, optional
+        ARPACK's restart limit (default: SciPy's, ``10 n``).
 
     Raises
     ------
@@ -232,7 +242,7 @@ def smallest_eigenpairs(
     t1 = time.perf_counter()
     with _blas_threads(blas_threads):
         try:
-            lam, vec = eigsh(a, nev, b, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=tol, ncv=ncv)
+            lam, vec = eigsh(a, nev, b, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=tol, ncv=ncv, maxiter=maxiter)
         except ArpackNoConvergence as err:
             order = np.argsort(err.eigenvalues)
             raise EigenNoConvergence(

@@ -1,0 +1,78 @@
+"""The command line, called as main([...])."""
+
+import json
+
+import numpy as np
+import pytest
+
+from shapedna.cli.main import main
+from shapedna.geometry.exact import rectangle_eigenvalues
+from shapedna.spectrum_io import read_spectrum
+
+
+def test_spectrum_json_has_the_documented_fields(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    assert (
+        main(["spectrum", "rectangle:a=1,b=2", "--bc", "dirichlet", "-p", "3", "-k", "8", "--h", "0.1", "-o", str(out)])
+        == 0
+    )
+    data = json.loads(out.read_text())
+    for key in ("eigenvalues", "degree", "n_dofs", "boundary", "dim", "measure"):
+        assert key in data
+    assert data["degree"] == 3 and data["boundary"] == "dirichlet" and data["dim"] == 2
+    assert data["measure"] == pytest.approx(2.0, rel=1e-12)
+    np.testing.assert_allclose(data["eigenvalues"], rectangle_eigenvalues(1, 2, 8), rtol=1e-5)
+    table = capsys.readouterr().out
+    assert "eigenvalue" in table and "wrote" in table
+
+
+@pytest.mark.parametrize("ext", [".ev", ".json", ".csv"])
+def test_output_formats(tmp_path, ext):
+    out = tmp_path / f"s{ext}"
+    assert main(["spectrum", "sphere", "--resolution", "3", "-k", "10", "-o", str(out)]) == 0
+    if ext == ".csv":
+        rows = out.read_text().splitlines()
+        assert rows[0] == "index,eigenvalue" and len(rows) == 11
+        vals = np.array([float(r.split(",")[1]) for r in rows[1:]])
+    else:
+        spec = read_spectrum(out)
+        vals = spec.eigenvalues
+        assert spec.degree == 1 and spec.dim == 2
+    assert vals[1] == pytest.approx(2.0, rel=0.02)
+
+
+def test_json_round_trip_is_exact(tmp_path):
+    out = tmp_path / "t.json"
+    assert main(["spectrum", "torus:R=2,r=1", "--resolution", "8", "-k", "12", "-o", str(out)]) == 0
+    spec = read_spectrum(out)
+    assert main(["spectrum", "torus:R=2,r=1", "--resolution", "8", "-k", "12", "-o", str(tmp_path / "u.json")]) == 0
+    assert np.array_equal(spec.eigenvalues, read_spectrum(tmp_path / "u.json").eigenvalues)
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["spectrum", "no_such_file.off"], "not found"),
+        (["spectrum", "blob"], "built-in shapes are"),
+        (["spectrum", "torus:R=1,r=2"], "R > r"),
+        (["spectrum", "sphere:radius=two"], "not a number"),
+        (["spectrum", "square:side=2"], "no parameter"),
+        (["spectrum", "square", "--resolution", "2", "-k", "50"], "at most"),
+        (["spectrum", "square", "-o", "x.txt"], ".json"),
+    ],
+)
+def test_errors_are_one_line_and_exit_1(argv, words, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("shapedna: error:") and words in err
+    assert "\n" not in err and "Traceback" not in err
+
+
+def test_help_lists_shapes_and_options(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["spectrum", "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    for word in ("--degree", "--bc", "--output", "--h", "--resolution", "sphere", "torus", "rectangle", "disk"):
+        assert word in text

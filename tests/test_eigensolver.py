@@ -1,0 +1,98 @@
+"""The eigensolver: agreement with LAPACK, determinism, completeness on multiple eigenvalues."""
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from shapedna import EigenNoConvergence, compute_spectrum, smallest_eigenpairs
+from shapedna.geometry.exact import sphere_eigenvalues
+from shapedna.geometry.shapes import icosphere, square_mesh, torus_mesh
+from shapedna.pipeline import discretize
+from shapedna.solve import available_backends, count_eigenvalues_below
+from shapedna.solve.eigen import _deflation_check
+
+
+@pytest.fixture(scope="module")
+def torus_problem():
+    a, b, _ = discretize(torus_mesh(resolution=14), 2)
+    return a, b
+
+
+@pytest.fixture(scope="module")
+def torus_dense(torus_problem):
+    a, b = torus_problem
+    return sla.eigh(a.toarray(), b.toarray(), eigvals_only=True)
+
+
+@pytest.mark.parametrize("backend", available_backends())
+def test_sparse_matches_dense(torus_problem, torus_dense, backend):
+    a, b = torus_problem
+    assert a.shape[0] > 1000  # really the sparse path
+    res = smallest_eigenpairs(a, b, 40, vectors=True, backend=backend)
+    assert res.info.method == "shift-invert-lanczos" and res.info.backend == backend
+    np.testing.assert_allclose(res.eigenvalues, torus_dense[:40], rtol=1e-10, atol=1e-10)
+    u = res.eigenvectors
+    np.testing.assert_allclose(u.T @ (b @ u), np.eye(40), atol=1e-9)  # B-orthonormal
+    np.testing.assert_allclose(u.T @ (a @ u), np.diag(res.eigenvalues), atol=1e-8)
+    assert res.info.max_residual < 1e-12
+
+
+def test_deterministic(torus_problem):
+    a, b = torus_problem
+    r1 = smallest_eigenpairs(a, b, 20, vectors=True)
+    r2 = smallest_eigenpairs(a, b, 20, vectors=True)
+    assert np.array_equal(r1.eigenvalues, r2.eigenvalues)
+    assert np.array_equal(r1.eigenvectors, r2.eigenvectors)
+
+
+def test_deflation_recovers_an_eigenpair_that_lanczos_dropped(torus_problem, torus_dense):
+    a, b = torus_problem
+    res = smallest_eigenpairs(a, b, 30, vectors=True, check="none", margin=0)
+    # knock out one copy of a double eigenvalue in the middle, as ARPACK sometimes does
+    drop = 11
+    assert abs(torus_dense[drop] - torus_dense[drop + 1]) < 1e-8 * torus_dense[drop]  # a double eigenvalue
+    keep = np.delete(np.arange(30), drop)
+    lam, vec = res.eigenvalues[keep], res.eigenvectors[:, keep]
+    from shapedna.solve.backends import factorize
+
+    sigma = -1e-3
+    fac = factorize(a - sigma * b)
+    lam2, _, added = _deflation_check(a, b, sigma, fac.solve, lam, vec, 29, 1e-11, 0, 10)
+    assert added == 1
+    np.testing.assert_allclose(lam2[:30], torus_dense[:30], rtol=1e-9, atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("level", "degree", "seed"), [(4, 1, 0), (4, 1, 1), (4, 1, 2), (5, 1, 3), (3, 2, 4), (3, 2, 5)]
+)
+def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed):
+    # 100 = 1 + 3 + ... + 19: the last cluster, λ ≈ 90, has 19 copies
+    spec = compute_spectrum("sphere", k=100, degree=degree, resolution=level, seed=seed)
+    lam = spec.eigenvalues
+    ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
+    assert np.bincount(ls, minlength=10).tolist() == [2 * ll + 1 for ll in range(10)]
+    np.testing.assert_allclose(lam, sphere_eigenvalues(100), rtol=0.05, atol=1e-8)
+
+
+def test_inertia_check_counts_exactly(torus_problem, torus_dense):
+    a, b = torus_problem
+    res = smallest_eigenpairs(a, b, 25, check="inertia")
+    assert res.info.inertia_count is not None
+    assert res.info.inertia_count == np.count_nonzero(torus_dense < res.info.inertia_point)
+    # Sylvester count at arbitrary points agrees with LAPACK
+    for mu in (0.5, 3.3, 17.0):
+        assert count_eigenvalues_below(a, b, mu) == np.count_nonzero(torus_dense < mu)
+
+
+def test_non_convergence_is_a_typed_error_with_partial_results():
+    a, b, _ = discretize(icosphere(resolution=4), 1)
+    with pytest.raises(EigenNoConvergence) as info:
+        smallest_eigenpairs(a, b, 60, maxiter=1, tol=1e-15)
+    assert isinstance(info.value, RuntimeError)
+    assert info.value.eigenvalues is not None
+
+
+def test_too_many_eigenvalues_is_a_clear_error():
+    a, b, _ = discretize(square_mesh(resolution=2), 1)
+    with pytest.raises(ValueError, match="at most 9"):
+        smallest_eigenpairs(a, b, 20)

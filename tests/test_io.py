@@ -1,0 +1,93 @@
+"""Mesh files: the native OFF reader (all its variants) and meshio formats."""
+
+import numpy as np
+import pytest
+
+from shapedna import MeshFormatError, compute_spectrum, read_mesh
+from shapedna.geometry.shapes import icosphere
+
+CUBE_PTS = "-1 -1 -1\n-1 1 -1\n1 1 -1\n1 -1 -1\n-1 -1 1\n-1 1 1\n1 1 1\n1 -1 1\n"
+CUBE_QUADS = "4 0 3 7 4\n4 3 2 6 7\n4 2 1 5 6\n4 1 0 4 5\n4 4 7 6 5\n4 0 1 2 3\n"
+
+
+def write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def test_off_with_comments_counts_on_header_line_and_quads(tmp_path):
+    text = "# a comment\nOFF 8 6 0 # counts here\n\n" + CUBE_PTS + "# faces follow\n" + CUBE_QUADS
+    m = read_mesh(write(tmp_path, "cube.off", text))
+    assert m.n_cells == 12 and m.is_closed and m.euler_characteristic == 2
+    assert m.area == pytest.approx(24.0)
+    assert any("quads" in n for n in m.notes)
+
+
+def test_coff_with_vertex_and_face_colours(tmp_path):
+    pts = "".join(line + " 0.5 0.5 0.5 1\n" for line in CUBE_PTS.splitlines())
+    faces = "".join(line + " 255 0 0\n" for line in CUBE_QUADS.splitlines())
+    m = read_mesh(write(tmp_path, "c.off", f"COFF\n8 6 0\n{pts}{faces}"))
+    assert m.area == pytest.approx(24.0)
+
+
+def test_nonconvex_polygon_is_ear_clipped(tmp_path):
+    # an L-shaped hexagon of area 3
+    text = "OFF\n6 1 0\n0 0 0\n2 0 0\n2 1 0\n1 1 0\n1 2 0\n0 2 0\n6 0 1 2 3 4 5\n"
+    m = read_mesh(write(tmp_path, "L.off", text))
+    assert m.n_cells == 4
+    assert m.area == pytest.approx(3.0)
+    assert any("ear clipping" in n for n in m.notes)
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [
+        ("", "empty"),
+        ("PLY\n3 1 0\n", "OFF header"),
+        ("OFF\n3 1 0\n0 0 0\n1 0 0\n", "truncated"),
+        ("OFF\nthree 1 0\n", "counts"),
+        ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 x\n", "not a vertex index"),
+        ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "fewer than 3 vertices"),
+        ("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "fewer than 3 vertices"),
+        ("4OFF\n3 1 0\n", "not supported"),
+    ],
+)
+def test_broken_off_files_raise_clear_errors(tmp_path, text, words):
+    with pytest.raises(MeshFormatError, match=words):
+        read_mesh(write(tmp_path, "bad.off", text))
+
+
+def test_missing_file_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        read_mesh(tmp_path / "nope.off")
+
+
+@pytest.mark.parametrize("ext", [".obj", ".ply", ".stl", ".vtk", ".vtu", ".off"])
+def test_formats_round_trip_to_the_same_spectrum(tmp_path, ext):
+    meshio = pytest.importorskip("meshio")
+    mesh = icosphere(resolution=2)
+    path = tmp_path / f"s{ext}"
+    if ext == ".off":
+        lines = [f"OFF\n{mesh.n_points} {mesh.n_cells} 0"]
+        lines += [" ".join(repr(float(c)) for c in p) for p in mesh.points]
+        lines += ["3 " + " ".join(map(str, c)) for c in mesh.cells]
+        path.write_text("\n".join(lines) + "\n")
+    else:
+        meshio.write(
+            path, meshio.Mesh(mesh.points, [("triangle", mesh.cells)]), **({"binary": False} if ext == ".stl" else {})
+        )
+    ref = compute_spectrum(mesh, k=12).eigenvalues
+    got = compute_spectrum(path, k=12).eigenvalues
+    # STL stores float32 coordinates
+    rtol = 1e-6 if ext == ".stl" else 1e-10
+    np.testing.assert_allclose(got, ref, rtol=rtol, atol=rtol * ref[-1])
+
+
+def test_volume_mesh_is_rejected_with_a_reason(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    path = tmp_path / "tet.vtu"
+    meshio.write(path, meshio.Mesh(pts, [("tetra", np.array([[0, 1, 2, 3]]))]))
+    with pytest.raises(MeshFormatError, match="volume"):
+        read_mesh(path)
