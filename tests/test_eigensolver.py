@@ -24,17 +24,20 @@ def torus_dense(torus_problem):
     return sla.eigh(a.toarray(), b.toarray(), eigvals_only=True)
 
 
+@pytest.mark.parametrize("method", ["block", "arpack"])
 @pytest.mark.parametrize("backend", available_backends())
-def test_sparse_matches_dense(torus_problem, torus_dense, backend):
+def test_sparse_matches_dense(torus_problem, torus_dense, backend, method):
     a, b = torus_problem
     assert a.shape[0] > 1000  # really the sparse path
-    res = smallest_eigenpairs(a, b, 40, vectors=True, backend=backend)
-    assert res.info.method == "shift-invert-lanczos" and res.info.backend == backend
+    res = smallest_eigenpairs(a, b, 40, vectors=True, backend=backend, method=method)
+    assert res.info.method == {"block": "block-lanczos", "arpack": "arpack"}[method]
+    assert res.info.backend == backend
     np.testing.assert_allclose(res.eigenvalues, torus_dense[:40], rtol=1e-10, atol=1e-10)
     u = res.eigenvectors
     np.testing.assert_allclose(u.T @ (b @ u), np.eye(40), atol=1e-9)  # B-orthonormal
     np.testing.assert_allclose(u.T @ (a @ u), np.diag(res.eigenvalues), atol=1e-8)
-    assert res.info.max_residual < 1e-12
+    # ‖(A − λB)x‖ = ‖(A − σB) r‖ / ν with ‖r‖_B ≤ tol·ν: the backward error is below tol (1e-8)
+    assert res.info.max_residual < 1e-8
 
 
 def test_deterministic(torus_problem):
@@ -57,7 +60,7 @@ def test_deflation_recovers_an_eigenpair_that_lanczos_dropped(torus_problem, tor
 
     sigma = -1e-3
     fac = factorize(a - sigma * b)
-    lam2, _, added = _deflation_check(a, b, sigma, fac.solve, lam, vec, 29, 1e-11, 0, 10)
+    lam2, _, added = _deflation_check(b, sigma, fac.solve, lam, vec, 29, 1e-10, 0, 10)
     assert added == 1
     np.testing.assert_allclose(lam2[:30], torus_dense[:30], rtol=1e-9, atol=1e-10)
 
@@ -72,6 +75,15 @@ def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed):
     ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
     assert np.bincount(ls, minlength=10).tolist() == [2 * ll + 1 for ll in range(10)]
     np.testing.assert_allclose(lam, sphere_eigenvalues(100), rtol=0.05, atol=1e-8)
+
+
+def test_check_completes_clusters_larger_than_the_block():
+    # icosahedral symmetry leaves exact multiplicities up to 5 on the icosphere; a block of 2
+    # cannot hold them, and the deflation check must add what the main run misses
+    spec = compute_spectrum("sphere", k=49, resolution=4, check="deflation")
+    a, b, _ = discretize(icosphere(resolution=4), 1)
+    res = smallest_eigenpairs(a, b, 49, block=2, margin=4)
+    np.testing.assert_allclose(res.eigenvalues, spec.eigenvalues, rtol=1e-9, atol=1e-9)
 
 
 def test_inertia_check_counts_exactly(torus_problem, torus_dense):

@@ -94,6 +94,7 @@ def compute_spectrum(
     allow_nonmanifold: bool = False,
     backend: str = "auto",
     check: str = "deflation",
+    method: str = "block",
     seed: int = 0,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
@@ -117,7 +118,7 @@ def compute_spectrum(
         Repair to apply on request; reported in ``Spectrum.notes``.
     allow_nonmanifold : bool
         Accept edges with more than two triangles.
-    backend, check, seed
+    backend, check, method, seed
         Passed to :func:`shapedna.solve.smallest_eigenpairs`.
     """
     bc = bc.lower()
@@ -144,7 +145,7 @@ def compute_spectrum(
         else:
             notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
             logger.info(notes[-1])
-    result = smallest_eigenpairs(a, b, k, vectors=vectors, backend=backend, check=check, seed=seed)
+    result = smallest_eigenpairs(a, b, k, method=method, vectors=vectors, backend=backend, check=check, seed=seed)
     vecs = result.eigenvectors
     if vecs is not None and free is not None:
         full = np.zeros((dofmap.n_dofs, vecs.shape[1]))

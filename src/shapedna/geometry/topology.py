@@ -201,6 +201,6 @@ def count_vertex_fans(n_points: int, triangles: np.ndarray) -> np.ndarray:
     r = np.concatenate([corner(f, a), corner(f, b)])
     c = np.concatenate([corner(g, a), corner(g, b)])
     graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(3 * m, 3 * m))
-    _, labels = connected_components(graph, directed=False)
-    pairs = np.unique(np.stack([corners, labels]), axis=1)
-    return np.bincount(pairs[0], minlength=n_points)
+    n_labels, labels = connected_components(graph, directed=False)
+    pairs = np.unique(corners.astype(np.int64) * n_labels + labels)  # distinct (vertex, fan) pairs
+    return np.bincount(pairs // n_labels, minlength=n_points)

@@ -1,0 +1,214 @@
+"""Block shift-invert Lanczos with full re-orthogonalization and thick restart.
+
+Works on ``OP = (A − σB)⁻¹ B``, which is self-adjoint in the B-inner product
+and whose largest eigenvalues ``ν = 1/(λ − σ)`` belong to the smallest λ.
+Compared with ARPACK's single-vector Lanczos it
+
+* applies the factorization to blocks of vectors (a block triangular solve
+  costs far less per vector than single solves),
+* orthogonalizes with matrix–matrix products (BLAS 3) instead of
+  matrix–vector products,
+* captures every eigenvalue of multiplicity up to the block size from a
+  random start block, and
+* supports deflation by known eigenvectors, which the completeness check uses.
+
+The projected matrix ``T = VᵀB·OP·V`` is built from the explicit
+orthogonalization coefficients; Ritz residuals come from the coupling block
+of the Krylov relation ``OP V = V T + W R Eᵀ``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+__all__ = ["BlockLanczosResult", "block_lanczos"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class BlockLanczosResult:
+    """Largest eigenpairs ``nu`` (descending), vectors ``x`` (B-orthonormal), counters."""
+
+    nu: np.ndarray
+    x: np.ndarray
+    residuals: np.ndarray
+    converged: bool
+    n_solves: int
+    n_restarts: int
+
+
+def _cholqr(w: np.ndarray, bw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """One B-Cholesky-QR step ``W = Q R``; ``None`` if the Gram matrix is numerically singular."""
+    g = w.T @ bw
+    try:
+        r = sla.cholesky(0.5 * (g + g.T), lower=False)
+    except sla.LinAlgError:
+        return None
+    d = np.abs(np.diag(r))
+    if d.min() <= 1e-7 * d.max():
+        return None
+    rinv = sla.solve_triangular(r, np.eye(len(r)), lower=False)
+    return w @ rinv, bw @ rinv, r
+
+
+def _b_orthonormalize(
+    w: np.ndarray, b: sp.sparray, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``W = Q R`` with ``QᵀBQ = I`` (Cholesky QR twice, for orthogonality to working precision).
+
+    Rank-deficient directions are replaced by random ones whose rows of R are
+    zero.  Returns ``Q, BQ, R``.
+    """
+    bw = b @ w
+    first = _cholqr(w, bw)
+    if first is not None:
+        q, bq, r = first
+        second = _cholqr(q, bq)
+        if second is not None:
+            q, bq, r2 = second
+            return q, bq, r2 @ r
+    g = w.T @ bw
+    d, z = np.linalg.eigh(0.5 * (g + g.T))
+    keep = d > 1e-14 * max(d.max(), 1e-300)
+    s = np.sqrt(d[keep])
+    r = np.zeros_like(g)
+    r[: keep.sum()] = (z[:, keep] * s).T
+    n_new = w.shape[1] - int(keep.sum())
+    q = np.concatenate([(w @ z[:, keep]) / s, rng.uniform(-1, 1, (w.shape[0], n_new))], axis=1)
+    bq = b @ q
+    for _ in range(2):
+        step = _cholqr(q, bq)
+        if step is None:  # pragma: no cover - a random block is never singular in practice
+            raise np.linalg.LinAlgError("cannot B-orthonormalize the Lanczos block")
+        q, bq, rr = step
+        r = rr @ r
+    return q, bq, r
+
+
+def block_lanczos(
+    solve: Callable[[np.ndarray], np.ndarray],
+    b: sp.sparray,
+    nev: int,
+    *,
+    block: int,
+    basis: int,
+    tol: float,
+    seed: int,
+    buffer: int = 0,
+    deflate: tuple[np.ndarray, np.ndarray] | None = None,
+    max_restarts: int = 200,
+    value_tol: float | None = None,
+) -> BlockLanczosResult:
+    """The ``nev`` largest eigenpairs of ``OP = solve(B ·)`` in the B-inner product.
+
+    Parameters
+    ----------
+    solve : callable
+        ``(A − σB)⁻¹`` applied to an ``(n, r)`` block.
+    b : sparse (n, n)
+        The mass matrix.
+    nev : int
+        Number of eigenpairs that must converge.
+    block : int
+        Block size.
+    basis : int
+        Largest basis before a thick restart (rounded up to whole blocks).
+    tol : float
+        Converged when ``‖OP x − ν x‖_B ≤ tol · ν``.
+    seed : int
+        Seed of the random start block.
+    buffer : int
+        Extra Ritz vectors kept at restarts beyond ``nev`` (not required to
+        converge); they speed up convergence at a cluster boundary.
+    deflate : (U, BU), optional
+        B-orthonormal vectors (and B times them) to keep out of the basis.
+    max_restarts : int
+        Give up (``converged=False``) after this many restarts.
+    value_tol : float, optional
+        Also stop when the ``nev`` largest Ritz *values* change by less than
+        this (relative) from one block step to the next: enough to locate
+        the top of the spectrum when the vectors need not converge (the
+        vectors returned then carry their residuals).
+    """
+    n = b.shape[0]
+    rng = np.random.default_rng(seed)
+    bs = block
+    keep_n = nev + buffer + bs
+    cap = max(basis, keep_n + 2 * bs)
+    cap = min(cap, n - (0 if deflate is None else deflate[0].shape[1]))
+    # column-major, so that the leading columns V[:, :j] are one contiguous BLAS operand
+    v = np.empty((n, cap), order="F")
+    bv = np.empty((n, cap), order="F")
+    t = np.zeros((cap, cap))
+
+    def project(w: np.ndarray) -> np.ndarray:
+        if deflate is not None:
+            u, bu = deflate
+            w = w - u @ (bu.T @ w)
+        return w
+
+    q, bq, _ = _b_orthonormalize(project(rng.uniform(-1.0, 1.0, (n, bs))), b, rng)
+    v[:, :bs], bv[:, :bs] = q, bq
+    j, cur = bs, slice(0, bs)
+    n_solves = restarts = 0
+    previous = None
+    while True:
+        w = project(solve(bv[:, cur]))
+        n_solves += bs
+        # classical Gram–Schmidt in the B-inner product, repeated when it lost too much ("twice is enough")
+        norm0 = np.einsum("ij,ij->j", w, b @ w)
+        c = bv[:, :j].T @ w
+        w -= v[:, :j] @ c
+        norm1 = np.einsum("ij,ij->j", w, b @ w)
+        if np.any(norm1 < 0.5 * norm0):
+            c2 = bv[:, :j].T @ w
+            w -= v[:, :j] @ c2
+            c += c2
+        t[:j, cur] = c
+        t[cur, :j] = t[:j, cur].T
+        q, bq, r = _b_orthonormalize(w, b, rng)
+        if deflate is not None:  # keep the new block out of span(U) to working precision
+            q = project(q)
+            bq = b @ q
+        tj = 0.5 * (t[:j, :j] + t[:j, :j].T)
+        theta, s = np.linalg.eigh(tj)
+        top = np.argsort(theta)[::-1]
+        want = top[: min(nev, j)]
+        res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
+        nu = theta[want]
+        done = j >= nev and np.all(res <= tol * np.abs(nu))
+        if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
+            done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
+        previous = nu
+        if done:
+            x = v[:, :j] @ s[:, want]
+            return BlockLanczosResult(nu, x, res / np.abs(nu), True, n_solves, restarts)
+        if j + bs > cap:
+            if restarts >= max_restarts:
+                x = v[:, :j] @ s[:, want]
+                return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
+            restarts += 1
+            kept = top[: min(keep_n, j - bs)]
+            kn = len(kept)
+            sk = s[:, kept]
+            v[:, :kn] = v[:, :j] @ sk
+            bv[:, :kn] = bv[:, :j] @ sk
+            t[:] = 0.0
+            t[:kn, :kn] = np.diag(theta[kept])
+            coupling = r @ s[cur, :][:, kept]  # (bs, kn)
+            j = kn
+            t[j : j + bs, :kn] = coupling
+            t[:kn, j : j + bs] = coupling.T
+        else:
+            t[j : j + bs, cur] = r
+            t[cur, j : j + bs] = r.T
+        v[:, j : j + bs], bv[:, j : j + bs] = q, bq
+        cur = slice(j, j + bs)
+        j += bs
