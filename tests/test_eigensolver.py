@@ -66,11 +66,20 @@ def test_deflation_recovers_an_eigenpair_that_lanczos_dropped(torus_problem, tor
 
 
 @pytest.mark.parametrize(
-    ("level", "degree", "seed"), [(4, 1, 0), (4, 1, 1), (4, 1, 2), (5, 1, 3), (3, 2, 4), (3, 2, 5)]
+    ("level", "degree", "seed", "method"),
+    [
+        (4, 1, 0, "block"),
+        (4, 1, 1, "block"),
+        (5, 1, 2, "block"),
+        (3, 2, 3, "block"),
+        (4, 1, 4, "arpack"),
+        (4, 1, 5, "arpack"),
+        (3, 2, 6, "arpack"),
+    ],
 )
-def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed):
+def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed, method):
     # 100 = 1 + 3 + ... + 19: the last cluster, λ ≈ 90, has 19 copies
-    spec = compute_spectrum("sphere", k=100, degree=degree, resolution=level, seed=seed)
+    spec = compute_spectrum("sphere", k=100, degree=degree, resolution=level, seed=seed, method=method)
     lam = spec.eigenvalues
     ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
     assert np.bincount(ls, minlength=10).tolist() == [2 * ll + 1 for ll in range(10)]
@@ -82,7 +91,7 @@ def test_check_completes_clusters_larger_than_the_block():
     # cannot hold them, and the deflation check must add what the main run misses
     spec = compute_spectrum("sphere", k=49, resolution=4, check="deflation")
     a, b, _ = discretize(icosphere(resolution=4), 1)
-    res = smallest_eigenpairs(a, b, 49, block=2, margin=4)
+    res = smallest_eigenpairs(a, b, 49, block=2, margin=4, check="deflation")
     np.testing.assert_allclose(res.eigenvalues, spec.eigenvalues, rtol=1e-9, atol=1e-9)
 
 

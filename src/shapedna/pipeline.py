@@ -93,7 +93,7 @@ def compute_spectrum(
     repair: str | None = None,
     allow_nonmanifold: bool = False,
     backend: str = "auto",
-    check: str = "deflation",
+    check: str = "auto",
     method: str = "block",
     seed: int = 0,
 ) -> Spectrum:

@@ -67,9 +67,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sp.add_argument(
         "--check",
-        default="deflation",
-        choices=("deflation", "inertia", "none"),
-        help="completeness check of the eigensolver (default deflation; inertia also counts by Sylvester's law)",
+        default="auto",
+        choices=("auto", "deflation", "inertia", "none"),
+        help="completeness check of the eigensolver: auto (default) = none for the block solver (its blocks "
+        "hold every multiplicity a mesh symmetry allows), deflation for ARPACK; deflation = a deflated Lanczos "
+        "run; inertia = also count eigenvalues by Sylvester's law (slow)",
+    )
+    sp.add_argument(
+        "--method",
+        default="block",
+        choices=("block", "arpack"),
+        help="eigensolver: block shift-invert Lanczos (default) or ARPACK",
     )
     sp.set_defaults(func=cmd_spectrum)
     return parser
@@ -94,6 +102,7 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
         allow_nonmanifold=args.allow_nonmanifold,
         backend=args.backend,
         check=args.check,
+        method=args.method,
     )
     t = spec.timings
     info = spec.solver

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.special import roots_jacobi
 
 __all__ = ["QuadratureRule", "simplex_quadrature"]
 
@@ -44,6 +43,8 @@ class QuadratureRule:
 
 def _gauss_jacobi01(n: int, alpha: int) -> tuple[np.ndarray, np.ndarray]:
     """n-point Gauss rule on [0, 1] for the weight (1 − t)^alpha."""
+    from scipy.special import roots_jacobi  # imported here: scipy.special is slow to import
+
     x, w = roots_jacobi(n, alpha, 0)
     return (1.0 + x) / 2.0, w / 2.0 ** (alpha + 1)
 

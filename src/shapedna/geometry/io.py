@@ -61,6 +61,16 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMe
     return TriangleMesh(points, tris, source=str(path), notes=tuple(notes), allow_degenerate=allow_degenerate)
 
 
+def write_off(mesh: TriangleMesh, path: str | Path) -> Path:
+    """Write ``mesh`` as an OFF file with coordinates that round-trip exactly (17 significant digits)."""
+    path = Path(path)
+    with path.open("w") as fh:
+        fh.write(f"OFF\n{mesh.n_points} {mesh.n_cells} 0\n")
+        np.savetxt(fh, mesh.points, fmt="%.17g")
+        np.savetxt(fh, np.column_stack([np.full(mesh.n_cells, 3), mesh.cells]), fmt="%d")
+    return path
+
+
 def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
     """Parse an OFF file.
 
@@ -77,6 +87,9 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
         raise MeshFormatError(f"cannot read {path}: {err}") from err
     if "#" in text:
         text = _COMMENT.sub("", text)
+    fast = _read_plain_triangle_off(text)
+    if fast is not None:
+        return fast
     lines = [ln for ln in (s.strip() for s in text.splitlines()) if ln]
     if not lines:
         raise MeshFormatError(f"{path} is empty")
@@ -111,6 +124,31 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
         raise MeshFormatError(f"{path}: vertices need 3 coordinates, found {points.shape[1]}")
     faces = _parse_faces(rest[nv : nv + nf], path)
     return points, faces
+
+
+def _read_plain_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """Fast path for the common case: plain ``OFF``, three coordinates per vertex, only triangles.
+
+    Returns ``None`` (use the general parser) unless the token count proves that layout.
+    """
+    tokens = text.split()
+    if len(tokens) < 4 or tokens[0].upper() != "OFF":
+        return None
+    try:
+        nv, nf = int(tokens[1]), int(tokens[2])
+    except ValueError:
+        return None
+    data = tokens[4:]
+    if len(data) != 3 * nv + 4 * nf:
+        return None
+    try:
+        points = np.array(data[: 3 * nv], dtype=np.float64).reshape(nv, 3)
+        faces = np.array(data[3 * nv :], dtype=np.intp).reshape(nf, 4)
+    except ValueError:
+        return None
+    if not np.all(faces[:, 0] == 3):
+        return None
+    return points, [faces[:, 1:]]
 
 
 def _parse_rows(lines: list[str], dtype: type) -> np.ndarray:

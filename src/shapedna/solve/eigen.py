@@ -8,7 +8,7 @@ Lanczos may silently miss copies of a multiple eigenvalue (the sphere's
 ``l(l+1)`` has multiplicity ``2l+1``): in exact arithmetic a Krylov space holds
 only one vector of each eigenspace.  shapedna therefore *checks* every result:
 
-``check="deflation"`` (default)
+``check="deflation"``
     A second, small block Lanczos run on the operator deflated by the
     eigenvectors found (``(I − U Uᵀ B)(A − σB)⁻¹B``), whose dominant
     eigenvalue is the lowest eigenvalue *not* found.  If it lies below the
@@ -20,7 +20,15 @@ only one vector of each eigenspace.  shapedna therefore *checks* every result:
     indefinite ``A − μB``): a proof of completeness, at the price of a second,
     unsymmetric-code factorization.
 ``check="none"``
-    Trust ARPACK (not recommended: it is what LaPy does).
+    Trust the iteration.  Safe for the block method with blocks of at least
+    six vectors (:data:`SAFE_BLOCK`): a block Krylov space holds every
+    eigenvalue whose multiplicity does not exceed the block size, and exact
+    multiplicities on a mesh come from its symmetry, whose irreducible
+    representations have dimension ≤ 5.  Not safe for ARPACK (it is what LaPy
+    does).
+``check="auto"`` (default)
+    ``"none"`` for the block method with a safe block size, ``"deflation"``
+    otherwise.
 """
 
 from __future__ import annotations
@@ -45,7 +53,12 @@ logger = logging.getLogger(__name__)
 
 #: Problems with at most this many DOFs are solved densely (LAPACK), exactly.
 DENSE_LIMIT = 600
-CHECKS = ("deflation", "inertia", "none")
+CHECKS = ("auto", "deflation", "inertia", "none")
+#: A block Krylov space from a random start block of this size holds every
+#: eigenvalue of multiplicity up to the block size.  Exact multiplicities on a
+#: mesh come from its symmetry group, and the irreducible representations of
+#: the finite subgroups of O(3) have dimension at most 5 (icosahedral group).
+SAFE_BLOCK = 6
 METHODS = ("block", "arpack")
 
 
@@ -171,7 +184,7 @@ def smallest_eigenpairs(
     method: str = "block",
     sigma: float | None = None,
     backend: str = "auto",
-    check: str = "deflation",
+    check: str = "auto",
     vectors: bool = False,
     tol: float = 1e-8,
     margin: int | None = None,
@@ -194,7 +207,7 @@ def smallest_eigenpairs(
         Shift, below the smallest eigenvalue; default :func:`default_shift`.
     backend : str
         Factorization backend (see :mod:`shapedna.solve.backends`).
-    check : {"deflation", "inertia", "none"}
+    check : {"auto", "deflation", "inertia", "none"}
         Completeness check, see the module docstring.
     vectors : bool
         Return eigenvectors, B-orthonormal (``UᵀBU = I``) with a deterministic sign.
@@ -243,6 +256,9 @@ def smallest_eigenpairs(
     sigma = default_shift(a, b) if sigma is None else float(sigma)
     margin = max(4, k // 10) if margin is None else int(margin)
     nev = min(k + margin, n // 3)
+    if check == "auto":
+        safe = method == "block" and _block_params(nev, n, block)[0] >= SAFE_BLOCK
+        check = "none" if safe else "deflation"
     fac = factorize((a - sigma * b).tocsr(), backend)
     t_fac = time.perf_counter() - t0
     solves = [0]

@@ -1,0 +1,246 @@
+"""Benchmark shapedna against LaPy, in the same run, on the same meshes.
+
+Run ``python benchmarks/run.py`` (after ``pip install -e '.[bench]'``).  Sections:
+
+1. **P1 end to end** (process start, load, assemble, solve; k = 50): the
+   ``shapedna spectrum`` command against a LaPy script, each in a fresh
+   process, on icospheres of 10k–164k vertices and the real meshes of
+   ``../shared/data/meshes``.  LaPy runs with cholespy (``use_cholmod=True``)
+   both with the default BLAS threads and with one, and its faster time
+   counts.  Agreement: the largest relative eigenvalue difference.
+2. **Sphere accuracy**: error against l(l+1) for P1/P2/P3 on icospheres and
+   the time of each solve (in process).
+
+Results are printed and written to ``benchmarks/results/`` (Markdown and JSON).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+SHARED = Path(os.environ.get("SHAPEDNA_DATA", ROOT.parent / "shared" / "data")) / "meshes"
+REAL_MESHES = [
+    "bunny00.off",
+    "armadillo.off",
+    "fandisk.off",
+    "femur.off",
+    "knot1.off",
+    "cow.off",
+    "elephant-with-holes.off",
+]
+
+LAPY_SCRIPT = r"""
+import sys, time, json
+t0 = time.perf_counter()
+import numpy as np
+from lapy import TriaMesh, Solver
+t1 = time.perf_counter()
+mesh = TriaMesh.read_off(sys.argv[1])
+t2 = time.perf_counter()
+solver = Solver(mesh, use_cholmod=True)
+t3 = time.perf_counter()
+ev, _ = solver.eigs(k=int(sys.argv[2]))
+t4 = time.perf_counter()
+np.save(sys.argv[3], ev)
+print(json.dumps({"import": t1 - t0, "load": t2 - t1, "assemble": t3 - t2, "solve": t4 - t3}))
+"""
+
+
+def run(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, str]:
+    t = time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, env={**os.environ, **(env or {})}, check=False)
+    dt = time.perf_counter() - t
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed: {out.stderr.strip()[-500:]}")
+    return dt, out.stdout
+
+
+def time_shapedna(path: Path, k: int, repeat: int, work: Path) -> dict:
+    out = work / (path.stem + ".json")
+    times = []
+    for _ in range(repeat):
+        dt, _ = run([sys.executable, "-m", "shapedna", "spectrum", str(path), "-k", str(k), "-o", str(out)])
+        times.append(dt)
+    data = json.loads(out.read_text())
+    return {
+        "wall": statistics.median(times),
+        "all": times,
+        "eigenvalues": data["eigenvalues"],
+        "phases": data["timings"],
+        "n_dofs": data["n_dofs"],
+    }
+
+
+def time_lapy(path: Path, k: int, repeat: int, work: Path) -> dict:
+    script = work / "lapy_run.py"
+    script.write_text(LAPY_SCRIPT)
+    npy = work / (path.stem + "_lapy.npy")
+    best = None
+    for label, env in (
+        ("default threads", {}),
+        ("1 BLAS thread", {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}),
+    ):
+        times, phases = [], None
+        for _ in range(repeat):
+            dt, stdout = run([sys.executable, str(script), str(path), str(k), str(npy)], env)
+            times.append(dt)
+            phases = json.loads(stdout.strip().splitlines()[-1])
+        rec = {
+            "wall": statistics.median(times),
+            "all": times,
+            "config": label,
+            "phases": phases,
+            "eigenvalues": np.load(npy).tolist(),
+        }
+        if best is None or rec["wall"] < best["wall"]:
+            best = rec
+    return best
+
+
+def agreement(a: list[float], b: list[float]) -> float:
+    """Largest relative difference; zero eigenvalues are compared on the scale of λ_k / 1000."""
+    a, b = np.asarray(a), np.asarray(b)
+    scale = np.maximum(np.abs(b), 1e-3 * np.abs(b[-1]))
+    return float(np.max(np.abs(a - b) / scale))
+
+
+def lapy_same_input(path: Path, k: int) -> list[float]:
+    """LaPy's P1 eigenvalues on shapedna's float64 copy of the mesh (LaPy's OFF reader rounds to float32)."""
+    from lapy import Solver, TriaMesh
+
+    from shapedna import read_mesh
+
+    mesh = read_mesh(path)
+    ev, _ = Solver(TriaMesh(np.array(mesh.points), np.array(mesh.cells)), use_cholmod=True).eigs(k=k)
+    return ev.tolist()
+
+
+def section_p1(args, work: Path) -> list[dict]:
+    from shapedna.geometry.io import write_off
+    from shapedna.geometry.shapes import icosphere
+
+    cases: list[tuple[str, Path]] = []
+    for level in args.levels:
+        mesh = icosphere(resolution=level)
+        cases.append((f"icosphere-{mesh.n_points}", write_off(mesh, work / f"ico{level}.off")))
+    if SHARED.is_dir():
+        cases += [(name, SHARED / name) for name in REAL_MESHES if (SHARED / name).is_file()]
+    rows = []
+    for name, path in cases:
+        s = time_shapedna(path, args.k, args.repeat, work)
+        lp = time_lapy(path, args.k, args.repeat, work)
+        row = {
+            "mesh": name,
+            "n_vertices": s["n_dofs"],
+            "shapedna_s": s["wall"],
+            "lapy_s": lp["wall"],
+            "lapy_config": lp["config"],
+            "speedup": lp["wall"] / s["wall"],
+            "agreement": agreement(s["eigenvalues"], lp["eigenvalues"]),
+            "shapedna_phases": s["phases"],
+            "lapy_phases": lp["phases"],
+        }
+        rows.append(row)
+        print(
+            f"{name:<26} {row['n_vertices']:>7}  shapedna {s['wall']:7.2f} s  lapy {lp['wall']:7.2f} s "
+            f"({lp['config']})  x{row['speedup']:.2f}  agree {row['agreement']:.1e}",
+            flush=True,
+        )
+    return rows
+
+
+def section_sphere(args) -> list[dict]:
+    from shapedna import compute_spectrum
+    from shapedna.geometry.exact import sphere_eigenvalues
+
+    exact = sphere_eigenvalues(args.k)
+    rows = []
+    for degree, levels in ((1, (3, 4, 5, 6)), (2, (2, 3, 4, 5)), (3, (2, 3, 4))):
+        for level in levels:
+            if args.quick and level > 5:
+                continue
+            t = time.perf_counter()
+            spec = compute_spectrum("sphere", k=args.k, degree=degree, resolution=level)
+            dt = time.perf_counter() - t
+            err = float(np.max(np.abs(spec.eigenvalues[1:] - exact[1:]) / exact[1:]))
+            rows.append({"degree": degree, "level": level, "n_dofs": spec.n_dofs, "time_s": dt, "max_rel_error": err})
+            print(
+                f"sphere P{degree} level {level}: {spec.n_dofs:>7} dofs  {dt:6.2f} s  max rel error {err:.2e}",
+                flush=True,
+            )
+    return rows
+
+
+def write_report(p1: list[dict], sphere: list[dict], args, path: Path) -> None:
+    lines = [
+        f"# shapedna vs LaPy — {time.strftime('%Y-%m-%d %H:%M')}",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}. k = {args.k}, "
+        f"median of {args.repeat} runs, each in a fresh process (wall time includes start-up and imports).",
+        "",
+        "## P1 end to end (load + assemble + solve)",
+        "",
+        "| mesh | vertices | shapedna s | LaPy s (best config) | speed-up | max rel. diff | diff, LaPy's reader "
+        "| shapedna phases (s) |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for r in p1:
+        ph = ", ".join(f"{k} {v:.2f}" for k, v in r["shapedna_phases"].items())
+        lines.append(
+            f"| {r['mesh']} | {r['n_vertices']} | {r['shapedna_s']:.2f} | {r['lapy_s']:.2f} ({r['lapy_config']}) "
+            f"| {r['speedup']:.2f} | {r['agreement']:.1e} | {ph} |"
+        )
+    lines += [
+        "",
+        "## Sphere: error against l(l+1) (first k eigenvalues, polyhedral icospheres)",
+        "",
+        "| degree | level | DOFs | time s | max rel. error |",
+        "| ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in sphere:
+        lines.append(f"| {r['degree']} | {r['level']} | {r['n_dofs']} | {r['time_s']:.2f} | {r['max_rel_error']:.2e} |")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    path.with_suffix(".json").write_text(json.dumps({"p1": p1, "sphere": sphere}, indent=1))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("-k", type=int, default=50)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--levels", type=int, nargs="+", default=[5, 6, 7], help="icosphere levels (5: 10k vertices)")
+    parser.add_argument("--quick", action="store_true", help="small meshes only, one repeat")
+    parser.add_argument("--skip-p1", action="store_true")
+    parser.add_argument("--skip-sphere", action="store_true")
+    parser.add_argument("--out", type=Path, default=HERE / "results" / "latest.md")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.levels, args.repeat = [5], 1
+    try:
+        import lapy  # noqa: F401
+    except ImportError:
+        print("the benchmark needs LaPy: pip install -e '.[bench]'", file=sys.stderr)
+        return 2
+    with tempfile.TemporaryDirectory() as tmp:
+        p1 = [] if args.skip_p1 else section_p1(args, Path(tmp))
+    sphere = [] if args.skip_sphere else section_sphere(args)
+    write_report(p1, sphere, args, args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
