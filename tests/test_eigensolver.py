@@ -36,8 +36,9 @@ def test_sparse_matches_dense(torus_problem, torus_dense, backend, method):
     u = res.eigenvectors
     np.testing.assert_allclose(u.T @ (b @ u), np.eye(40), atol=1e-9)  # B-orthonormal
     np.testing.assert_allclose(u.T @ (a @ u), np.diag(res.eigenvalues), atol=1e-8)
-    # ‖(A − λB)x‖ = ‖(A − σB) r‖ / ν with ‖r‖_B ≤ tol·ν: the backward error is below tol (1e-8)
-    assert res.info.max_residual < 1e-8
+    # ‖(A − λB)x‖ = ‖(A − σB) r‖ / ν with ‖r‖_B ≤ tol·ν: the backward error is below tol (default 1e-6),
+    # while the eigenvalues themselves are accurate to the square of it (checked above against LAPACK)
+    assert res.info.max_residual < 1e-6
 
 
 def test_deterministic(torus_problem):

@@ -42,10 +42,24 @@ class QuadratureRule:
 
 
 def _gauss_jacobi01(n: int, alpha: int) -> tuple[np.ndarray, np.ndarray]:
-    """n-point Gauss rule on [0, 1] for the weight (1 − t)^alpha."""
-    from scipy.special import roots_jacobi  # imported here: scipy.special is slow to import
+    """n-point Gauss rule on [0, 1] for the weight (1 − t)^alpha, by Golub–Welsch.
 
-    x, w = roots_jacobi(n, alpha, 0)
+    The nodes are the eigenvalues of the Jacobi matrix of the monic Jacobi
+    polynomials P_k^(alpha, 0) (mapped from [−1, 1]); the weights are the
+    total mass times the squared first components of the eigenvectors.
+    """
+    a, b = float(alpha), 0.0
+    k = np.arange(n, dtype=np.float64)
+    s = 2 * k + a + b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        diag = np.where(s == 0, (b - a) / (a + b + 2), (b * b - a * a) / (s * (s + 2)))
+    diag[0] = (b - a) / (a + b + 2)
+    m = k[1:]
+    sm = 2 * m + a + b
+    off = np.sqrt(4 * m * (m + a) * (m + b) * (m + a + b) / (sm**2 * (sm + 1) * (sm - 1)))
+    x, vec = np.linalg.eigh(np.diag(diag) + np.diag(off, 1) + np.diag(off, -1))
+    mass = 2.0 ** (a + b + 1) / (a + b + 1)  # ∫_{-1}^{1} (1 − x)^a dx for integer a, b = 0
+    w = mass * vec[0] ** 2
     return (1.0 + x) / 2.0, w / 2.0 ** (alpha + 1)
 
 

@@ -186,7 +186,7 @@ def smallest_eigenpairs(
     backend: str = "auto",
     check: str = "auto",
     vectors: bool = False,
-    tol: float = 1e-8,
+    tol: float = 1e-6,
     margin: int | None = None,
     block: int | None = None,
     seed: int = 0,
@@ -214,11 +214,14 @@ def smallest_eigenpairs(
     tol : float
         Relative residual of the shift-inverted eigenpairs,
         ``‖OP x − ν x‖_B ≤ tol · ν``.  Eigenvalue errors are of the order of
-        the squared residual over the gap, far below ``tol`` (measured: 1e-12
-        relative with the default 1e-8 on a 41k-vertex sphere, k = 50).
+        the squared residual over the gap, far below ``tol`` (measured with
+        the default 1e-6 against a tol = 1e-14 ARPACK run, k = 50: at most
+        2e-12 relative on icospheres of 10k and 41k vertices and the bunny).
     margin : int, optional
-        Eigenpairs computed beyond k (default ``max(4, k // 10)``), so that the
-        top cluster is resolved and the check has a reference above λ_k.
+        Eigenpairs computed beyond k.  Default 0 for the block method (its
+        restarts keep a block of extra Ritz vectors anyway) and
+        ``max(4, k // 10)`` for ARPACK (so that the top cluster is resolved)
+        and for the inertia check (which needs a gap above λ_k).
     block : int, optional
         Block size of the block method (default 12, at most about k/2).
     seed : int
@@ -254,7 +257,8 @@ def smallest_eigenpairs(
         return _dense(a, b, k, vectors, t0)
 
     sigma = default_shift(a, b) if sigma is None else float(sigma)
-    margin = max(4, k // 10) if margin is None else int(margin)
+    if margin is None:  # the inertia count needs computed eigenvalues above λ_k to find a gap
+        margin = 0 if method == "block" and check != "inertia" else max(4, k // 10)
     nev = min(k + margin, n // 3)
     if check == "auto":
         safe = method == "block" and _block_params(nev, n, block)[0] >= SAFE_BLOCK

@@ -162,15 +162,22 @@ def block_lanczos(
     while True:
         w = project(solve(bv[:, cur]))
         n_solves += bs
-        # classical Gram–Schmidt in the B-inner product, repeated when it lost too much ("twice is enough")
-        norm0 = np.einsum("ij,ij->j", w, b @ w)
-        c = bv[:, :j].T @ w
-        w -= v[:, :j] @ c
-        norm1 = np.einsum("ij,ij->j", w, b @ w)
-        if np.any(norm1 < 0.5 * norm0):
-            c2 = bv[:, :j].T @ w
-            w -= v[:, :j] @ c2
-            c += c2
+        # B-orthogonalize against the basis: first the last two blocks, which carry the three-term
+        # recurrence (most of w), then one full classical Gram–Schmidt pass, repeated only if it
+        # removed more than half of what was left ("twice is enough")
+        loc = slice(max(0, j - 2 * bs), j)
+        c = np.zeros((j, bs))
+        c[loc] = bv[:, loc].T @ w
+        w -= v[:, loc] @ c[loc]
+        norm0 = np.einsum("ij,ij->j", w, w)  # Euclidean norms suffice for the heuristic
+        for _ in range(2):
+            ci = bv[:, :j].T @ w
+            w -= v[:, :j] @ ci
+            c += ci
+            norm1 = np.einsum("ij,ij->j", w, w)
+            if np.all(norm1 >= 0.25 * norm0):
+                break
+            norm0 = norm1
         t[:j, cur] = c
         t[cur, :j] = t[:j, cur].T
         q, bq, r = _b_orthonormalize(w, b, rng)
