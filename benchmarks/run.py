@@ -149,7 +149,8 @@ def section_p1(args, work: Path) -> list[dict]:
             "lapy_s": lp["wall"],
             "lapy_config": lp["config"],
             "speedup": lp["wall"] / s["wall"],
-            "agreement": agreement(s["eigenvalues"], lp["eigenvalues"]),
+            "agreement": agreement(s["eigenvalues"], lapy_same_input(path, args.k)),
+            "agreement_lapy_reader": agreement(s["eigenvalues"], lp["eigenvalues"]),
             "shapedna_phases": s["phases"],
             "lapy_phases": lp["phases"],
         }
@@ -201,8 +202,18 @@ def write_report(p1: list[dict], sphere: list[dict], args, path: Path) -> None:
         ph = ", ".join(f"{k} {v:.2f}" for k, v in r["shapedna_phases"].items())
         lines.append(
             f"| {r['mesh']} | {r['n_vertices']} | {r['shapedna_s']:.2f} | {r['lapy_s']:.2f} ({r['lapy_config']}) "
-            f"| {r['speedup']:.2f} | {r['agreement']:.1e} | {ph} |"
+            f"| {r['speedup']:.2f} | {r['agreement']:.1e} | {r['agreement_lapy_reader']:.1e} | {ph} |"
         )
+    if p1:
+        total = {key: sum(r["shapedna_phases"].get(key, 0.0) for r in p1) for key in p1[0]["shapedna_phases"]}
+        lines += [
+            "",
+            "Where shapedna's time goes, summed over all meshes (s): "
+            + ", ".join(f"{key} {val:.2f}" for key, val in total.items())
+            + f"; process start-up and imports make up the rest of the {sum(r['shapedna_s'] for r in p1):.2f} s.",
+            "'max rel. diff' compares with LaPy on the same float64 vertices; LaPy's own OFF reader rounds "
+            "coordinates to float32, which alone moves eigenvalues by ~1e-5 (last-but-one column).",
+        ]
     lines += [
         "",
         "## Sphere: error against l(l+1) (first k eigenvalues, polyhedral icospheres)",
