@@ -10,7 +10,14 @@ from itertools import combinations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
+
+
+def connected_components(graph: sp.coo_array, directed: bool = False) -> tuple[int, np.ndarray]:
+    """scipy's connected components, imported on first use (csgraph is slow to import)."""
+    from scipy.sparse.csgraph import connected_components as cc
+
+    return cc(graph, directed=directed)
+
 
 __all__ = [
     "count_vertex_fans",

@@ -39,9 +39,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
 
 from ..errors import EigenNoConvergence
 from .backends import count_eigenvalues_below, factorize
@@ -53,6 +51,9 @@ logger = logging.getLogger(__name__)
 
 #: Problems with at most this many DOFs are solved densely (LAPACK), exactly.
 DENSE_LIMIT = 600
+#: Beyond DENSE_LIMIT, requests for more than a quarter of the spectrum are still solved densely
+#: up to this size; larger problems must ask for at most a third of their DOFs.
+DENSE_FALLBACK_LIMIT = 6000
 CHECKS = ("auto", "deflation", "inertia", "none")
 #: A block Krylov space from a random start block of this size holds every
 #: eigenvalue of multiplicity up to the block size.  Exact multiplicities on a
@@ -161,6 +162,8 @@ def _residuals(a: sp.sparray, b: sp.sparray, lam: np.ndarray, vecs: np.ndarray) 
 
 
 def _dense(a, b, k: int, vectors: bool, t0: float) -> EigenResult:
+    import scipy.linalg as sla
+
     lam, vec = sla.eigh(a.toarray(), b.toarray(), subset_by_index=[0, k - 1])
     res = _residuals(a, b, lam, vec)
     info = SolverInfo(
@@ -253,8 +256,13 @@ def smallest_eigenpairs(
             f"ask for at most {n} (or refine the mesh / raise the degree)"
         )
     t0 = time.perf_counter()
-    if n <= DENSE_LIMIT or k >= n // 4:
+    if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
         return _dense(a, b, k, vectors, t0)
+    if k > n // 3:
+        raise ValueError(
+            f"{k} eigenvalues is more than a third of the {n} degrees of freedom; shift-invert Lanczos is "
+            f"meant for the low end of the spectrum: ask for at most {n // 3} or refine the mesh"
+        )
 
     sigma = default_shift(a, b) if sigma is None else float(sigma)
     if margin is None:  # the inertia count needs computed eigenvalues above λ_k to find a gap
@@ -345,6 +353,8 @@ def _run_block(solve, b, sigma, nev, k, tol, seed, block, maxiter):
 
 
 def _run_arpack(solve, a, b, sigma, nev, k, tol, seed, maxiter, vectors):
+    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
+
     n = a.shape[0]
     op = LinearOperator((n, n), matvec=solve, dtype=np.float64)
     v0 = np.random.default_rng(seed).uniform(-1.0, 1.0, n)

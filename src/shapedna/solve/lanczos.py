@@ -24,7 +24,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 __all__ = ["BlockLanczosResult", "block_lanczos"]
@@ -48,13 +47,13 @@ def _cholqr(w: np.ndarray, bw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     """One B-Cholesky-QR step ``W = Q R``; ``None`` if the Gram matrix is numerically singular."""
     g = w.T @ bw
     try:
-        r = sla.cholesky(0.5 * (g + g.T), lower=False)
-    except sla.LinAlgError:
+        r = np.linalg.cholesky(0.5 * (g + g.T)).T
+    except np.linalg.LinAlgError:
         return None
     d = np.abs(np.diag(r))
     if d.min() <= 1e-7 * d.max():
         return None
-    rinv = sla.solve_triangular(r, np.eye(len(r)), lower=False)
+    rinv = np.linalg.inv(r)  # a small (block × block) triangular matrix
     return w @ rinv, bw @ rinv, r
 
 
