@@ -132,6 +132,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     try:
         return int(args.func(args))
+    except BrokenPipeError:  # output piped into e.g. `head`: not an error of ours
+        sys.stderr.close()
+        return 0
     except (ShapeDNAError, ValueError, OSError, ImportError) as err:
         msg = " ".join(str(err).split())
         print(f"shapedna: error: {msg}", file=sys.stderr)

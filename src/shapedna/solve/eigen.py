@@ -327,7 +327,7 @@ def smallest_eigenpairs(
 
 
 def _block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
-    bs = block or max(2, min(8, nev // 4))
+    bs = block or min(8, max(SAFE_BLOCK, nev // 4))
     basis = min(max(3 * nev, nev + 6 * bs), n // 2)
     return bs, basis
 
