@@ -174,7 +174,7 @@ def section_sphere(args) -> list[dict]:
             if args.quick and level > 5:
                 continue
             t = time.perf_counter()
-            spec = compute_spectrum("sphere", k=args.k, degree=degree, resolution=level)
+            spec = compute_spectrum("icosphere", k=args.k, degree=degree, resolution=level)
             dt = time.perf_counter() - t
             err = float(np.max(np.abs(spec.eigenvalues[1:] - exact[1:]) / exact[1:]))
             rows.append({"degree": degree, "level": level, "n_dofs": spec.n_dofs, "time_s": dt, "max_rel_error": err})

@@ -29,7 +29,7 @@ def test_spectrum_json_has_the_documented_fields(tmp_path, capsys):
 @pytest.mark.parametrize("ext", [".ev", ".json", ".csv"])
 def test_output_formats(tmp_path, ext):
     out = tmp_path / f"s{ext}"
-    assert main(["spectrum", "sphere", "--resolution", "3", "-k", "10", "-o", str(out)]) == 0
+    assert main(["spectrum", "icosphere", "--resolution", "3", "-k", "10", "-o", str(out)]) == 0
     if ext == ".csv":
         rows = out.read_text().splitlines()
         assert rows[0] == "index,eigenvalue" and len(rows) == 11

@@ -37,7 +37,7 @@ def test_icosphere_p1_approaches_l_l_plus_1_with_multiplicities():
     exact = sphere_eigenvalues(k)
     errs = []
     for level in (3, 4, 5):
-        lam = compute_spectrum("sphere", k=k, degree=1, resolution=level).eigenvalues
+        lam = compute_spectrum("icosphere", k=k, degree=1, resolution=level).eigenvalues
         # group by the nearest l(l+1): the group sizes must be 2l+1
         ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
         counts = np.bincount(ls, minlength=7)

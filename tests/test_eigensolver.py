@@ -80,7 +80,7 @@ def test_deflation_recovers_an_eigenpair_that_lanczos_dropped(torus_problem, tor
 )
 def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed, method):
     # 100 = 1 + 3 + ... + 19: the last cluster, λ ≈ 90, has 19 copies
-    spec = compute_spectrum("sphere", k=100, degree=degree, resolution=level, seed=seed, method=method)
+    spec = compute_spectrum("icosphere", k=100, degree=degree, resolution=level, seed=seed, method=method)
     lam = spec.eigenvalues
     ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
     assert np.bincount(ls, minlength=10).tolist() == [2 * ll + 1 for ll in range(10)]
@@ -90,7 +90,7 @@ def test_sphere_k100_has_every_copy_of_every_eigenvalue(level, degree, seed, met
 def test_check_completes_clusters_larger_than_the_block():
     # icosahedral symmetry leaves exact multiplicities up to 5 on the icosphere; a block of 2
     # cannot hold them, and the deflation check must add what the main run misses
-    spec = compute_spectrum("sphere", k=49, resolution=4, check="deflation")
+    spec = compute_spectrum("icosphere", k=49, resolution=4, check="deflation")
     a, b, _ = discretize(icosphere(resolution=4), 1)
     res = smallest_eigenpairs(a, b, 49, block=2, margin=4, check="deflation")
     np.testing.assert_allclose(res.eigenvalues, spec.eigenvalues, rtol=1e-9, atol=1e-9)

@@ -24,7 +24,7 @@ from .errors import (
     NonManifoldError,
     ShapeDNAError,
 )
-from .geometry import TriangleMesh, mesh_from_spec, read_mesh
+from .geometry import TriangleMesh, read_mesh, shape_from_spec
 from .pipeline import compute_spectrum, load_shape
 from .solve import Spectrum, smallest_eigenpairs
 
@@ -43,7 +43,7 @@ __all__ = [
     "__version__",
     "compute_spectrum",
     "load_shape",
-    "mesh_from_spec",
     "read_mesh",
+    "shape_from_spec",
     "smallest_eigenpairs",
 ]

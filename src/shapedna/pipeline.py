@@ -12,7 +12,11 @@ import scipy.sparse as sp
 
 from .errors import ShapeSpecError
 from .fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_element
-from .geometry import TriangleMesh, mesh_from_spec, read_mesh, remove_degenerate_triangles
+from .fem.dofmap import build_dofmap_by_position
+from .fem.mapping import ParametricCellMap
+from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
+from .geometry.parametric import ParametricSurface
+from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.spectrum import BOUNDARY_CONDITIONS
 
@@ -30,13 +34,13 @@ def _version() -> str:
 
 
 def load_shape(
-    shape: TriangleMesh | str | Path,
+    shape: TriangleMesh | ParametricSurface | str | Path,
     *,
     h: float | None = None,
     resolution: int | None = None,
     repair: str | None = None,
-) -> TriangleMesh:
-    """A mesh from a mesh object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
+) -> TriangleMesh | ParametricSurface:
+    """A shape from a mesh or surface object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
 
     A string names a file if such a file exists, else a built-in shape.
     ``repair="drop-degenerate"`` removes zero-area triangles (and says so in
@@ -44,6 +48,8 @@ def load_shape(
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
+    if isinstance(shape, ParametricSurface):
+        return shape
     if isinstance(shape, TriangleMesh):
         mesh = shape
         if repair == "drop-degenerate" and len(mesh.degenerate_triangles()):
@@ -60,18 +66,38 @@ def load_shape(
     if looks_like_file or "/" in text:
         raise FileNotFoundError(f"mesh file not found: {text}")
     try:
-        return mesh_from_spec(text, h=h, resolution=resolution)
+        return shape_from_spec(text, h=h, resolution=resolution)
     except ShapeSpecError as err:
         raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
 
 
-def discretize(mesh: TriangleMesh, degree: int) -> tuple[sp.csr_array, sp.csr_array, object]:
-    """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``mesh``."""
+def discretize(
+    shape: TriangleMesh | ParametricSurface, degree: int, *, quadrature_degree: int | None = None
+) -> tuple[sp.csr_array, sp.csr_array, object]:
+    """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``shape``.
+
+    A triangle mesh is used as the polyhedral surface it is (affine cells,
+    topological DOF map); a parametric surface through its maps (curved
+    cells, DOFs glued by position).
+    """
     element = lagrange_element(2, degree)
-    dofmap = build_dofmap(mesh.n_points, mesh.cells, element)
-    cell_map = AffineSimplexMap(mesh.points, dofmap.cells)
-    a, b = assemble_laplace(element, dofmap, cell_map)
+    if isinstance(shape, ParametricSurface):
+        offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
+        cell_map = ParametricCellMap([(p.uv, p.cells, p.surface) for p in shape.patches])
+        nodes, _ = cell_map.evaluate(element.nodes)
+        vertex_ids = np.vstack([p.cells + o for p, o in zip(shape.patches, offsets, strict=False)])
+        dofmap = build_dofmap_by_position(nodes, element, vertex_ids=vertex_ids)
+    else:
+        dofmap = build_dofmap(shape.n_points, shape.cells, element)
+        cell_map = AffineSimplexMap(shape.points, dofmap.cells)
+    a, b = assemble_laplace(element, dofmap, cell_map, quadrature_degree=quadrature_degree)
     return a, b, dofmap
+
+
+def _dof_components(cell_dofs: np.ndarray, n_dofs: int) -> int:
+    rows = np.repeat(cell_dofs[:, 0], cell_dofs.shape[1] - 1)
+    graph = sp.coo_array((np.ones(len(rows), dtype=np.int8), (rows, cell_dofs[:, 1:].ravel())), shape=(n_dofs, n_dofs))
+    return int(connected_components(graph, directed=False)[0])
 
 
 def _geometry_hash(mesh: TriangleMesh) -> str:
@@ -82,7 +108,7 @@ def _geometry_hash(mesh: TriangleMesh) -> str:
 
 
 def compute_spectrum(
-    shape: TriangleMesh | str | Path,
+    shape: TriangleMesh | ParametricSurface | str | Path,
     *,
     k: int = 50,
     degree: int = 1,
@@ -96,13 +122,15 @@ def compute_spectrum(
     check: str = "auto",
     method: str = "block",
     seed: int = 0,
+    quadrature_degree: int | None = None,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
 
     Parameters
     ----------
-    shape : TriangleMesh, path, or shape spec
-        See :func:`load_shape`.
+    shape : TriangleMesh, ParametricSurface, path, or shape spec
+        See :func:`load_shape`.  A parametric surface is discretized on its
+        parameter triangles with the integrals taken on the true surface.
     k : int
         Number of eigenvalues.
     degree : int
@@ -120,21 +148,28 @@ def compute_spectrum(
         Accept edges with more than two triangles.
     backend, check, method, seed
         Passed to :func:`shapedna.solve.smallest_eigenpairs`.
+    quadrature_degree : int, optional
+        Raise it for strongly curved maps (default 2p + 4 there; exact 2p on flat cells).
     """
     bc = bc.lower()
     if bc not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
     t0 = time.perf_counter()
-    mesh = load_shape(shape, h=h, resolution=resolution, repair=repair)
-    if not allow_nonmanifold:
-        mesh.check_manifold_edges()
-    notes = list(mesh.notes)
-    if len(mesh.nonmanifold_vertices):
-        notes.append(f"{len(mesh.nonmanifold_vertices)} non-manifold (bow-tie) vertices")
-        logger.warning("%s: %s", mesh.source, notes[-1])
+    shape = load_shape(shape, h=h, resolution=resolution, repair=repair)
+    notes = list(shape.notes)
+    if isinstance(shape, TriangleMesh):
+        if not allow_nonmanifold:
+            shape.check_manifold_edges()
+        if len(shape.nonmanifold_vertices):
+            notes.append(f"{len(shape.nonmanifold_vertices)} non-manifold (bow-tie) vertices")
+            logger.warning("%s: %s", shape.source, notes[-1])
     t1 = time.perf_counter()
-    a, b, dofmap = discretize(mesh, degree)
+    a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
     measure = float(b.sum())
+    if isinstance(shape, TriangleMesh):
+        n_components, source_hash = shape.n_components, _geometry_hash(shape)
+    else:
+        n_components, source_hash = _dof_components(dofmap.cell_dofs, dofmap.n_dofs), shape.content_hash()
     t2 = time.perf_counter()
     has_boundary = dofmap.n_boundary_facets > 0
     free = None
@@ -160,12 +195,12 @@ def compute_spectrum(
         measure=measure,
         dim=2,
         has_boundary=has_boundary,
-        n_components=mesh.n_components,
+        n_components=n_components,
         eigenvectors=vecs,
         vertex_dofs=dofmap.vertex_dofs if vectors else None,
         solver=result.info,
-        source=mesh.source,
-        source_hash=_geometry_hash(mesh),
+        source=shape.source,
+        source_hash=source_hash,
         notes=tuple(notes),
         timings=timings,
         version=_version(),

@@ -16,7 +16,7 @@ import numpy as np
 from ..geometry.topology import entity_ids, local_entities
 from .lagrange import LagrangeElement
 
-__all__ = ["DofMap", "build_dofmap", "sorted_cells"]
+__all__ = ["DofMap", "build_dofmap", "build_dofmap_by_position", "sorted_cells"]
 
 
 def sorted_cells(cells: np.ndarray) -> np.ndarray:
@@ -123,3 +123,84 @@ def _lookup_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
     pos = np.empty(len(both), dtype=np.intp)
     pos[inv[: len(table)]] = np.arange(len(table))
     return np.unique(pos[inv[len(table) :]])
+
+
+def build_dofmap_by_position(
+    node_points: np.ndarray,
+    element: LagrangeElement,
+    *,
+    vertex_ids: np.ndarray | None = None,
+    tol: float | None = None,
+) -> DofMap:
+    """DOF map that glues nodes at the same point of space.
+
+    This is how parametrized surfaces are glued: the two sides of a periodic
+    seam, all the nodes of an edge collapsed to a pole, and the shared edges
+    of neighbouring patches map to the same points and hence share DOFs — for
+    every degree, with no orientation bookkeeping.  (Distinct parts of a
+    surface that touch would be glued too; parametrizations must not
+    self-intersect.)
+
+    Parameters
+    ----------
+    node_points : (m, n_basis, 3) array
+        Position of every local node of every cell (the cell map applied to
+        ``element.nodes``).
+    element : LagrangeElement
+    vertex_ids : (m, 3) int array, optional
+        Numbers of the cells' vertices (e.g. parameter vertices of all
+        patches, numbered consecutively); ``vertex_dofs`` is then indexed by
+        them, otherwise it is empty.
+    tol : float, optional
+        Gluing distance; default ``1e-9`` times the bounding-box diagonal.
+
+    Returns
+    -------
+    DofMap
+        ``cells`` holds the vertex DOFs of each cell; boundary facets are the
+        cell edges whose nodes no other cell edge shares.
+    """
+    import scipy.sparse as sp
+    from scipy.spatial import cKDTree
+
+    from ..geometry.topology import connected_components, entity_ids
+
+    m, nb, _ = node_points.shape
+    pts = node_points.reshape(-1, 3)
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
+    tol = 1e-9 * diag if tol is None else float(tol)
+    pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
+    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
+    _, labels = connected_components(graph, directed=False)
+    # number the DOFs in entity order (vertex nodes first, then edge nodes, then interiors)
+    entity_rank = np.empty(nb, dtype=np.intp)
+    for edim, ents in enumerate(element.entity_dofs):
+        for dofs in ents:
+            entity_rank[list(dofs)] = edim
+    order = np.lexsort((np.tile(np.arange(nb), m), np.repeat(np.arange(m), nb), np.tile(entity_rank, m)))
+    _, first = np.unique(labels[order], return_index=True)
+    numbering = np.empty(labels.max() + 1, dtype=np.intp)
+    numbering[labels[order][np.sort(first)]] = np.arange(len(first))
+    cell_dofs = numbering[labels].reshape(m, nb)
+    n_dofs = len(first)
+
+    # boundary: cell edges (all their p + 1 nodes) that occur once; collapsed edges are not boundary
+    edge_nodes = []
+    for j, (a, b) in enumerate(((0, 1), (0, 2), (1, 2))):
+        nodes = [element.entity_dofs[0][a][0], *element.entity_dofs[1][j], element.entity_dofs[0][b][0]]
+        edge_nodes.append(np.sort(cell_dofs[:, nodes], axis=1))
+    all_edges = np.vstack(edge_nodes)  # (3m, p + 1)
+    collapsed = np.all(all_edges == all_edges[:, :1], axis=1)
+    _, inv = entity_ids(all_edges)
+    counts = np.bincount(inv)
+    on_boundary = (counts[inv] == 1) & ~collapsed
+    bdofs = np.unique(all_edges[on_boundary]) if on_boundary.any() else np.zeros(0, dtype=np.intp)
+    vertex_local = [element.entity_dofs[0][i][0] for i in range(3)]
+    cells = np.ascontiguousarray(cell_dofs[:, vertex_local])
+    vertex_dofs = np.zeros(0, dtype=np.intp)
+    if vertex_ids is not None:
+        vertex_dofs = np.full(int(np.max(vertex_ids)) + 1, -1, dtype=np.intp)
+        vertex_dofs[np.asarray(vertex_ids).ravel()] = cells.ravel()
+    for arr in (cells, cell_dofs, vertex_dofs, bdofs):
+        arr.setflags(write=False)
+    return DofMap(cells, cell_dofs, n_dofs, vertex_dofs, bdofs, int(on_boundary.sum()))

@@ -62,3 +62,43 @@ class AffineSimplexMap:
         x = self.origin[:, None, :] + np.einsum("msd,qd->mqs", self.jacobian, ref)
         jac = np.broadcast_to(self.jacobian[:, None], (self.n_cells, len(ref), self.space_dim, self.ref_dim))
         return x, jac
+
+
+class ParametricCellMap:
+    """Cells of parametrized patches: ``ξ ↦ φ(uv₀ + Jₚ ξ)`` with ``J = ∂φ/∂(u,v) · Jₚ``.
+
+    Parameters
+    ----------
+    patches : sequence of (uv, cells, surface_map)
+        Parameter points ``(n, 2)``, parameter triangles ``(m, 3)`` (vertex
+        order defines the map) and an object with ``evaluate(uv) -> (x, J)``.
+        Cells of all patches are numbered consecutively.
+    """
+
+    is_affine = False
+    ref_dim = 2
+    space_dim = 3
+
+    def __init__(self, patches) -> None:
+        self._patches = []
+        for uv, cells, surface in patches:
+            v = np.asarray(uv, dtype=np.float64)[np.asarray(cells)]  # (m, 3, 2)
+            origin = v[:, 0]
+            jp = (v[:, 1:] - v[:, :1]).transpose(0, 2, 1)  # (m, 2, 2): columns uv1 - uv0, uv2 - uv0
+            self._patches.append((origin, jp, surface))
+        self.n_cells = sum(len(o) for o, _, _ in self._patches)
+
+    def parameter_points(self, ref_points: np.ndarray) -> list[np.ndarray]:
+        """Parameter coordinates ``(m, q, 2)`` of the reference points, per patch."""
+        ref = np.asarray(ref_points, dtype=np.float64)
+        return [o[:, None, :] + np.einsum("mab,qb->mqa", jp, ref) for o, jp, _ in self._patches]
+
+    def evaluate(self, ref_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points and Jacobians at ``ref_points``; see :class:`CellMap`."""
+        xs, js = [], []
+        for uvq, (_, jp, surface) in zip(self.parameter_points(ref_points), self._patches, strict=True):
+            m, q, _ = uvq.shape
+            x, jphi = surface.evaluate(uvq.reshape(-1, 2))
+            xs.append(x.reshape(m, q, 3))
+            js.append(np.einsum("mqsa,mab->mqsb", jphi.reshape(m, q, 3, 2), jp))
+        return np.concatenate(xs), np.concatenate(js)

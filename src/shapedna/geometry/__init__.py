@@ -2,14 +2,18 @@
 
 from .io import read_mesh
 from .mesh import RepairReport, TriangleMesh, remove_degenerate_triangles
-from .shapes import SHAPES, mesh_from_spec, parse_shape_spec
+from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
+from .shapes import SHAPES, parse_shape_spec, shape_from_spec
 
 __all__ = [
     "SHAPES",
+    "ParametricPatch",
+    "ParametricSurface",
     "RepairReport",
+    "SurfaceMap",
     "TriangleMesh",
-    "mesh_from_spec",
     "parse_shape_spec",
     "read_mesh",
     "remove_degenerate_triangles",
+    "shape_from_spec",
 ]

@@ -1,8 +1,11 @@
 """Built-in shapes, meshed on demand, and the ``NAME:key=value,...`` spec syntax.
 
-The meshes here are straight-sided (polyhedral); an icosphere is a polyhedron
-close to the sphere, a polygonal disk a polygon close to the disk.  Their
-spectra converge to those of the smooth shapes only as the mesh is refined.
+Two kinds: exact surfaces (``sphere``, ``ellipsoid``, ``torus``, ``cylinder``,
+``disk``; parametrized, see :mod:`shapedna.geometry.surfaces`) and
+straight-sided meshes (``icosphere``, ``torus-mesh``, ``polygon-disk``, and the
+flat ``square`` and ``rectangle``, whose meshes are exact too).  The spectra
+of the polyhedral ones converge to those of the smooth shapes only as the
+mesh is refined, with an O(h²) geometric error whatever the element degree.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import numpy as np
 
 from ..errors import ShapeSpecError
 from .mesh import TriangleMesh
+from .parametric import ParametricSurface
 from .topology import unique_edges
 
 __all__ = [
@@ -23,9 +27,9 @@ __all__ = [
     "ShapeInfo",
     "disk_mesh",
     "icosphere",
-    "mesh_from_spec",
     "parse_shape_spec",
     "rectangle_mesh",
+    "shape_from_spec",
     "square_mesh",
     "torus_mesh",
 ]
@@ -209,7 +213,7 @@ class ShapeInfo:
     """A built-in shape: how to build it and what it is."""
 
     name: str
-    builder: Callable[..., TriangleMesh]
+    builder: Callable[..., TriangleMesh | ParametricSurface]
     description: str
 
     @property
@@ -223,16 +227,29 @@ class ShapeInfo:
         }
 
 
-SHAPES: dict[str, ShapeInfo] = {
-    s.name: s
-    for s in (
+def _shapes() -> dict[str, ShapeInfo]:
+    from . import surfaces
+
+    infos = (
+        ShapeInfo(
+            "sphere", surfaces.sphere_surface, "exact sphere (radius=1); resolution = subdivisions per icosahedron face"
+        ),
+        ShapeInfo("ellipsoid", surfaces.ellipsoid_surface, "exact ellipsoid with semi-axes (a=1, b=1, c=1)"),
+        ShapeInfo("torus", surfaces.torus_surface, "exact torus of revolution (R=2, r=1)"),
+        ShapeInfo(
+            "cylinder", surfaces.cylinder_surface, "exact open cylinder (radius=1, height=2), boundary at both ends"
+        ),
+        ShapeInfo("disk", surfaces.disk_surface, "exact disk in polar parameters (radius=1); resolution = rings"),
         ShapeInfo("square", square_mesh, "square [0,a]² (a=1), structured triangles"),
         ShapeInfo("rectangle", rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
-        ShapeInfo("disk", disk_mesh, "polygonal disk of radius (radius=1)"),
-        ShapeInfo("sphere", icosphere, "icosphere of radius (radius=1); resolution = subdivision level"),
-        ShapeInfo("torus", torus_mesh, "torus of revolution (R=2, r=1)"),
+        ShapeInfo("icosphere", icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),
+        ShapeInfo("torus-mesh", torus_mesh, "polyhedral torus of revolution (R=2, r=1)"),
+        ShapeInfo("polygon-disk", disk_mesh, "polygonal disk (radius=1); resolution = rings"),
     )
-}
+    return {s.name: s for s in infos}
+
+
+SHAPES: dict[str, ShapeInfo] = _shapes()
 
 
 def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
@@ -263,8 +280,10 @@ def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
     return name, params
 
 
-def mesh_from_spec(spec: str, *, h: float | None = None, resolution: int | None = None) -> TriangleMesh:
-    """Mesh a built-in shape from its spec; ``h``/``resolution`` apply unless the spec sets them."""
+def shape_from_spec(
+    spec: str, *, h: float | None = None, resolution: int | None = None
+) -> TriangleMesh | ParametricSurface:
+    """Build a built-in shape from its spec; ``h``/``resolution`` apply unless the spec sets them."""
     name, params = parse_shape_spec(spec)
     params.setdefault("h", h)
     params.setdefault("resolution", resolution)

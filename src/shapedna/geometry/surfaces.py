@@ -1,0 +1,238 @@
+"""Built-in surfaces with exact geometry (parametrized, no geometric discretization error).
+
+Each builder returns a :class:`~shapedna.geometry.parametric.ParametricSurface`
+whose parameter triangulation is glued where the map identifies points: the
+torus is periodic in both directions, the cylinder in one, the polar disk
+has its centre collapsed to one point, and the sphere is a cube-sphere of
+twenty radially projected icosahedron faces glued along their edges.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ShapeSpecError
+from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
+
+__all__ = [
+    "cylinder_surface",
+    "disk_surface",
+    "ellipsoid_surface",
+    "grid_triangulation",
+    "sphere_surface",
+    "torus_surface",
+    "triangle_subdivision",
+]
+
+
+def grid_triangulation(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Triangulate the tensor grid ``u × v``; each rectangle is split along alternating diagonals.
+
+    Returns ``uv`` ``(len(u)·len(v), 2)`` and ``cells`` ``(2(len(u)−1)(len(v)−1), 3)``.
+    """
+    nu, nv = len(u), len(v)
+    uu, vv = np.meshgrid(u, v, indexing="ij")
+    uv = np.column_stack([uu.ravel(), vv.ravel()])
+    i, j = np.meshgrid(np.arange(nu - 1), np.arange(nv - 1), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    v00 = i * nv + j
+    v10, v01, v11 = v00 + nv, v00 + 1, v00 + nv + 1
+    flip = (i + j) % 2 == 1
+    t1 = np.where(flip[:, None], np.column_stack([v00, v10, v01]), np.column_stack([v00, v10, v11]))
+    t2 = np.where(flip[:, None], np.column_stack([v10, v11, v01]), np.column_stack([v00, v11, v01]))
+    return uv, np.vstack([t1, t2])
+
+
+def _n(h: float | None, resolution: int | None, length: float, default: int, what: str) -> int:
+    if resolution is not None:
+        if int(resolution) < 1:
+            raise ShapeSpecError(f"{what}: resolution must be a positive integer, got {resolution}")
+        return int(resolution)
+    if h is not None:
+        if not h > 0:
+            raise ShapeSpecError(f"{what}: target edge length h must be positive, got {h}")
+        return max(1, math.ceil(length / h))
+    return default
+
+
+def triangle_subdivision(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Regular subdivision of the reference triangle into ``n²`` triangles.
+
+    Returns barycentric-style parameters ``(u, v)`` with ``u, v ≥ 0, u + v ≤ 1``
+    and the cells.
+    """
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    keep = (i + j) <= n
+    i, j = i[keep], j[keep]
+    index = np.full((n + 1, n + 1), -1, dtype=np.intp)
+    index[i, j] = np.arange(len(i))
+    a, b = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    up = (a + b) <= n - 1
+    a, b = a[up], b[up]
+    cells = [np.column_stack([index[a, b], index[a + 1, b], index[a, b + 1]])]
+    down = (a + b) <= n - 2
+    a2, b2 = a[down], b[down]
+    cells.append(np.column_stack([index[a2 + 1, b2], index[a2 + 1, b2 + 1], index[a2, b2 + 1]]))
+    return np.column_stack([i, j]) / n, np.vstack(cells)
+
+
+def _projected_face_map(corners: np.ndarray, axes: np.ndarray, name: str) -> SurfaceMap:
+    """``(u, v) ↦ A · x/|x|`` with ``x = c₀ + u (c₁ − c₀) + v (c₂ − c₀)`` on a flat icosahedron face."""
+    c0 = corners[0]
+    e = np.column_stack([corners[1] - c0, corners[2] - c0])  # (3, 2)
+    scale = np.diag(axes)
+
+    def point(uv: np.ndarray) -> np.ndarray:
+        x = c0 + uv @ e.T
+        return (x / np.linalg.norm(x, axis=1, keepdims=True)) @ scale
+
+    def jacobian(uv: np.ndarray) -> np.ndarray:
+        x = c0 + uv @ e.T
+        nx = np.linalg.norm(x, axis=1)
+        p = x / nx[:, None]
+        proj = (np.eye(3)[None] - p[:, :, None] * p[:, None, :]) / nx[:, None, None]  # d(x/|x|)/dx
+        return np.einsum("ij,njk,ka->nia", scale, proj, e)
+
+    return SurfaceMap(point, jacobian, name=name)
+
+
+def ellipsoid_surface(
+    a: float = 1.0, b: float = 1.0, c: float = 1.0, *, h: float | None = None, resolution: int | None = None
+) -> ParametricSurface:
+    """Ellipsoid with semi-axes a, b, c: the 20 faces of an icosahedron projected radially, then scaled.
+
+    Each face is a patch subdivided into ``resolution²`` triangles (default 6),
+    so the default P1 mesh has 362 vertices; the patches are glued along
+    their edges and at the 12 icosahedron vertices.
+    """
+    from .shapes import _icosahedron
+
+    axes = np.array([a, b, c], dtype=float)
+    if not np.all(axes > 0):
+        raise ShapeSpecError(f"ellipsoid semi-axes must be positive, got {axes.tolist()}")
+    n = _n(h, resolution, 1.1 * axes.max(), 6, "ellipsoid")
+    verts, faces = _icosahedron()
+    uv, cells = triangle_subdivision(n)
+    name = f"ellipsoid:a={a},b={b},c={c}"
+    patches = tuple(
+        ParametricPatch(uv, cells, _projected_face_map(verts[f], axes, f"{name}/face{i}")) for i, f in enumerate(faces)
+    )
+    area = 4 * math.pi * a * a if a == b == c else None
+    return ParametricSurface(patches, source=f"{name},resolution={n}", exact_area=area)
+
+
+def sphere_surface(radius: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> ParametricSurface:
+    """The round sphere of ``radius``: 20 radially projected icosahedron faces, each subdivided ``resolution²``."""
+    if not radius > 0:
+        raise ShapeSpecError(f"sphere radius must be positive, got {radius}")
+    s = ellipsoid_surface(radius, radius, radius, h=h, resolution=resolution)
+    n = s.source.rsplit("resolution=", 1)[1]
+    return ParametricSurface(
+        s.patches, source=f"sphere:radius={radius},resolution={n}", exact_area=4 * math.pi * radius**2
+    )
+
+
+def torus_surface(
+    R: float = 2.0,
+    r: float = 1.0,
+    *,
+    h: float | None = None,
+    resolution: int | None = None,
+) -> ParametricSurface:
+    """Torus of revolution on the periodic parameter square ``[0, 2π]²``.
+
+    ``resolution`` is the number of divisions around the tube (default 12);
+    the long way gets proportionally more.
+    """
+    if not R > r > 0:
+        raise ShapeSpecError(f"a torus needs R > r > 0, got R={R}, r={r}")
+    nv = max(3, _n(h, resolution, 2 * math.pi * r, 12, "torus"))
+    nu = max(3, round(nv * R / r))
+    uv, cells = grid_triangulation(np.linspace(0, 2 * math.pi, nu + 1), np.linspace(0, 2 * math.pi, nv + 1))
+
+    def point(q: np.ndarray) -> np.ndarray:
+        u, v = q[:, 0], q[:, 1]
+        return np.column_stack([(R + r * np.cos(v)) * np.cos(u), (R + r * np.cos(v)) * np.sin(u), r * np.sin(v)])
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        u, v = q[:, 0], q[:, 1]
+        rho = R + r * np.cos(v)
+        du = np.column_stack([-rho * np.sin(u), rho * np.cos(u), np.zeros(len(u))])
+        dv = np.column_stack([-r * np.sin(v) * np.cos(u), -r * np.sin(v) * np.sin(u), r * np.cos(v)])
+        return np.stack([du, dv], axis=2)
+
+    name = f"torus:R={R},r={r}"
+    return ParametricSurface.single(
+        uv,
+        cells,
+        SurfaceMap(point, jacobian, name=name),
+        source=f"{name},resolution={nv}",
+        exact_area=4 * math.pi**2 * R * r,
+    )
+
+
+def cylinder_surface(
+    radius: float = 1.0, height: float = 2.0, *, h: float | None = None, resolution: int | None = None
+) -> ParametricSurface:
+    """Open cylinder (no caps): periodic in the angle, boundary circles at z = 0 and z = height.
+
+    Exact spectrum: ``m²/radius² + (nπ/height)²`` (m ≥ 0, double for m > 0; n ≥ 1 Dirichlet, n ≥ 0 Neumann).
+    ``resolution`` is the number of divisions around (default 16).
+    """
+    if not (radius > 0 and height > 0):
+        raise ShapeSpecError(f"cylinder radius and height must be positive, got {radius}, {height}")
+    nu = max(3, _n(h, resolution, 2 * math.pi * radius, 16, "cylinder"))
+    nz = max(1, round(nu * height / (2 * math.pi * radius)))
+    uv, cells = grid_triangulation(np.linspace(0, 2 * math.pi, nu + 1), np.linspace(0, height, nz + 1))
+
+    def point(q: np.ndarray) -> np.ndarray:
+        return np.column_stack([radius * np.cos(q[:, 0]), radius * np.sin(q[:, 0]), q[:, 1]])
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        z = np.zeros(len(q))
+        du = np.column_stack([-radius * np.sin(q[:, 0]), radius * np.cos(q[:, 0]), z])
+        dz = np.column_stack([z, z, np.ones(len(q))])
+        return np.stack([du, dz], axis=2)
+
+    name = f"cylinder:radius={radius},height={height}"
+    return ParametricSurface.single(
+        uv,
+        cells,
+        SurfaceMap(point, jacobian, name=name),
+        source=f"{name},resolution={nu}",
+        exact_area=2 * math.pi * radius * height,
+    )
+
+
+def disk_surface(radius: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> ParametricSurface:
+    """Flat disk in polar parameters ``(ρ, θ) ∈ [0, radius] × [0, 2π]``: exact round boundary.
+
+    The edge ρ = 0 collapses to the centre and θ = 0, 2π are glued (the
+    paper's disk "parameter space glued to itself").  ``resolution`` is the
+    number of rings (default 8); there are ``4 · rings`` sectors.
+    """
+    if not radius > 0:
+        raise ShapeSpecError(f"disk radius must be positive, got {radius}")
+    nr = _n(h, resolution, radius, 8, "disk")
+    uv, cells = grid_triangulation(np.linspace(0, radius, nr + 1), np.linspace(0, 2 * math.pi, 4 * nr + 1))
+
+    def point(q: np.ndarray) -> np.ndarray:
+        return np.column_stack([q[:, 0] * np.cos(q[:, 1]), q[:, 0] * np.sin(q[:, 1]), np.zeros(len(q))])
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        rho, t = q[:, 0], q[:, 1]
+        z = np.zeros(len(q))
+        dr = np.column_stack([np.cos(t), np.sin(t), z])
+        dt = np.column_stack([-rho * np.sin(t), rho * np.cos(t), z])
+        return np.stack([dr, dt], axis=2)
+
+    name = f"disk:radius={radius}"
+    return ParametricSurface.single(
+        uv,
+        cells,
+        SurfaceMap(point, jacobian, name=name),
+        source=f"{name},resolution={nr}",
+        exact_area=math.pi * radius**2,
+    )

@@ -1,0 +1,147 @@
+"""Parametrized surfaces: integrals on the true surface, glued parameter domains, exact spectra."""
+
+from math import comb, pi
+
+import numpy as np
+import pytest
+
+from helpers import loglog_slope, rotation
+from shapedna import compute_spectrum
+from shapedna.geometry.exact import disk_eigenvalues, sphere_eigenvalues
+from shapedna.geometry.surfaces import (
+    cylinder_surface,
+    disk_surface,
+    ellipsoid_surface,
+    sphere_surface,
+    torus_surface,
+)
+from shapedna.pipeline import discretize
+
+SURFACES = {
+    "sphere": lambda: sphere_surface(radius=1.3, resolution=3),
+    "ellipsoid": lambda: ellipsoid_surface(1.0, 2.0, 0.5, resolution=3),
+    "torus": lambda: torus_surface(R=2.0, r=0.6, resolution=6),
+    "cylinder": lambda: cylinder_surface(radius=0.8, height=2.5, resolution=8),
+    "disk": lambda: disk_surface(radius=1.5, resolution=4),
+}
+
+
+@pytest.mark.parametrize("name", SURFACES)
+def test_analytic_jacobians_match_finite_differences(name):
+    surf = SURFACES[name]()
+    rng = np.random.default_rng(0)
+    for patch in surf.patches:
+        lo, hi = patch.uv.min(axis=0), patch.uv.max(axis=0)
+        uv = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(20, 2)) * np.array([1.0, 1.0])
+        if name in ("sphere", "ellipsoid"):  # stay inside the face triangle
+            uv = uv * 0.45
+        assert patch.surface.check_jacobian(uv) < 1e-8
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+@pytest.mark.parametrize("name", ["sphere", "torus", "cylinder", "disk"])
+def test_mass_matrix_integrates_the_exact_area(name, p):
+    surf = SURFACES[name]()
+    # with enough quadrature the area is exact to round-off (no geometric discretization error) ...
+    _, b_exact, _ = discretize(surf, p, quadrature_degree=16)
+    assert b_exact.sum() == pytest.approx(surf.exact_area, rel=1e-13)
+    # ... and the default degree 2p + 4 leaves a quadrature error of order h^(2p+5), far below the
+    # O(h^2p) eigenvalue error of these coarse meshes (h ≈ 0.4): 1e-9 bounds it with a margin
+    a, b, _dm = discretize(surf, p)
+    assert b.sum() == pytest.approx(surf.exact_area, rel=1e-8)
+    scale = abs(a).sum(axis=0).max()
+    assert np.abs(a @ np.ones(a.shape[0])).max() < 1e-10 * scale
+    assert abs(a - a.T).max() < 1e-13 * scale
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_glued_sphere_and_torus_have_the_dofs_of_closed_surfaces(p):
+    # cube-free check of the gluing: DOFs = V + (p−1)E + C(p−1,2)F with V − E + F = χ
+    n = 3
+    f = 20 * n * n
+    _, _, dm = discretize(sphere_surface(resolution=n), p)
+    assert dm.n_dofs == (f // 2 + 2) + (p - 1) * (3 * f // 2) + comb(p - 1, 2) * f
+    assert dm.n_boundary_facets == 0
+    torus = torus_surface(R=2.0, r=1.0, resolution=4)
+    _, _, dm = discretize(torus, p)
+    f = torus.n_cells
+    assert dm.n_dofs == f // 2 + (p - 1) * (3 * f // 2) + comb(p - 1, 2) * f
+    assert dm.n_boundary_facets == 0
+
+
+RES = {1: (6, 12, 24), 2: (3, 6, 12), 3: (2, 4, 8)}
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_exact_sphere_converges_at_rate_2p(p):
+    exact = sphere_eigenvalues(16)
+    errs = []
+    for n in RES[p]:
+        lam = compute_spectrum("sphere", k=16, degree=p, resolution=n).eigenvalues
+        assert np.all(lam[1:] >= exact[1:] * (1 - 1e-10))  # conforming FEM on the exact surface: from above
+        errs.append(np.max(np.abs(lam[1:] - exact[1:]) / exact[1:]))
+    slope = loglog_slope(1.0 / np.array(RES[p]), np.array(errs))
+    assert abs(slope - 2 * p) <= 0.25, (slope, errs)
+
+
+def test_exact_sphere_multiplicities_and_accuracy():
+    lam = compute_spectrum("sphere", k=36, degree=3, resolution=6).eigenvalues
+    exact = sphere_eigenvalues(36)
+    np.testing.assert_allclose(lam[1:], exact[1:], rtol=2e-5)
+    assert abs(lam[0]) < 1e-9
+
+
+@pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
+def test_cylinder_matches_its_exact_spectrum(bc):
+    radius, height = 1.0, pi  # height/(2π radius) = 1/2: the axial divisions halve exactly with h
+    m, n = np.meshgrid(np.arange(0, 12), np.arange(1 if bc == "dirichlet" else 0, 12))
+    vals = (m / radius) ** 2 + (n * pi / height) ** 2
+    exact = np.sort(np.concatenate([vals[m == 0], np.repeat(vals[m > 0], 2)]))[:20]
+    spec = f"cylinder:radius={radius},height={height!r}"
+    nz = exact > 0
+    errs = []
+    for n in (12, 24, 48):
+        lam = compute_spectrum(spec, k=20, degree=3, bc=bc, resolution=n).eigenvalues
+        errs.append(np.max(np.abs(lam[nz] - exact[nz]) / exact[nz]))
+    slope = loglog_slope(1.0 / np.array([12, 24, 48]), np.array(errs))
+    assert abs(slope - 6) <= 0.25, (slope, errs)
+    # the low end is exact to the accuracy the h⁶ rate predicts
+    np.testing.assert_allclose(lam[:10][nz[:10]], exact[:10][nz[:10]], rtol=1e-7)
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_polar_disk_dirichlet_converges_at_rate_2p(p):
+    exact = disk_eigenvalues(10)
+    res = {1: (8, 16, 32), 2: (4, 8, 16), 3: (4, 8, 16)}[p]
+    errs = []
+    for n in res:
+        lam = compute_spectrum("disk", k=10, degree=p, bc="dirichlet", resolution=n).eigenvalues
+        errs.append(np.max(np.abs(lam - exact) / exact))
+    slope = loglog_slope(1.0 / np.array(res), np.array(errs))
+    assert abs(slope - 2 * p) <= 0.25, (slope, errs)
+
+
+def test_polar_disk_p3_lambda99():
+    lam = compute_spectrum("disk", k=99, degree=3, bc="dirichlet", resolution=24).eigenvalues
+    assert abs(lam[98] / disk_eigenvalues(99)[98] - 1) < 5e-6
+
+
+def test_torus_p3_self_convergence_and_double_eigenvalues():
+    specs = [compute_spectrum("torus:R=2,r=1", k=20, degree=3, resolution=n).eigenvalues for n in (6, 12, 24)]
+    d1 = np.max(np.abs(specs[0] - specs[2])[1:] / specs[2][1:])
+    d2 = np.max(np.abs(specs[1] - specs[2])[1:] / specs[2][1:])
+    # e_n ≈ C h⁶: (e_6 − e_24) / (e_12 − e_24) = (64 − 1/64... ) ≈ 64·(1 − 4⁻³)/(1 − 2⁻⁶·... ) > 40
+    assert d1 / d2 > 40
+    lam = specs[2]
+    # rotational symmetry about the axis: every mode with angular number m ≠ 0 comes in a pair
+    gaps = np.diff(lam[1:]) / lam[2:]
+    pairs = np.sum(gaps < 1e-9)
+    assert pairs >= 8
+
+
+def test_rigid_motion_and_scaling_of_a_parametric_surface():
+    surf = ellipsoid_surface(1.0, 1.5, 0.7, resolution=4)
+    lam = compute_spectrum(surf, k=15, degree=2).eigenvalues
+    moved = surf.transformed(2.5 * rotation(5), offset=[1.0, -2.0, 3.0])
+    lam2 = compute_spectrum(moved, k=15, degree=2).eigenvalues
+    np.testing.assert_allclose(lam2 * 2.5**2, lam, rtol=1e-9, atol=1e-9 * lam[-1])
