@@ -89,11 +89,15 @@ class SurfaceMap:
             )
         return x, jac
 
-    def check_jacobian(self, uv: np.ndarray) -> float:
-        """Largest relative difference between the analytic and a numerical Jacobian at ``uv``."""
+    def check_jacobian(self, uv: np.ndarray, step: float | None = None) -> float:
+        """Largest relative difference between the analytic and a numerical Jacobian at ``uv``.
+
+        ``step`` defaults to ``fd_step``; use a small one (1e-5) for maps that are only piecewise
+        smooth (splines), where wide stencils straddle knots.
+        """
         if self.jacobian is None:
             return 0.0
-        num, _ = numerical_jacobian(self.point, np.asarray(uv, float), self.fd_step)
+        num, _ = numerical_jacobian(self.point, np.asarray(uv, float), step or self.fd_step)
         ana = np.asarray(self.jacobian(np.asarray(uv, float)))
         return float(np.max(np.abs(num - ana)) / (np.max(np.abs(ana)) or 1.0))
 
