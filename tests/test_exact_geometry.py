@@ -145,3 +145,35 @@ def test_rigid_motion_and_scaling_of_a_parametric_surface():
     moved = surf.transformed(2.5 * rotation(5), offset=[1.0, -2.0, 3.0])
     lam2 = compute_spectrum(moved, k=15, degree=2).eigenvalues
     np.testing.assert_allclose(lam2 * 2.5**2, lam, rtol=1e-9, atol=1e-9 * lam[-1])
+
+
+@pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
+def test_hemisphere_spectrum_and_multiplicities(bc):
+    from shapedna.geometry.exact import hemisphere_eigenvalues
+
+    exact = hemisphere_eigenvalues(16, bc=bc)
+    errs = []
+    for n in (6, 12, 24):
+        lam = compute_spectrum("hemisphere", k=16, degree=2, bc=bc, resolution=n).eigenvalues
+        nz = exact > 0
+        errs.append(np.max(np.abs(lam[nz] / exact[nz] - 1)))
+    slope = loglog_slope(1.0 / np.array([6, 12, 24]), np.array(errs))
+    assert abs(slope - 4) <= 0.25, (slope, errs)
+    ls = np.rint((-1 + np.sqrt(1 + 4 * np.maximum(lam, 0))) / 2).astype(int)
+    counts = np.bincount(ls)
+    expected = [ll if bc == "dirichlet" else ll + 1 for ll in range(len(counts))]
+    assert counts[:-1].tolist() == expected[:-1]  # the last group may be cut by k
+
+
+@pytest.mark.parametrize(("bc", "p"), [("dirichlet", 2), ("neumann", 3)])
+def test_annulus_against_bessel_cross_products(bc, p):
+    from shapedna.geometry.exact import annulus_eigenvalues
+
+    exact = annulus_eigenvalues(10, 0.5, 1.0, bc)
+    nz = exact > 0
+    errs = []
+    for n in (6, 12, 24):
+        lam = compute_spectrum("annulus:a=0.5,b=1", k=10, degree=p, bc=bc, resolution=n).eigenvalues
+        errs.append(np.max(np.abs(lam[nz] / exact[nz] - 1)))
+    slope = loglog_slope(1.0 / np.array([6, 12, 24]), np.array(errs))
+    assert abs(slope - 2 * p) <= 0.3, (slope, errs)

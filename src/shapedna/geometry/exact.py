@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["disk_eigenvalues", "flat_torus_eigenvalues", "rectangle_eigenvalues", "sphere_eigenvalues"]
+__all__ = [
+    "annulus_eigenvalues",
+    "disk_eigenvalues",
+    "flat_torus_eigenvalues",
+    "hemisphere_eigenvalues",
+    "rectangle_eigenvalues",
+    "sphere_eigenvalues",
+]
 
 
 def _check_bc(bc: str) -> str:
@@ -58,3 +65,51 @@ def flat_torus_eigenvalues(k: int, a: float = 1.0, b: float = 1.0) -> np.ndarray
     m_, n_ = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1))
     vals = np.sort((4 * np.pi**2 * ((m_ / a) ** 2 + (n_ / b) ** 2)).ravel())
     return vals[:k]
+
+
+def hemisphere_eigenvalues(k: int, radius: float = 1.0, bc: str = "dirichlet") -> np.ndarray:
+    """l(l+1)/r² with multiplicity l (Dirichlet: Y_l^m with l + m odd) or l + 1 (Neumann: l + m even)."""
+    bc = _check_bc(bc)
+    vals: list[float] = []
+    ll = 0
+    while len(vals) < k:
+        mult = ll if bc == "dirichlet" else ll + 1
+        vals.extend([ll * (ll + 1.0)] * mult)
+        ll += 1
+    return np.asarray(vals[:k]) / radius**2
+
+
+def annulus_eigenvalues(k: int, a: float = 0.5, b: float = 1.0, bc: str = "dirichlet") -> np.ndarray:
+    """The ``k`` lowest eigenvalues of the annulus ``a ≤ r ≤ b`` (double for angular number n ≥ 1).
+
+    Roots κ of ``J_n(κa) Y_n(κb) − J_n(κb) Y_n(κa)`` (Dirichlet) or of the same
+    cross product of derivatives (Neumann, plus λ = 0), bracketed on a fine
+    grid and refined by Brent's method; λ = κ².
+    """
+    from scipy.optimize import brentq
+    from scipy.special import jv, jvp, yv, yvp
+
+    bc = _check_bc(bc)
+    # Weyl: κ_k ≈ √(4πk / area); twice that plus a few radial roots' spacing is safely beyond κ_k
+    kmax = 2.0 * np.sqrt(4 * np.pi * k / (np.pi * (b * b - a * a))) + 3 * np.pi / (b - a)
+    grid = np.linspace(1e-6, kmax, 8000)
+    vals: list[float] = [0.0] if bc == "neumann" else []
+    for n in range(0, 4 * k):
+        if bc == "dirichlet":
+
+            def f(x, n=n):
+                return jv(n, x * a) * yv(n, x * b) - jv(n, x * b) * yv(n, x * a)
+        else:
+
+            def f(x, n=n):
+                return jvp(n, x * a) * yvp(n, x * b) - jvp(n, x * b) * yvp(n, x * a)
+
+        with np.errstate(all="ignore"):  # Y_n overflows near 0 for large n; those points have no sign change
+            fx = f(grid)
+        idx = np.flatnonzero(np.sign(fx[:-1]) * np.sign(fx[1:]) < 0)
+        roots = [brentq(f, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15) for i in idx]
+        # the lowest root grows with n: once it is beyond the k-th value found, no larger n contributes
+        if not roots or (len(vals) >= k and roots[0] ** 2 > np.sort(vals)[k - 1]):
+            break
+        vals.extend(np.repeat(np.square(roots), 1 if n == 0 else 2))
+    return np.sort(np.asarray(vals))[:k]

@@ -240,6 +240,9 @@ def _shapes() -> dict[str, ShapeInfo]:
             "cylinder", surfaces.cylinder_surface, "exact open cylinder (radius=1, height=2), boundary at both ends"
         ),
         ShapeInfo("disk", surfaces.disk_surface, "exact disk in polar parameters (radius=1); resolution = rings"),
+        ShapeInfo("hemisphere", surfaces.hemisphere_surface, "exact hemisphere (radius=1), boundary at the equator"),
+        ShapeInfo("cap", surfaces.spherical_cap_surface, "exact spherical cap (radius=1, angle=π/2 polar angle)"),
+        ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
         ShapeInfo("square", square_mesh, "square [0,a]² (a=1), structured triangles"),
         ShapeInfo("rectangle", rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
         ShapeInfo("icosphere", icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),

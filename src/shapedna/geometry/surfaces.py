@@ -17,10 +17,13 @@ from ..errors import ShapeSpecError
 from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
 
 __all__ = [
+    "annulus_surface",
     "cylinder_surface",
     "disk_surface",
     "ellipsoid_surface",
     "grid_triangulation",
+    "hemisphere_surface",
+    "spherical_cap_surface",
     "sphere_surface",
     "torus_surface",
     "triangle_subdivision",
@@ -235,4 +238,73 @@ def disk_surface(radius: float = 1.0, *, h: float | None = None, resolution: int
         SurfaceMap(point, jacobian, name=name),
         source=f"{name},resolution={nr}",
         exact_area=math.pi * radius**2,
+    )
+
+
+def spherical_cap_surface(
+    radius: float = 1.0, angle: float = math.pi / 2, *, h: float | None = None, resolution: int | None = None
+) -> ParametricSurface:
+    """Spherical cap of polar angle ``angle`` (π/2: the hemisphere), in polar parameters ``(θ, φ)``.
+
+    ``θ ∈ [0, angle]`` (the pole θ = 0 collapses to one point), ``φ ∈ [0, 2π]``
+    periodic; the boundary circle θ = angle is exact.  ``resolution`` is the
+    number of rings (default 8), with ``4 · rings`` sectors.
+    """
+    if not (radius > 0 and 0 < angle < math.pi):
+        raise ShapeSpecError(f"a spherical cap needs radius > 0 and 0 < angle < π, got {radius}, {angle}")
+    nr = _n(h, resolution, radius * angle, 8, "spherical cap")
+    uv, cells = grid_triangulation(np.linspace(0, angle, nr + 1), np.linspace(0, 2 * math.pi, 4 * nr + 1))
+
+    def point(q: np.ndarray) -> np.ndarray:
+        t, f = q[:, 0], q[:, 1]
+        return radius * np.column_stack([np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t)])
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        t, f = q[:, 0], q[:, 1]
+        dt = radius * np.column_stack([np.cos(t) * np.cos(f), np.cos(t) * np.sin(f), -np.sin(t)])
+        df = radius * np.column_stack([-np.sin(t) * np.sin(f), np.sin(t) * np.cos(f), np.zeros(len(t))])
+        return np.stack([dt, df], axis=2)
+
+    name = f"cap:radius={radius},angle={angle}"
+    area = 2 * math.pi * radius**2 * (1 - math.cos(angle))
+    return ParametricSurface.single(
+        uv, cells, SurfaceMap(point, jacobian, name=name), source=f"{name},resolution={nr}", exact_area=area
+    )
+
+
+def hemisphere_surface(
+    radius: float = 1.0, *, h: float | None = None, resolution: int | None = None
+) -> ParametricSurface:
+    """Hemisphere (cap of polar angle π/2).
+
+    Exact spectrum: ``l(l+1)/r²`` with the modes ``Y_l^m`` odd about the
+    equator (``l + m`` odd, ``l`` copies) for Dirichlet and even (``l + m`` even,
+    ``l + 1`` copies) for Neumann.
+    """
+    s = spherical_cap_surface(radius, math.pi / 2, h=h, resolution=resolution)
+    n = s.source.rsplit("resolution=", 1)[1]
+    return ParametricSurface(s.patches, source=f"hemisphere:radius={radius},resolution={n}", exact_area=s.exact_area)
+
+
+def annulus_surface(
+    a: float = 0.5, b: float = 1.0, *, h: float | None = None, resolution: int | None = None
+) -> ParametricSurface:
+    """Flat annulus ``a ≤ |x| ≤ b`` in polar parameters, θ periodic; both boundary circles exact.
+
+    ``resolution`` is the number of radial divisions (default 6); sectors are
+    chosen so that cells are about square at the mean radius.
+    """
+    if not 0 < a < b:
+        raise ShapeSpecError(f"an annulus needs 0 < a < b, got a={a}, b={b}")
+    nr = _n(h, resolution, b - a, 6, "annulus")
+    nt = max(6, round(nr * math.pi * (a + b) / (b - a)))
+    uv, cells = grid_triangulation(np.linspace(a, b, nr + 1), np.linspace(0, 2 * math.pi, nt + 1))
+    disk = disk_surface(b, resolution=1).patches[0].surface  # the same polar map
+    name = f"annulus:a={a},b={b}"
+    return ParametricSurface.single(
+        uv,
+        cells,
+        SurfaceMap(disk.point, disk.jacobian, name=name),
+        source=f"{name},resolution={nr}",
+        exact_area=math.pi * (b * b - a * a),
     )
