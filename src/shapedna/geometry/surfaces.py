@@ -23,8 +23,8 @@ __all__ = [
     "ellipsoid_surface",
     "grid_triangulation",
     "hemisphere_surface",
-    "spherical_cap_surface",
     "sphere_surface",
+    "spherical_cap_surface",
     "torus_surface",
     "triangle_subdivision",
 ]
