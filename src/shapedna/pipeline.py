@@ -15,6 +15,7 @@ from .fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_elem
 from .fem.dofmap import build_dofmap_by_position
 from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
+from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
 from .geometry.parametric import ParametricSurface
 from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
@@ -39,12 +40,15 @@ def load_shape(
     h: float | None = None,
     resolution: int | None = None,
     repair: str | None = None,
+    height_scale: float = 0.1,
 ) -> TriangleMesh | ParametricSurface:
     """A shape from a mesh or surface object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
 
     A string names a file if such a file exists, else a built-in shape.
     ``repair="drop-degenerate"`` removes zero-area triangles (and says so in
-    the mesh's notes); without it they are an error.
+    the mesh's notes); without it they are an error.  An image file becomes
+    the height field ``z = height_scale · luminance`` over ``[0, 1] × [0, aspect]``;
+    a ``.json`` file is read as a NURBS patch.
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
@@ -63,6 +67,9 @@ def load_shape(
         n = resolution or (max(2, int(np.ceil(max(_patch_extent(patch)) / h))) if h else 12)
         surface = patch.to_surface(n)
         return ParametricSurface(surface.patches, source=str(path), notes=(f"NURBS patch on a {n}×{n} grid",))
+    if path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
+        surface = height_field_surface(read_image(path), scale=height_scale, resolution=resolution, name=path.name)
+        return ParametricSurface(surface.patches, source=str(path), notes=("image as height field, BT.601 luminance",))
     if path.is_file():
         mesh = read_mesh(path, allow_degenerate=repair == "drop-degenerate")
         if repair == "drop-degenerate":
@@ -141,6 +148,7 @@ def compute_spectrum(
     method: str = "block",
     seed: int = 0,
     quadrature_degree: int | None = None,
+    height_scale: float = 0.1,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
 
@@ -168,12 +176,14 @@ def compute_spectrum(
         Passed to :func:`shapedna.solve.smallest_eigenpairs`.
     quadrature_degree : int, optional
         Raise it for strongly curved maps (default 2p + 4 there; exact 2p on flat cells).
+    height_scale : float
+        Height of an image's brightest pixel when ``shape`` is an image file.
     """
     bc = bc.lower()
     if bc not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
     t0 = time.perf_counter()
-    shape = load_shape(shape, h=h, resolution=resolution, repair=repair)
+    shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
     notes = list(shape.notes)
     if isinstance(shape, TriangleMesh):
         if not allow_nonmanifold:

@@ -37,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Compute the k lowest Laplace–Beltrami eigenvalues of a mesh file or a built-in shape.",
         epilog=_shape_help()
         + "\n\nmesh files: .off (native), .obj .ply .stl .vtk .vtu ... (via meshio, extra 'io')"
+        + "\nNURBS patches: .json (see shapedna.geometry.nurbs); images: .png .jpg ... (height field, extra 'image')"
         + "\n\nexamples:\n  shapedna spectrum sphere:radius=2 --degree 2 -k 20\n"
         "  shapedna spectrum bunny.off -k 50 --output bunny.json\n"
         "  shapedna spectrum rectangle:a=1,b=2 --bc dirichlet --h 0.05 --output rect.ev",
@@ -51,6 +52,12 @@ def build_parser() -> argparse.ArgumentParser:
     size = sp.add_mutually_exclusive_group()
     size.add_argument("--h", type=float, help="target edge length of built-in shapes")
     size.add_argument("--resolution", type=int, help="mesh resolution of built-in shapes (divisions/level)")
+    sp.add_argument(
+        "--height-scale",
+        type=float,
+        default=0.1,
+        help="for image INPUT: height of the brightest pixel over the unit-width image (default 0.1)",
+    )
     sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
     sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
     sp.add_argument(
@@ -103,6 +110,7 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
         backend=args.backend,
         check=args.check,
         method=args.method,
+        height_scale=args.height_scale,
     )
     t = spec.timings
     info = spec.solver
