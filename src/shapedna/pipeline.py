@@ -76,6 +76,11 @@ def load_shape(
             mesh, _ = remove_degenerate_triangles(mesh) if len(mesh.degenerate_triangles()) else (mesh, None)
         return mesh
     text = str(shape)
+    if text.lower().startswith("polygon:"):
+        from .geometry.polygon import polygon_mesh, read_polygon
+
+        file = Path(text.split(":", 1)[1])
+        return polygon_mesh(read_polygon(file), h=h, resolution=resolution, name=f"polygon:{file}")
     looks_like_file = path.suffix.lower() in {".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh"}
     if looks_like_file or "/" in text:
         raise FileNotFoundError(f"mesh file not found: {text}")

@@ -1,0 +1,58 @@
+"""Polygonal drums, meshed with grading toward re-entrant corners."""
+
+import numpy as np
+import pytest
+
+from shapedna import compute_spectrum
+from shapedna.cli.main import main
+from shapedna.errors import ShapeSpecError
+from shapedna.geometry.exact import rectangle_eigenvalues
+from shapedna.geometry.polygon import interior_angles, polygon_mesh
+
+L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], float)
+# Dirichlet eigenvalues of this L-shaped drum (Fox–Henrici–Moler; Trefethen & Betcke 2006); λ3 = 2π² exactly
+L_EIGS = np.array([9.6397238440219, 15.197251926454, 2 * np.pi**2, 29.521481114])
+
+
+def test_l_shape_topology_and_area():
+    mesh = polygon_mesh(L_SHAPE, resolution=6)
+    assert mesh.area == pytest.approx(3.0, rel=1e-14)
+    assert mesh.euler_characteristic == 1 and mesh.is_manifold and mesh.n_components == 1
+    np.testing.assert_allclose(np.sort(interior_angles(L_SHAPE)), [np.pi / 2] * 5 + [1.5 * np.pi])
+
+
+def test_grading_restores_accuracy_at_the_reentrant_corner():
+    err = {}
+    for g in (1.0, None):
+        lam = compute_spectrum(polygon_mesh(L_SHAPE, resolution=16, grading=g), k=4, degree=3, bc="dirichlet")
+        err[g] = np.abs(lam.eigenvalues / L_EIGS - 1)
+    # uniform: λ1 converges only like h^(4/3) (eigenfunction ~ r^(2/3)); graded: far below
+    assert err[1.0][0] > 1e-4 and err[None][0] < 2e-5
+    graded32 = compute_spectrum(polygon_mesh(L_SHAPE, resolution=32), k=4, degree=3, bc="dirichlet").eigenvalues
+    e32 = np.abs(graded32 / L_EIGS - 1)
+    assert np.all(e32 < 1e-7)
+    assert err[None][0] / e32[0] > 2 ** (4 / 3) * 4  # far faster than the singular rate
+
+
+def test_convex_polygon_is_not_graded_and_matches_a_rectangle():
+    rect = np.array([[0, 0], [2, 0], [2, 1], [0, 1]], float)
+    # two coarse triangles, each cut into 32² (h = 1/16 along the long side): P3 error ≈ 1e-8 (h⁶ from 5e-7 at 16)
+    lam = compute_spectrum(polygon_mesh(rect, resolution=32), k=5, degree=3, bc="dirichlet").eigenvalues
+    np.testing.assert_allclose(lam, rectangle_eigenvalues(2, 1, 5), rtol=5e-8)
+
+
+def test_clockwise_input_and_bad_polygons():
+    a = polygon_mesh(L_SHAPE[::-1], resolution=4)
+    assert a.area == pytest.approx(3.0)
+    with pytest.raises(ShapeSpecError, match="cross"):
+        polygon_mesh(np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float))
+    with pytest.raises(ShapeSpecError, match="at least 3"):
+        polygon_mesh(np.array([[0, 0], [1, 1]], float))
+
+
+def test_cli_polygon_file(tmp_path, capsys):
+    path = tmp_path / "L.txt"
+    path.write_text("# an L-shaped drum\n" + "\n".join(f"{x} {y}" for x, y in L_SHAPE) + "\n")
+    assert main(["spectrum", f"polygon:{path}", "-p", "3", "-k", "3", "--bc", "dirichlet", "--resolution", "16"]) == 0
+    out = capsys.readouterr().out
+    assert "9.6397" in out
