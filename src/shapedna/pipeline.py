@@ -64,9 +64,8 @@ def load_shape(
         from .geometry.nurbs import read_nurbs_json
 
         patch = read_nurbs_json(path)
-        n = resolution or (max(2, int(np.ceil(max(_patch_extent(patch)) / h))) if h else 12)
-        surface = patch.to_surface(n)
-        return ParametricSurface(surface.patches, source=str(path), notes=(f"NURBS patch on a {n}×{n} grid",))
+        surface = patch.to_surface(resolution, h=h)
+        return ParametricSurface(surface.patches, source=str(path), notes=surface.notes)
     if path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
         surface = height_field_surface(read_image(path), scale=height_scale, resolution=resolution, name=path.name)
         return ParametricSurface(surface.patches, source=str(path), notes=("image as height field, BT.601 luminance",))
@@ -88,17 +87,6 @@ def load_shape(
         return shape_from_spec(text, h=h, resolution=resolution)
     except ShapeSpecError as err:
         raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
-
-
-def _patch_extent(patch) -> tuple[float, float]:
-    """Approximate surface lengths of the two parameter directions (along the middle iso-lines)."""
-    (u0, u1), (v0, v1) = patch.domain
-    t = np.linspace(0, 1, 33)
-    lu = patch.evaluate(np.column_stack([u0 + (u1 - u0) * t, np.full_like(t, (v0 + v1) / 2)]))[0]
-    lv = patch.evaluate(np.column_stack([np.full_like(t, (u0 + u1) / 2), v0 + (v1 - v0) * t]))[0]
-    return float(np.linalg.norm(np.diff(lu, axis=0), axis=1).sum()), float(
-        np.linalg.norm(np.diff(lv, axis=0), axis=1).sum()
-    )
 
 
 def discretize(

@@ -165,11 +165,35 @@ class BSplineSurface:
         """The patch as a :class:`SurfaceMap`."""
         return SurfaceMap(lambda uv: self.evaluate(uv)[0], lambda uv: self.evaluate(uv)[1], name=self.name)
 
-    def to_surface(self, resolution: int = 12) -> ParametricSurface:
-        """A :class:`ParametricSurface` on a ``resolution × resolution`` grid of the parameter domain."""
+    def to_surface(self, resolution: int | None = None, *, h: float | None = None) -> ParametricSurface:
+        """The patch as a :class:`ParametricSurface` for the FEM.
+
+        With ``resolution``: a uniform ``resolution × resolution`` grid of the
+        parameter domain.  Otherwise a surface-sensitive grid with surface
+        edges of about ``h`` (default: 1/12 of the longer side measured on the
+        surface), see :func:`shapedna.geometry.surface_mesh.surface_grid`.
+        """
         (u0, u1), (v0, v1) = self.domain
-        uv, cells = grid_triangulation(np.linspace(u0, u1, resolution + 1), np.linspace(v0, v1, resolution + 1))
-        return ParametricSurface.single(uv, cells, self.surface_map(), source=f"{self.name},resolution={resolution}")
+        if resolution is not None:
+            uv, cells = grid_triangulation(np.linspace(u0, u1, resolution + 1), np.linspace(v0, v1, resolution + 1))
+            return ParametricSurface.single(
+                uv, cells, self.surface_map(), source=f"{self.name},resolution={resolution}"
+            )
+        from .surface_mesh import surface_grid
+
+        if h is None:
+            h = max(self.side_lengths()) / 12
+        return surface_grid(self.surface_map(), (u0, u1), (v0, v1), h, name=f"{self.name},h={h:.4g}")
+
+    def side_lengths(self) -> tuple[float, float]:
+        """Surface lengths of the middle iso-lines in u and in v."""
+        (u0, u1), (v0, v1) = self.domain
+        t = np.linspace(0, 1, 65)
+        lu = self.evaluate(np.column_stack([u0 + (u1 - u0) * t, np.full_like(t, (v0 + v1) / 2)]))[0]
+        lv = self.evaluate(np.column_stack([np.full_like(t, (u0 + u1) / 2), v0 + (v1 - v0) * t]))[0]
+        return float(np.linalg.norm(np.diff(lu, axis=0), axis=1).sum()), float(
+            np.linalg.norm(np.diff(lv, axis=0), axis=1).sum()
+        )
 
     def transformed(self, matrix: np.ndarray | None = None, offset: np.ndarray | None = None) -> BSplineSurface:
         """The patch with control points ``M p + t`` — exactly the transformed surface (affine invariance)."""

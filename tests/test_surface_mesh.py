@@ -1,0 +1,51 @@
+"""Surface-sensitive triangulation: well-shaped triangles on the surface for any parametrization."""
+
+import numpy as np
+
+from shapedna import compute_spectrum
+from shapedna.geometry.exact import rectangle_eigenvalues
+from shapedna.geometry.nurbs import BSplineSurface
+from shapedna.geometry.surface_mesh import surface_mesh_quality, triangle_quality
+
+
+def bunched_square() -> BSplineSurface:
+    """The flat unit square as a cubic B-spline whose u-parameter lines bunch up near x = 0."""
+    xs, ys = np.array([0, 0.02, 0.05, 0.3, 1.0]), np.linspace(0, 1, 4)
+    x, y = np.meshgrid(xs, ys, indexing="ij")
+    cp = np.stack([x, y, np.zeros_like(x)], axis=2)
+    return BSplineSurface(cp, [0, 0, 0, 0, 0.5, 1, 1, 1, 1], [0, 0, 0, 0, 1, 1, 1, 1], 3, 3, name="bunched")
+
+
+def test_quality_measures_of_known_triangles():
+    equilateral = np.array([[[0, 0, 0], [1, 0, 0], [0.5, np.sqrt(3) / 2, 0]]])
+    right = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]])
+    ang, ratio = triangle_quality(np.vstack([equilateral, right]))
+    np.testing.assert_allclose(ang, [60, 45], atol=1e-9)
+    np.testing.assert_allclose(ratio, [1.0, 2 * (np.sqrt(2) - 1)], atol=1e-12)
+
+
+def test_surface_sensitive_grid_fixes_a_bunching_parametrization():
+    patch = bunched_square()
+    uniform = patch.to_surface(16)
+    sensitive = patch.to_surface(h=1 / 16)
+    qu, qs = surface_mesh_quality(uniform), surface_mesh_quality(sensitive)
+    assert qu["min_angle_deg"] < 10 and qs["min_angle_deg"] > 40
+    assert qs["max_edge"] / qs["min_edge"] < 2 and qu["max_edge"] / qu["min_edge"] > 20
+    assert any("min angle" in n for n in sensitive.notes)
+    # about the same number of triangles, ten times smaller error (P2, Dirichlet, exact: the unit square)
+    assert abs(sensitive.n_cells - uniform.n_cells) < 0.1 * uniform.n_cells
+    exact = rectangle_eigenvalues(1, 1, 6)
+    err = [
+        np.max(np.abs(compute_spectrum(s, k=6, degree=2, bc="dirichlet").eigenvalues / exact - 1))
+        for s in (uniform, sensitive)
+    ]
+    assert err[1] < err[0] / 5, err
+
+
+def test_quality_is_reported_in_the_spectrum_notes(tmp_path):
+    import json
+
+    path = tmp_path / "bunched.json"
+    path.write_text(json.dumps(bunched_square().to_json()))
+    spec = compute_spectrum(path, k=4, degree=2, bc="dirichlet")
+    assert any("surface-sensitive grid" in n and "min angle" in n for n in spec.notes)
