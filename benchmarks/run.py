@@ -185,7 +185,72 @@ def section_sphere(args) -> list[dict]:
     return rows
 
 
-def write_report(p1: list[dict], sphere: list[dict], args, path: Path) -> None:
+def _mean_error(lam: np.ndarray, exact: np.ndarray) -> float:
+    return float(np.mean(np.abs(lam[1:] - exact[1:]) / exact[1:]))
+
+
+def section_time_to_accuracy(args) -> dict:
+    """Time to a mean relative error of 1e-4 over λ2..λ100 of the unit sphere: LaPy P1 vs shapedna exact."""
+    from lapy import Solver, TriaMesh
+
+    from shapedna import compute_spectrum
+    from shapedna.geometry.exact import sphere_eigenvalues
+    from shapedna.geometry.shapes import icosphere
+
+    k, target = 100, 1e-4
+    exact = sphere_eigenvalues(k)
+    rows: list[dict] = []
+    for level in (4, 5, 6, 7):
+        mesh = icosphere(resolution=level)
+        t = time.perf_counter()
+        ev, _ = Solver(TriaMesh(np.array(mesh.points), np.array(mesh.cells)), use_cholmod=True).eigs(k=k)
+        dt = time.perf_counter() - t
+        rows.append(
+            {"method": "LaPy P1 icosphere", "size": mesh.n_points, "time_s": dt, "mean_error": _mean_error(ev, exact)}
+        )
+        print(f"LaPy P1 icosphere {mesh.n_points:>7}: {dt:7.2f} s  mean error {rows[-1]['mean_error']:.2e}", flush=True)
+    for degree, resolutions in (
+        (1, (8, 16, 32)),
+        (2, (4, 8, 12, 16)),
+        (3, (4, 6, 8, 12)),
+        (4, (4, 6, 8, 12, 16, 24, 32)),
+    ):
+        for n in resolutions:
+            t = time.perf_counter()
+            spec = compute_spectrum("sphere", k=k, degree=degree, resolution=n)
+            dt = time.perf_counter() - t
+            rows.append(
+                {
+                    "method": f"shapedna P{degree} exact sphere",
+                    "size": spec.n_dofs,
+                    "time_s": dt,
+                    "mean_error": _mean_error(spec.eigenvalues, exact),
+                }
+            )
+            err = rows[-1]["mean_error"]
+            print(f"shapedna P{degree} exact sphere {spec.n_dofs:>7}: {dt:7.2f} s  mean error {err:.2e}", flush=True)
+            if dt > 60 or rows[-1]["mean_error"] < 1e-11:
+                break
+
+    def first(prefix: str) -> dict | None:
+        hits = [r for r in rows if r["method"].startswith(prefix) and r["mean_error"] <= target]
+        return min(hits, key=lambda r: r["time_s"]) if hits else None
+
+    lapy_hit, ours_hit = first("LaPy"), first("shapedna")
+    best60 = min(
+        (r for r in rows if r["method"].startswith("shapedna") and r["time_s"] <= 60), key=lambda r: r["mean_error"]
+    )
+    return {
+        "rows": rows,
+        "target": target,
+        "lapy": lapy_hit,
+        "shapedna": ours_hit,
+        "best_within_60s": best60,
+        "lapy_best": min((r for r in rows if r["method"].startswith("LaPy")), key=lambda r: r["mean_error"]),
+    }
+
+
+def write_report(p1: list[dict], sphere: list[dict], args, path: Path, tta: dict | None = None) -> None:
     lines = [
         f"# shapedna vs LaPy — {time.strftime('%Y-%m-%d %H:%M')}",
         "",
@@ -223,9 +288,38 @@ def write_report(p1: list[dict], sphere: list[dict], args, path: Path) -> None:
     ]
     for r in sphere:
         lines.append(f"| {r['degree']} | {r['level']} | {r['n_dofs']} | {r['time_s']:.2f} | {r['max_rel_error']:.2e} |")
+    if tta:
+        lines += [
+            "",
+            f"## Time to accuracy: mean relative error ≤ {tta['target']:g} over λ2..λ100 of the unit sphere",
+            "",
+            "| method | DOFs / vertices | time s | mean rel. error |",
+            "| --- | ---: | ---: | ---: |",
+        ]
+        for r in tta["rows"]:
+            lines.append(f"| {r['method']} | {r['size']} | {r['time_s']:.2f} | {r['mean_error']:.2e} |")
+        ours, lp = tta["shapedna"], tta["lapy"]
+        lines.append("")
+        if ours and lp:
+            lines.append(
+                f"shapedna reaches it in {ours['time_s']:.2f} s ({ours['method']}), LaPy in {lp['time_s']:.2f} s: "
+                f"×{lp['time_s'] / ours['time_s']:.0f}."
+            )
+        elif ours:
+            b = tta["lapy_best"]
+            lines.append(
+                f"shapedna reaches it in {ours['time_s']:.2f} s ({ours['method']}, {ours['size']} DOFs); LaPy does "
+                f"not reach it on the meshes tried (best {b['mean_error']:.2e} with {b['size']} vertices in "
+                f"{b['time_s']:.1f} s, i.e. more than ×{b['time_s'] / ours['time_s']:.0f} slower for a worse result)."
+            )
+        b60 = tta["best_within_60s"]
+        lines.append(
+            f"Smallest error shapedna reached within 60 s: {b60['mean_error']:.1e} ({b60['method']}, "
+            f"{b60['size']} DOFs, {b60['time_s']:.1f} s)."
+        )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
-    path.with_suffix(".json").write_text(json.dumps({"p1": p1, "sphere": sphere}, indent=1))
+    path.with_suffix(".json").write_text(json.dumps({"p1": p1, "sphere": sphere, "time_to_accuracy": tta}, indent=1))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -236,6 +330,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="small meshes only, one repeat")
     parser.add_argument("--skip-p1", action="store_true")
     parser.add_argument("--skip-sphere", action="store_true")
+    parser.add_argument("--skip-accuracy", action="store_true", help="skip the time-to-accuracy section")
     parser.add_argument("--out", type=Path, default=HERE / "results" / "latest.md")
     args = parser.parse_args(argv)
     if args.quick:
@@ -248,7 +343,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         p1 = [] if args.skip_p1 else section_p1(args, Path(tmp))
     sphere = [] if args.skip_sphere else section_sphere(args)
-    write_report(p1, sphere, args, args.out)
+    tta = None if (args.skip_accuracy or args.quick) else section_time_to_accuracy(args)
+    write_report(p1, sphere, args, args.out, tta)
     print(f"wrote {args.out}")
     return 0
 

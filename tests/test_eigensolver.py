@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from shapedna import EigenNoConvergence, compute_spectrum, smallest_eigenpairs
+from shapedna import EigenNoConvergence, TriangleMesh, compute_spectrum, smallest_eigenpairs
 from shapedna.geometry.exact import sphere_eigenvalues
 from shapedna.geometry.shapes import icosphere, square_mesh, torus_mesh
 from shapedna.pipeline import discretize
@@ -118,3 +118,15 @@ def test_too_many_eigenvalues_is_a_clear_error():
     a, b, _ = discretize(square_mesh(resolution=2), 1)
     with pytest.raises(ValueError, match="at most 9"):
         smallest_eigenpairs(a, b, 20)
+
+
+def test_multiplicity_larger_than_the_block_is_completed():
+    # ten identical, disjoint tori: every eigenvalue has multiplicity ≥ 10 > the block size 8
+    one = torus_mesh(R=2.0, r=0.8, resolution=8)
+    pts = np.vstack([one.points + np.array([10.0 * i, 0, 0]) for i in range(10)])
+    cells = np.vstack([one.cells + i * one.n_points for i in range(10)])
+    a, b, _ = discretize(TriangleMesh(pts, cells), 1)
+    single = smallest_eigenpairs(*discretize(one, 1)[:2], 4).eigenvalues
+    res = smallest_eigenpairs(a, b, 40)
+    assert res.info.check == "deflation"  # clusters as large as the block trigger the check
+    np.testing.assert_allclose(res.eigenvalues, np.repeat(single, 10), rtol=1e-9, atol=1e-9)

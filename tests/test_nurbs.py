@@ -107,3 +107,24 @@ def test_json_round_trip_and_errors(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(MeshFormatError):
         read_nurbs_json(bad)
+
+
+def test_geomdl_json_with_two_patches_sharing_an_edge_is_glued(tmp_path):
+    def flat(x0):  # bilinear patch [x0, x0 + 1] × [0, 1], control points flattened u-major (geomdl)
+        pts = [[x0 + i, j, 0.0] for i in (0, 1) for j in (0, 1)]
+        return {
+            "degree_u": 1,
+            "degree_v": 1,
+            "knotvector_u": [0, 0, 1, 1],
+            "knotvector_v": [0, 0, 1, 1],
+            "size_u": 2,
+            "size_v": 2,
+            "control_points": {"points": pts},
+        }
+
+    path = tmp_path / "two.json"
+    path.write_text(json.dumps({"shape": {"type": "surface", "count": 2, "data": [flat(0.0), flat(1.0)]}}))
+    spec = compute_spectrum(path, k=5, degree=3, bc="dirichlet", h=1 / 12)
+    assert spec.measure == pytest.approx(2.0, rel=1e-12)
+    # glued along x = 1: the Dirichlet spectrum of the 2 × 1 rectangle (not of two unit squares)
+    np.testing.assert_allclose(spec.eigenvalues, rectangle_eigenvalues(2.0, 1.0, 5), rtol=1e-6)

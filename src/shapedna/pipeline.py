@@ -60,12 +60,15 @@ def load_shape(
             mesh, _ = remove_degenerate_triangles(mesh)
         return mesh
     path = Path(shape)
-    if path.is_file() and path.suffix.lower() == ".json":
-        from .geometry.nurbs import read_nurbs_json
+    if path.is_file() and path.suffix.lower() in (".json", ".3dm"):
+        from .geometry.nurbs import read_nurbs_patches
 
-        patch = read_nurbs_json(path)
-        surface = patch.to_surface(resolution, h=h)
-        return ParametricSurface(surface.patches, source=str(path), notes=surface.notes)
+        patches = read_nurbs_patches(path)
+        if h is None and resolution is None:
+            h = max(max(p.side_lengths()) for p in patches) / 12
+        parts = [p.to_surface(resolution, h=h) for p in patches]
+        notes = tuple(n for part in parts for n in part.notes)
+        return ParametricSurface(tuple(q for part in parts for q in part.patches), source=str(path), notes=notes)
     if path.is_file() and path.suffix.lower() in IMAGE_SUFFIXES:
         surface = height_field_surface(read_image(path), scale=height_scale, resolution=resolution, name=path.name)
         return ParametricSurface(surface.patches, source=str(path), notes=("image as height field, BT.601 luminance",))

@@ -20,15 +20,17 @@ only one vector of each eigenspace.  shapedna therefore *checks* every result:
     indefinite ``A − μB``): a proof of completeness, at the price of a second,
     unsymmetric-code factorization.
 ``check="none"``
-    Trust the iteration.  Safe for the block method with blocks of at least
-    six vectors (:data:`SAFE_BLOCK`): a block Krylov space holds every
-    eigenvalue whose multiplicity does not exceed the block size, and exact
-    multiplicities on a mesh come from its symmetry, whose irreducible
-    representations have dimension ≤ 5.  Not safe for ARPACK (it is what LaPy
-    does).
+    Trust the iteration (what LaPy does with ARPACK).
 ``check="auto"`` (default)
-    ``"none"`` for the block method with a safe block size, ``"deflation"``
-    otherwise.
+    For the block method: a block Krylov space started from a random block
+    holds every eigenvalue whose multiplicity (exact, or so close that the
+    iteration cannot tell the copies apart) does not exceed the block size.
+    So if every cluster of computed eigenvalues (relative gaps below
+    :data:`CLUSTER_GAP`) is smaller than the block, nothing can be missing;
+    if some cluster is as large as the block — a very accurate discretization
+    of a sphere has clusters of 2l + 1 nearly equal values, a mesh of several
+    identical parts exact multiplicities of any size — the deflation check
+    runs.  For ARPACK: always the deflation check.
 """
 
 from __future__ import annotations
@@ -55,11 +57,12 @@ DENSE_LIMIT = 600
 #: up to this size; larger problems must ask for at most a third of their DOFs.
 DENSE_FALLBACK_LIMIT = 6000
 CHECKS = ("auto", "deflation", "inertia", "none")
-#: A block Krylov space from a random start block of this size holds every
-#: eigenvalue of multiplicity up to the block size.  Exact multiplicities on a
-#: mesh come from its symmetry group, and the irreducible representations of
-#: the finite subgroups of O(3) have dimension at most 5 (icosahedral group).
+#: Smallest block size of the block method (more than the dimension 5 of the
+#: largest irreducible representation of a finite subgroup of O(3), so exact
+#: symmetry multiplicities of a mesh fit in one block).
 SAFE_BLOCK = 6
+#: Eigenvalues closer than this (relative) count as one cluster for the completeness decision.
+CLUSTER_GAP = 1e-5
 METHODS = ("block", "arpack")
 
 
@@ -268,9 +271,7 @@ def smallest_eigenpairs(
     if margin is None:  # the inertia count needs computed eigenvalues above λ_k to find a gap
         margin = 0 if method == "block" and check != "inertia" else max(4, k // 10)
     nev = min(k + margin, n // 3)
-    if check == "auto":
-        safe = method == "block" and _block_params(nev, n, block)[0] >= SAFE_BLOCK
-        check = "none" if safe else "deflation"
+    block_size = _block_params(nev, n, block)[0]
     fac = factorize((a - sigma * b).tocsr(), backend)
     t_fac = time.perf_counter() - t0
     solves = [0]
@@ -287,6 +288,8 @@ def smallest_eigenpairs(
             lam, vec = _run_arpack(counted, a, b, sigma, nev, k, tol, seed, maxiter, vectors)
         t_lan = time.perf_counter() - t1
         t2 = time.perf_counter()
+        if check == "auto":
+            check = "deflation" if method == "arpack" or _largest_cluster(lam[:k]) >= block_size else "none"
         recovered = 0
         count = point = None
         if check != "none":
@@ -324,6 +327,16 @@ def smallest_eigenpairs(
     if recovered:
         logger.warning("completeness check recovered %d eigenvalue(s) that Lanczos had missed", recovered)
     return EigenResult(lam, _fix_signs(vec) if vectors else None, info)
+
+
+def _largest_cluster(lam: np.ndarray) -> int:
+    """Size of the largest group of eigenvalues with relative gaps below CLUSTER_GAP."""
+    if len(lam) < 2:
+        return len(lam)
+    scale = np.maximum(np.abs(lam[1:]), 1e-12 * np.abs(lam).max())
+    breaks = np.flatnonzero(np.diff(lam) > CLUSTER_GAP * scale)
+    sizes = np.diff(np.concatenate([[-1], breaks, [len(lam) - 1]]))
+    return int(sizes.max())
 
 
 def _block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
