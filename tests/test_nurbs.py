@@ -128,3 +128,25 @@ def test_geomdl_json_with_two_patches_sharing_an_edge_is_glued(tmp_path):
     assert spec.measure == pytest.approx(2.0, rel=1e-12)
     # glued along x = 1: the Dirichlet spectrum of the 2 × 1 rectangle (not of two unit squares)
     np.testing.assert_allclose(spec.eigenvalues, rectangle_eigenvalues(2.0, 1.0, 5), rtol=1e-6)
+
+
+def test_rhino_3dm_nurbs_sphere_has_the_sphere_spectrum(tmp_path):
+    rhino3dm = pytest.importorskip("rhino3dm")
+    from shapedna.geometry.exact import sphere_eigenvalues
+    from shapedna.geometry.nurbs import read_nurbs_patches
+
+    ns = rhino3dm.NurbsSurface.CreateFromSphere(rhino3dm.Sphere(rhino3dm.Point3d(1, 2, 3), 2.0))
+    model = rhino3dm.File3dm()
+    model.Objects.AddSurface(ns)
+    path = tmp_path / "sphere.3dm"
+    model.Write(str(path), 7)
+    (patch,) = read_nurbs_patches(path)
+    uv = np.column_stack([np.linspace(0.1, 6.0, 7), np.linspace(-1.4, 1.4, 7)])
+    ours = patch.evaluate(uv)[0]
+    theirs = np.array([[p.X, p.Y, p.Z] for p in (ns.PointAt(u, v) for u, v in uv)])
+    np.testing.assert_allclose(ours, theirs, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(ours - [1, 2, 3], axis=1), 2.0, atol=1e-12)
+    # a rational sphere with a seam and two poles, glued by position: the spectrum of the round sphere
+    spec = compute_spectrum(path, k=9, degree=3, h=0.25)
+    assert spec.measure == pytest.approx(16 * pi, rel=1e-7)  # quadrature (degree 2p + 4) of the rational map
+    np.testing.assert_allclose(spec.eigenvalues[1:], sphere_eigenvalues(9, radius=2.0)[1:], rtol=1e-5)

@@ -383,7 +383,7 @@ def _read_3dm(path: Path) -> list[BSplineSurface]:
             w = np.ones((nu, nv))
             for i in range(nu):
                 for j in range(nv):
-                    q = ns.Points[i, j]  # Point4d, homogeneous (x·w, y·w, z·w, w)
+                    q = ns.Points.GetControlPoint(i, j)  # Point4d, homogeneous (x·w, y·w, z·w, w)
                     w[i, j] = q.W
                     cp[i, j] = (q.X / q.W, q.Y / q.W, q.Z / q.W)
             # openNURBS omits the two superfluous end knots
