@@ -148,5 +148,5 @@ def test_rhino_3dm_nurbs_sphere_has_the_sphere_spectrum(tmp_path):
     np.testing.assert_allclose(np.linalg.norm(ours - [1, 2, 3], axis=1), 2.0, atol=1e-12)
     # a rational sphere with a seam and two poles, glued by position: the spectrum of the round sphere
     spec = compute_spectrum(path, k=9, degree=3, h=0.25)
-    assert spec.measure == pytest.approx(16 * pi, rel=1e-7)  # quadrature (degree 2p + 4) of the rational map
+    assert spec.measure == pytest.approx(16 * pi, rel=1e-12)  # no triangle straddles a knot line: exact area
     np.testing.assert_allclose(spec.eigenvalues[1:], sphere_eigenvalues(9, radius=2.0)[1:], rtol=1e-5)

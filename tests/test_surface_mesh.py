@@ -1,6 +1,7 @@
 """Surface-sensitive triangulation: well-shaped triangles on the surface for any parametrization."""
 
 import numpy as np
+import pytest
 
 from shapedna import compute_spectrum
 from shapedna.geometry.exact import rectangle_eigenvalues
@@ -29,11 +30,12 @@ def test_surface_sensitive_grid_fixes_a_bunching_parametrization():
     uniform = patch.to_surface(16)
     sensitive = patch.to_surface(h=1 / 16)
     qu, qs = surface_mesh_quality(uniform), surface_mesh_quality(sensitive)
-    assert qu["min_angle_deg"] < 10 and qs["min_angle_deg"] > 40
-    assert qs["max_edge"] / qs["min_edge"] < 2 and qu["max_edge"] / qu["min_edge"] > 20
+    assert qu["min_angle_deg"] < 10 and qs["min_angle_deg"] > 25  # 30° triangles close the rows at the sides
+    assert qs["mean_radius_ratio"] > 0.95 and qu["mean_radius_ratio"] < 0.8  # near-equilateral vs slivers
+    assert qs["max_edge"] / qs["min_edge"] < 2.5 and qu["max_edge"] / qu["min_edge"] > 20
     assert any("min angle" in n for n in sensitive.notes)
-    # about the same number of triangles, ten times smaller error (P2, Dirichlet, exact: the unit square)
-    assert abs(sensitive.n_cells - uniform.n_cells) < 0.1 * uniform.n_cells
+    # a comparable number of triangles, ten times smaller error (P2, Dirichlet, exact: the unit square)
+    assert abs(sensitive.n_cells - uniform.n_cells) < 0.35 * uniform.n_cells
     exact = rectangle_eigenvalues(1, 1, 6)
     err = [
         np.max(np.abs(compute_spectrum(s, k=6, degree=2, bc="dirichlet").eigenvalues / exact - 1))
@@ -48,4 +50,16 @@ def test_quality_is_reported_in_the_spectrum_notes(tmp_path):
     path = tmp_path / "bunched.json"
     path.write_text(json.dumps(bunched_square().to_json()))
     spec = compute_spectrum(path, k=4, degree=2, bc="dirichlet")
-    assert any("surface-sensitive grid" in n and "min angle" in n for n in spec.notes)
+    assert any("surface-sensitive lattice" in n and "min angle" in n for n in spec.notes)
+
+
+def test_lattice_closes_periodic_directions_conformingly():
+    from shapedna.geometry.surface_mesh import surface_lattice
+    from shapedna.geometry.surfaces import torus_surface
+    from shapedna.pipeline import discretize
+
+    smap = torus_surface(R=2.0, r=1.0, resolution=4).patches[0].surface
+    surf = surface_lattice(smap, (0, 2 * np.pi), (0, 2 * np.pi), 0.5)
+    _, b, dm = discretize(surf, 2)
+    assert dm.n_boundary_facets == 0  # both seams glued: no cracks
+    assert b.sum() == pytest.approx(4 * np.pi**2 * 2.0, rel=1e-8)

@@ -174,9 +174,9 @@ class BSplineSurface:
         """The patch as a :class:`ParametricSurface` for the FEM.
 
         With ``resolution``: a uniform ``resolution × resolution`` grid of the
-        parameter domain.  Otherwise a surface-sensitive grid with surface
+        parameter domain.  Otherwise a surface-sensitive lattice with surface
         edges of about ``h`` (default: 1/12 of the longer side measured on the
-        surface), see :func:`shapedna.geometry.surface_mesh.surface_grid`.
+        surface), see :func:`shapedna.geometry.surface_mesh.surface_lattice`.
         """
         (u0, u1), (v0, v1) = self.domain
         if resolution is not None:
@@ -184,11 +184,19 @@ class BSplineSurface:
             return ParametricSurface.single(
                 uv, cells, self.surface_map(), source=f"{self.name},resolution={resolution}"
             )
-        from .surface_mesh import surface_grid
+        from .surface_mesh import surface_lattice
 
         if h is None:
             h = max(self.side_lengths()) / 12
-        return surface_grid(self.surface_map(), (u0, u1), (v0, v1), h, name=f"{self.name},h={h:.4g}")
+        return surface_lattice(
+            self.surface_map(),
+            (u0, u1),
+            (v0, v1),
+            h,
+            u_breaks=self.knots_u,
+            v_breaks=self.knots_v,
+            name=f"{self.name},h={h:.4g}",
+        )
 
     def side_lengths(self) -> tuple[float, float]:
         """Surface lengths of the middle iso-lines in u and in v."""

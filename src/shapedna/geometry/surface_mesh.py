@@ -2,26 +2,25 @@
 
 A uniform grid in the parameters is a poor mesh on the surface when the
 parametrization is far from arc length (B-spline parameter lines that bunch
-up, strong stretching).  Here the grid lines are placed at equal *surface*
-arc length in each direction (the cumulative length along iso-lines, taken
-at its maximum over the other direction so that no region is coarser than
-``h``), and every grid cell is split along its shorter diagonal on the
-surface.  This is the tensor-product form of the surface-sensitive meshing
-the seed paper cites (Chen & Bishop 1997): triangles of roughly the target
-surface size everywhere; it does not remove shear (a strongly skewed
-parametrization still gives skewed triangles), which the reported quality
-shows.
+up, strong stretching).  :func:`surface_lattice` places rows of points at
+equal *surface* spacing and spaces the points of every row by that row's own
+surface arc length, shifted by half a step on alternate rows, so that the
+triangles are nearly equilateral on the surface — the surface-sensitive
+meshing the seed paper cites (Chen & Bishop 1997), for parameter rectangles.
+It does not remove shear (a strongly skewed parametrization still gives
+skewed triangles), which the reported quality shows.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 
 from .parametric import ParametricSurface, SurfaceMap
 
-__all__ = ["surface_grid", "surface_mesh_quality", "triangle_quality"]
+__all__ = ["surface_lattice", "surface_mesh_quality", "triangle_quality"]
 
 
 def _arc_length_lines(smap: SurfaceMap, lo: float, hi: float, other: np.ndarray, axis: int, n: int) -> np.ndarray:
@@ -36,56 +35,20 @@ def _arc_length_lines(smap: SurfaceMap, lo: float, hi: float, other: np.ndarray,
     return t, cum  # (n,), (n, lines)
 
 
-def _place(t: np.ndarray, cum: np.ndarray, h: float) -> np.ndarray:
-    """Parameter values splitting every line into pieces of surface length ≤ h (driven by the longest line)."""
+def _place(t: np.ndarray, cum: np.ndarray, h: float, *, even: bool = False) -> np.ndarray:
+    """Parameter values splitting every line into pieces of surface length ≤ h (driven by the longest line).
+
+    ``even`` rounds the number of pieces up to an even number.
+    """
     length = cum[-1].max()
     n = max(1, math.ceil(length / h))
+    if even and n % 2:
+        n += 1
     # the density of the combined length: use the pointwise maximum of the normalized speeds
     dens = np.max(np.diff(cum, axis=0) / np.maximum(cum[-1], 1e-300), axis=1)
     s = np.concatenate([[0.0], np.cumsum(dens)])
     s /= s[-1]
     return np.interp(np.linspace(0, 1, n + 1), s, t)
-
-
-def surface_grid(
-    smap: SurfaceMap,
-    u_range: tuple[float, float],
-    v_range: tuple[float, float],
-    h: float,
-    *,
-    samples: int = 65,
-    name: str = "",
-) -> ParametricSurface:
-    """Triangulate ``u_range × v_range`` so that triangles have surface edges of about ``h``.
-
-    The result's ``notes`` carry its quality measured on the surface (see
-    :func:`surface_mesh_quality`).
-    """
-    (u0, u1), (v0, v1) = u_range, v_range
-    probe_u, probe_v = np.linspace(u0, u1, samples), np.linspace(v0, v1, samples)
-    tu, cu = _arc_length_lines(smap, u0, u1, probe_v, 0, 4 * samples)
-    tv, cv = _arc_length_lines(smap, v0, v1, probe_u, 1, 4 * samples)
-    us, vs = _place(tu, cu, h), _place(tv, cv, h)
-    nu, nv = len(us), len(vs)
-    uu, vv = np.meshgrid(us, vs, indexing="ij")
-    uv = np.column_stack([uu.ravel(), vv.ravel()])
-    x, _ = smap.evaluate(uv)
-    i, j = np.meshgrid(np.arange(nu - 1), np.arange(nv - 1), indexing="ij")
-    v00 = (i * nv + j).ravel()
-    v10, v01, v11 = v00 + nv, v00 + 1, v00 + nv + 1
-    d1 = np.linalg.norm(x[v11] - x[v00], axis=1)
-    d2 = np.linalg.norm(x[v10] - x[v01], axis=1)
-    main = (d1 <= d2)[:, None]
-    t1 = np.where(main, np.column_stack([v00, v10, v11]), np.column_stack([v00, v10, v01]))
-    t2 = np.where(main, np.column_stack([v00, v11, v01]), np.column_stack([v10, v11, v01]))
-    cells = np.vstack([t1, t2])
-    surface = ParametricSurface.single(uv, cells, smap, source=name or f"{smap.name},h={h}")
-    q = surface_mesh_quality(surface)
-    note = (
-        f"surface-sensitive grid {nu - 1}×{nv - 1}: min angle {q['min_angle_deg']:.1f}°, "
-        f"min radius ratio {q['min_radius_ratio']:.3f}, edge lengths {q['min_edge']:.3g}–{q['max_edge']:.3g}"
-    )
-    return ParametricSurface(surface.patches, source=surface.source, notes=(note,))
 
 
 def triangle_quality(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -111,15 +74,20 @@ def triangle_quality(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.degrees(np.arccos(cos).min(axis=0)), ratio
 
 
-def surface_mesh_quality(surface: ParametricSurface) -> dict[str, float]:
+def surface_mesh_quality(surface: ParametricSurface, *, skip_collapsed: bool = False) -> dict[str, float]:
     """Quality of the triangles whose corners are the images of the parameter triangles.
 
     Returns the minimum and mean smallest angle, the minimum and mean radius
     ratio, and the range of edge lengths, all measured on the surface (chords).
+    ``skip_collapsed`` leaves out triangles with an edge collapsed to a point
+    (at poles and centres; they are curved slivers by construction).
     """
     angles, ratios, edges = [], [], []
     for patch, pts in zip(surface.patches, surface.vertex_points(), strict=True):
         tri = pts[patch.cells]
+        if skip_collapsed:
+            e = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
+            tri = tri[e.min(axis=1) > 1e-9 * max(e.max(), 1e-300)]
         ang, rr = triangle_quality(tri)
         angles.append(ang)
         ratios.append(rr)
@@ -133,3 +101,114 @@ def surface_mesh_quality(surface: ParametricSurface) -> dict[str, float]:
         "min_edge": float(ed.min()),
         "max_edge": float(ed.max()),
     }
+
+
+def _zip_rows(a: np.ndarray, b: np.ndarray, ia: np.ndarray, ib: np.ndarray) -> np.ndarray:
+    """Triangulate the strip between two rows of sorted parameter positions ``a`` and ``b``.
+
+    Every edge of either row gets the vertex of the other row that lies over
+    its midpoint (the merge of the two sequences of edge midpoints), which
+    tiles the strip without overlaps.  ``ia``, ``ib`` are the vertex numbers.
+    """
+    ma, mb = 0.5 * (a[1:] + a[:-1]), 0.5 * (b[1:] + b[:-1])
+    j = np.searchsorted(mb, ma, side="left")  # vertex of row b under A-edge i
+    i = np.searchsorted(ma, mb, side="right")  # vertex of row a under B-edge j
+    t1 = np.column_stack([ia[:-1], ia[1:], ib[j]])
+    t2 = np.column_stack([ib[1:], ib[:-1], ia[i]])
+    return np.vstack([t1, t2])
+
+
+def surface_lattice(
+    smap: SurfaceMap,
+    u_range: tuple[float, float],
+    v_range: tuple[float, float],
+    h: float,
+    *,
+    u_breaks: np.ndarray | None = None,
+    v_breaks: np.ndarray | None = None,
+    samples: int = 65,
+    name: str = "",
+    exact_area: float | None = None,
+) -> ParametricSurface:
+    """Near-equilateral triangles of surface size ``h`` on the parameter rectangle.
+
+    Rows are iso-lines ``v = const`` placed at surface spacing ``h·√3/2``; each
+    row carries as many points as its own surface length needs (so a row
+    that collapses to a point — a pole, the centre of a polar disk — has
+    one interval, and the rings of a torus have more points outside than
+    inside — but never fewer than a quarter of the longest row, so that a
+    singular parametrization is still resolved), equally spaced in surface
+    arc length and shifted by half a step on every other row; consecutive
+    rows are zipped into triangles.  Seams and collapsed rows are glued later
+    by position, like any parametrization.
+
+    ``u_breaks`` / ``v_breaks`` are parameter values where the map is less
+    smooth (the knots of a spline): every break is a row, and a point of
+    every row, so that no triangle straddles a knot line and the integrals
+    on each triangle are of a smooth function.
+    """
+    (u0, u1), (v0, v1) = u_range, v_range
+    ub = np.unique(np.concatenate([[u0, u1], [] if u_breaks is None else np.asarray(u_breaks, float)]))
+    vb = np.unique(np.concatenate([[v0, v1], [] if v_breaks is None else np.asarray(v_breaks, float)]))
+    ub, vb = ub[(ub >= u0) & (ub <= u1)], vb[(vb >= v0) & (vb <= v1)]
+    probe_u = np.linspace(u0, u1, samples)
+    first = smap.evaluate(np.column_stack([probe_u, np.full(samples, v0)]))[0]
+    last = smap.evaluate(np.column_stack([probe_u, np.full(samples, v1)]))[0]
+    scale = float(np.ptp(first, axis=0).max()) or 1.0
+    # periodic in v (rows v0 and v1 are the same curve): an even number of row intervals, so that the last row
+    # has the offset of the first and the two coincide point by point
+    periodic_v = len(vb) == 2 and bool(np.allclose(first, last, rtol=0, atol=1e-9 * scale))
+    rows_v = [v0]
+    for a, b in itertools.pairwise(vb):
+        tv, cv = _arc_length_lines(smap, a, b, probe_u, 1, 2 * samples)
+        rows_v.extend(_place(tv, cv, h * math.sqrt(3) / 2, even=periodic_v)[1:])
+    rows_v = np.asarray(rows_v)
+
+    spans = list(itertools.pairwise(ub))
+    tt = [np.linspace(a, b, 2 * samples) for a, b in spans]
+    cums = []  # per row, per u-span: cumulative surface length
+    for v in rows_v:
+        per = []
+        for t in tt:
+            _, jac = smap.evaluate(np.column_stack([t, np.full_like(t, v)]))
+            speed = np.linalg.norm(jac[:, :, 0], axis=1)
+            per.append(np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))]))
+        cums.append(per)
+    counts = np.array([[math.ceil(c[-1] / h) for c in per] for per in cums])  # (rows, spans)
+    floors = np.maximum(1, np.ceil(counts.max(axis=0) / 4)).astype(int)
+    rows: list[np.ndarray | None] = []
+    for r, per in enumerate(cums):
+        if sum(c[-1] for c in per) <= 1e-9 * h:  # a collapsed row: positions of its neighbour, below
+            rows.append(None)
+            continue
+        pieces = []
+        for k, (cum, t) in enumerate(zip(per, tt, strict=True)):
+            n = max(int(floors[k]), int(counts[r, k]))
+            s = np.concatenate([[0.0], (np.arange(n) + 0.5) / n, [1.0]]) if r % 2 else np.arange(n + 1) / n
+            u = np.interp(s * cum[-1], cum, t) if cum[-1] > 0 else t[0] + (t[-1] - t[0]) * s
+            pieces.append(u if k == 0 else u[1:])
+        rows.append(np.concatenate(pieces))
+    for r in range(len(rows)):
+        if rows[r] is None:
+            near = [q for q in (r + 1, r - 1) if 0 <= q < len(rows) and rows[q] is not None]
+            if not near:
+                raise ValueError(f"surface map {smap.name} collapses every row of its parameter domain")
+            rows[r] = rows[near[0]]
+    uv_all, cells, offset, prev = [], [], 0, None
+    for u, v in zip(rows, rows_v, strict=True):
+        ids = offset + np.arange(len(u))
+        uv_all.append(np.column_stack([u, np.full_like(u, v)]))
+        if prev is not None:
+            cells.append(_zip_rows(prev[0], u, prev[1], ids))
+        prev = (u, ids)
+        offset += len(u)
+    uv = np.vstack(uv_all)
+    surface = ParametricSurface.single(
+        uv, np.vstack(cells), smap, source=name or f"{smap.name},h={h}", exact_area=exact_area
+    )
+    q = surface_mesh_quality(surface, skip_collapsed=True)
+    note = (
+        f"surface-sensitive lattice, {len(rows_v)} rows: min angle {q['min_angle_deg']:.1f}°, "
+        f"mean radius ratio {q['mean_radius_ratio']:.3f}"
+    )
+    return ParametricSurface(surface.patches, source=surface.source, exact_area=exact_area, notes=(note,))
