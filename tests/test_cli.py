@@ -76,3 +76,44 @@ def test_help_lists_shapes_and_options(capsys):
     text = capsys.readouterr().out
     for word in ("--degree", "--bc", "--output", "--h", "--resolution", "sphere", "torus", "rectangle", "disk"):
         assert word in text
+
+
+def test_fingerprint_from_a_spectrum_json_and_from_a_shape(tmp_path):
+    spec = tmp_path / "t.json"
+    assert main(["spectrum", "torus:R=2,r=1", "--resolution", "8", "-k", "12", "-o", str(spec)]) == 0
+    out1, out2 = tmp_path / "f1.json", tmp_path / "f2.json"
+    assert main(["fingerprint", str(spec), "-n", "8", "--normalization", "first", "-o", str(out1)]) == 0
+    assert (
+        main(
+            [
+                "fingerprint",
+                "torus:R=2,r=1",
+                "--resolution",
+                "8",
+                "-k",
+                "12",
+                "-n",
+                "8",
+                "--normalization",
+                "first",
+                "-o",
+                str(out2),
+            ]
+        )
+        == 0
+    )
+    f1, f2 = json.loads(out1.read_text()), json.loads(out2.read_text())
+    assert f1["n"] == 8 and f1["zeros_dropped"] == 1 and f1["values"][0] == 1.0
+    np.testing.assert_allclose(f1["values"], f2["values"], rtol=1e-12)
+
+
+def test_compare_gives_distances_and_a_verdict(capsys):
+    same = ["compare", "sphere:radius=1", "sphere:radius=3", "-p", "2", "-k", "20", "--resolution", "4", "--json"]
+    assert main(same) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["verdict"] == "same shape" and res["mean_relative_difference"] < 1e-8
+    assert set(res["distances"]) == {"euclidean", "p-norm", "hausdorff", "correlation", "wesd"}
+    diff = ["compare", "sphere", "ellipsoid:a=1,b=1,c=1.4", "-p", "2", "-k", "20", "--resolution", "4"]
+    assert main(diff) == 0
+    text = capsys.readouterr().out
+    assert "different shapes" in text and "threshold 0.01" in text

@@ -44,6 +44,54 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sp.add_argument("input", metavar="INPUT", help="mesh file or built-in shape spec, e.g. torus:R=2,r=1")
+    _spectrum_options(sp)
+    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
+    sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
+    sp.set_defaults(func=cmd_spectrum)
+
+    fp = sub.add_parser(
+        "fingerprint",
+        help="normalized, truncated spectrum as JSON",
+        description="Compute (or read) a spectrum and turn it into a fingerprint. INPUT may also be a spectrum "
+        "JSON written by `shapedna spectrum --output`.",
+    )
+    fp.add_argument("input", metavar="INPUT", help="shape (as for `spectrum`) or spectrum JSON")
+    _spectrum_options(fp)
+    _fingerprint_options(fp)
+    fp.add_argument("-o", "--output", help="write the fingerprint JSON to FILE (default: stdout)")
+    fp.set_defaults(func=cmd_fingerprint)
+
+    cp = sub.add_parser(
+        "compare",
+        help="distances between two shapes and a verdict",
+        description="Fingerprint two shapes (or spectrum JSON files) the same way and compare them under every "
+        "distance. The verdict says 'same shape' when the mean relative difference of the fingerprint values is "
+        "below --threshold.",
+    )
+    cp.add_argument("a", metavar="A")
+    cp.add_argument("b", metavar="B")
+    _spectrum_options(cp)
+    _fingerprint_options(cp)
+    cp.add_argument(
+        "--threshold",
+        type=float,
+        default=0.01,
+        help="mean relative difference below which A and B count as the same shape (default 0.01, i.e. 1 %%)",
+    )
+    cp.add_argument("--json", action="store_true", help="print the result as JSON")
+    cp.set_defaults(func=cmd_compare)
+    return parser
+
+
+def _fingerprint_options(p: argparse.ArgumentParser) -> None:
+    from ..fingerprint import NORMALIZATIONS
+
+    p.add_argument("--normalization", choices=NORMALIZATIONS, default="slope", help="default slope (fitted line)")
+    p.add_argument("-n", type=int, default=None, help="number of values after dropping zero modes (default: all)")
+    p.add_argument("--reweight", action="store_true", help="divide value i by i")
+
+
+def _spectrum_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("-p", "--degree", type=int, default=1, help="Lagrange element degree p, 1–8 (default 1)")
     sp.add_argument("-k", type=int, default=50, help="number of eigenvalues (default 50)")
     sp.add_argument(
@@ -58,8 +106,6 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.1,
         help="for image INPUT: height of the brightest pixel over the unit-width image (default 0.1)",
     )
-    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
-    sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
     sp.add_argument(
         "--repair",
         choices=("drop-degenerate",),
@@ -86,23 +132,29 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("block", "arpack"),
         help="eigensolver: block shift-invert Lanczos (default) or ARPACK",
     )
-    sp.set_defaults(func=cmd_spectrum)
-    return parser
 
 
-def cmd_spectrum(args: argparse.Namespace) -> int:
-    """``shapedna spectrum``: print a table or write a file."""
+def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False):
+    """A spectrum JSON file is read; anything else is computed with the command's options."""
     from ..pipeline import compute_spectrum
-    from ..spectrum_io import SPECTRUM_FORMATS, write_spectrum
+    from ..spectrum_io import read_spectrum
 
-    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
-        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
-    spec = compute_spectrum(
-        args.input,
+    path = Path(source)
+    if path.suffix.lower() == ".json" and path.is_file():
+        import json
+
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            data = None
+        if isinstance(data, dict) and "eigenvalues" in data:
+            return read_spectrum(path)
+    return compute_spectrum(
+        source,
         k=args.k,
         degree=args.degree,
         bc=args.bc,
-        vectors=args.vectors,
+        vectors=vectors,
         h=args.h,
         resolution=args.resolution,
         repair=args.repair,
@@ -112,6 +164,15 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
         method=args.method,
         height_scale=args.height_scale,
     )
+
+
+def cmd_spectrum(args: argparse.Namespace) -> int:
+    """``shapedna spectrum``: print a table or write a file."""
+    from ..spectrum_io import SPECTRUM_FORMATS, write_spectrum
+
+    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
+        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
+    spec = _spectrum_of(args.input, args, vectors=args.vectors)
     t = spec.timings
     info = spec.solver
     print(f"# {spec.source}: P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, area {spec.measure:.10g}")
@@ -129,6 +190,62 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
     print(f"{'i':>5}  {'eigenvalue':>22}")
     for i, lam in enumerate(spec.eigenvalues):
         print(f"{i:>5}  {lam:>22.12g}")
+    return 0
+
+
+def cmd_fingerprint(args: argparse.Namespace) -> int:
+    """``shapedna fingerprint``: JSON to stdout or a file."""
+    import json
+
+    from ..fingerprint import fingerprint
+
+    fp = fingerprint(_spectrum_of(args.input, args), normalization=args.normalization, n=args.n, reweight=args.reweight)
+    text = json.dumps(fp.to_dict(), indent=1)
+    if args.output:
+        Path(args.output).write_text(text + "\n")
+        print(f"wrote {args.output}: {fp.n} values, {fp.normalization} normalization")
+    else:
+        print(text)
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``shapedna compare``: every distance, and a verdict with its threshold."""
+    import json
+
+    import numpy as np
+
+    from ..fingerprint import DISTANCES, distance, fingerprint
+
+    sa, sb = _spectrum_of(args.a, args), _spectrum_of(args.b, args)
+    n = args.n or min(len(sa), len(sb)) - max(sa.n_components, sb.n_components)
+    fa = fingerprint(sa, normalization=args.normalization, n=n, reweight=args.reweight)
+    fb = fingerprint(sb, normalization=args.normalization, n=n, reweight=args.reweight)
+    dists = {m: distance(fa, fb, method=m) for m in DISTANCES}
+    mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
+    same = mean_rel < args.threshold
+    verdict = "same shape" if same else "different shapes"
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "a": args.a,
+                    "b": args.b,
+                    "n": n,
+                    "normalization": args.normalization,
+                    "distances": dists,
+                    "mean_relative_difference": mean_rel,
+                    "threshold": args.threshold,
+                    "verdict": verdict,
+                },
+                indent=1,
+            )
+        )
+        return 0
+    print(f"# {args.a} vs {args.b}: {n} values, {args.normalization} normalization")
+    for m, d in dists.items():
+        print(f"{m:>12}  {d:.6g}")
+    print(f"mean relative difference {mean_rel:.3g} {'<' if same else '≥'} threshold {args.threshold:g}: {verdict}")
     return 0
 
 

@@ -213,7 +213,7 @@ class TriangleMesh:
     @cached_property
     def nonmanifold_vertices(self) -> np.ndarray:
         """Vertices where several edge-connected fans of triangles meet (bow-ties)."""
-        return np.flatnonzero(topology.count_vertex_fans(self.n_points, self.cells) > 1)
+        return np.flatnonzero(topology.count_vertex_fans(self.n_points, self.cells, self._edge_data) > 1)
 
     @property
     def is_closed(self) -> bool:

@@ -137,13 +137,14 @@ def vertex_components(n_points: int, cells: np.ndarray) -> tuple[int, np.ndarray
 
 
 def _manifold_edge_pairs(
-    triangles: np.ndarray,
+    triangles: np.ndarray, edge_data: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """For every edge shared by exactly two triangles: the two triangles and the edge.
 
     Returns ``(f, g, a, b)``: triangle indices and the edge's vertices.
+    ``edge_data`` is :func:`edge_face_incidence`'s result, if already known.
     """
-    edges, tri_edges, counts = edge_face_incidence(triangles)
+    edges, tri_edges, counts = edge_data if edge_data is not None else edge_face_incidence(triangles)
     flat = tri_edges.ravel()
     order = np.argsort(flat, kind="stable")
     sorted_edges = flat[order]
@@ -191,7 +192,9 @@ def is_orientable(triangles: np.ndarray) -> bool:
     return bool(np.all(labels[:m] != labels[m:]))
 
 
-def count_vertex_fans(n_points: int, triangles: np.ndarray) -> np.ndarray:
+def count_vertex_fans(
+    n_points: int, triangles: np.ndarray, edge_data: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
     """Number of edge-connected triangle fans around each vertex.
 
     A vertex of a manifold surface has exactly one fan; a vertex where two
@@ -199,14 +202,14 @@ def count_vertex_fans(n_points: int, triangles: np.ndarray) -> np.ndarray:
     """
     m = len(triangles)
     corners = triangles.ravel()  # corner c = 3*f + j sits at vertex corners[c]
-    f, g, a, b = _manifold_edge_pairs(triangles)
-
-    def corner(faces: np.ndarray, v: np.ndarray) -> np.ndarray:
-        j = np.argmax(triangles[faces] == v[:, None], axis=1)
-        return 3 * faces + j
-
-    r = np.concatenate([corner(f, a), corner(f, b)])
-    c = np.concatenate([corner(g, a), corner(g, b)])
+    f, g, a, b = _manifold_edge_pairs(triangles, edge_data)
+    tf, tg = triangles[f], triangles[g]
+    jfa = (tf == a[:, None]).argmax(axis=1)
+    jfb = (tf == b[:, None]).argmax(axis=1)
+    jga = (tg == a[:, None]).argmax(axis=1)
+    jgb = (tg == b[:, None]).argmax(axis=1)
+    r = np.concatenate([3 * f + jfa, 3 * f + jfb])
+    c = np.concatenate([3 * g + jga, 3 * g + jgb])
     graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(3 * m, 3 * m))
     n_labels, labels = connected_components(graph, directed=False)
     pairs = np.unique(corners.astype(np.int64) * n_labels + labels)  # distinct (vertex, fan) pairs

@@ -1,0 +1,106 @@
+"""Fingerprints: zero modes, scale invariance of every normalization, distances, MDS."""
+
+import json
+
+import numpy as np
+import pytest
+
+from shapedna import compute_spectrum
+from shapedna.fingerprint import (
+    DISTANCES,
+    NORMALIZATIONS,
+    Fingerprint,
+    classical_mds,
+    distance,
+    distance_matrix,
+    fingerprint,
+)
+from shapedna.geometry.shapes import torus_mesh
+from shapedna.solve import Spectrum
+
+
+@pytest.fixture(scope="module")
+def pair():
+    mesh = torus_mesh(R=2.0, r=0.7, resolution=10)
+    return compute_spectrum(mesh, k=30, degree=2), compute_spectrum(mesh.scaled(3.7), k=30, degree=2)
+
+
+@pytest.mark.parametrize("normalization", [n for n in NORMALIZATIONS if n != "none"])
+@pytest.mark.parametrize("reweight", [False, True])
+def test_scale_invariance(pair, normalization, reweight):
+    a, b = (fingerprint(s, normalization=normalization, n=20, reweight=reweight) for s in pair)
+    np.testing.assert_allclose(a.values, b.values, rtol=1e-9)
+    assert a.zeros_dropped == 1 and len(a) == 20
+
+
+def test_none_is_not_scale_invariant(pair):
+    a, b = (fingerprint(s, normalization="none", n=20) for s in pair)
+    np.testing.assert_allclose(b.values * 3.7**2, a.values, rtol=1e-9)
+
+
+def test_normalizations_do_what_they_say(pair):
+    s = pair[0]
+    lam = s.eigenvalues[1:21]
+    np.testing.assert_allclose(fingerprint(s, normalization="first", n=20).values, lam / lam[0])
+    np.testing.assert_allclose(fingerprint(s, normalization="area", n=20).values, lam * s.measure)
+    i = np.arange(1, 21)
+    c = (i @ lam) / (i @ i)
+    np.testing.assert_allclose(fingerprint(s, normalization="slope", n=20).values, lam / c)
+    np.testing.assert_allclose(fingerprint(s, normalization="first", n=20, reweight=True).values, lam / lam[0] / i)
+
+
+def test_zero_modes_by_component_count_and_boundary():
+    three = Spectrum(np.array([0.0, 1e-15, -1e-15, 2.0, 3.0]), 1, 100, "neumann", 1.0, n_components=3)
+    assert fingerprint(three, normalization="none").values.tolist() == [2.0, 3.0]
+    dirichlet = Spectrum(np.array([1.0, 2.0]), 1, 100, "dirichlet", 1.0, has_boundary=True)
+    assert fingerprint(dirichlet, normalization="none").zeros_dropped == 0
+    wrong = Spectrum(np.array([0.0, 0.5, 2.0]), 1, 100, "neumann", 1.0, n_components=2)
+    with pytest.raises(ValueError, match="zero eigenvalue"):
+        fingerprint(wrong)
+    with pytest.raises(ValueError, match="cannot keep"):
+        fingerprint(three, n=5)
+
+
+def test_json_round_trip_is_exact(pair):
+    fp = fingerprint(pair[0], n=25)
+    back = Fingerprint.from_dict(json.loads(json.dumps(fp.to_dict())))
+    assert np.array_equal(back.values, fp.values) and back.normalization == fp.normalization
+    assert back.source_hash == pair[0].source_hash
+
+
+def test_distances_against_direct_formulas():
+    rng = np.random.default_rng(0)
+    x = np.sort(rng.uniform(1, 10, (5, 12)), axis=1)
+    a, b = x[0], x[1]
+    assert distance(a, b) == pytest.approx(np.linalg.norm(a - b))
+    assert distance(a, b, method="p-norm", p=1) == pytest.approx(np.abs(a - b).sum())
+    assert distance(a, b, method="p-norm", p=3) == pytest.approx((np.abs(a - b) ** 3).sum() ** (1 / 3))
+    hd = max(max(min(abs(u - v) for v in b) for u in a), max(min(abs(u - v) for u in a) for v in b))
+    assert distance(a, b, method="hausdorff") == pytest.approx(hd)
+    assert distance(a, b, method="correlation") == pytest.approx(1 - np.corrcoef(a, b)[0, 1])
+    assert distance(a, b, method="wesd") == pytest.approx(np.sqrt(np.sum((np.abs(a - b) / (a * b)) ** 2)))
+    for method in DISTANCES:
+        d = distance_matrix(x, method=method)
+        np.testing.assert_allclose(d, d.T, atol=1e-12)
+        np.testing.assert_allclose(np.diag(d), 0, atol=1e-7)
+        assert d[0, 1] == pytest.approx(distance(a, b, method=method))
+
+
+def test_wesd_converges_with_n_while_euclidean_grows():
+    n = np.arange(1, 2001, dtype=float)
+    a, b = n * 1.00, n * 1.01  # Weyl-like growth, 1 % apart
+    w = [distance(a[:k], b[:k], method="wesd") for k in (250, 500, 1000, 2000)]
+    e = [distance(a[:k], b[:k]) for k in (250, 500, 1000, 2000)]
+    assert abs(w[-1] - w[-2]) < 0.01 * w[-1] and e[-1] > 2.5 * e[-2]
+
+
+def test_mds_recovers_a_euclidean_configuration():
+    rng = np.random.default_rng(4)
+    pts = rng.normal(size=(12, 2)) * [3.0, 1.0]
+    d = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    coords, explained = classical_mds(d)
+    assert explained == pytest.approx(1.0, abs=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(coords[:, None] - coords[None], axis=2), d, atol=1e-10)
+    pts3 = np.column_stack([pts, rng.normal(size=12) * 0.5])
+    _, explained3 = classical_mds(np.linalg.norm(pts3[:, None] - pts3[None], axis=2))
+    assert 0.5 < explained3 < 1.0
