@@ -177,3 +177,13 @@ def test_annulus_against_bessel_cross_products(bc, p):
         errs.append(np.max(np.abs(lam[nz] / exact[nz] - 1)))
     slope = loglog_slope(1.0 / np.array([6, 12, 24]), np.array(errs))
     assert abs(slope - 2 * p) <= 0.3, (slope, errs)
+
+
+@pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
+def test_exact_disk_list_obeys_weyl_with_its_boundary_term(bc):
+    # N(λ) = λ A/4π ∓ L √λ/4π + O(λ^(1/3)): for the unit disk λ/4 ∓ √λ/2
+    lam = disk_eigenvalues(1000, bc=bc)
+    sign = -1 if bc == "dirichlet" else 1
+    for j in (250, 500, 999):
+        mid = 0.5 * (lam[j] + lam[j + 1]) if j + 1 < len(lam) else lam[j]
+        assert abs((j + 1) - (mid / 4 + sign * np.sqrt(mid) / 2)) < 3 * mid ** (1 / 3)

@@ -43,19 +43,23 @@ def sphere_eigenvalues(k: int, radius: float = 1.0) -> np.ndarray:
 def disk_eigenvalues(k: int, radius: float = 1.0, bc: str = "dirichlet") -> np.ndarray:
     """The ``k`` lowest eigenvalues of the disk: squared zeros of J_n (Dirichlet) or J_n' (Neumann).
 
-    Modes with n ≥ 1 are double (cos nθ and sin nθ).
+    Modes with n ≥ 1 are double (cos nθ and sin nθ).  Orders are added until
+    the first zero of the next order lies beyond the k-th value found (the
+    first zero grows with the order), so no eigenvalue below it is missed.
     """
     from scipy.special import jn_zeros, jnp_zeros
 
     bc = _check_bc(bc)
+    # per order, zeros up to well beyond λ_k ≈ 4k (Weyl, unit disk): the m-th zero is about mπ
     nz = int(np.ceil(np.sqrt(k))) + 3
     vals: list[float] = [0.0] if bc == "neumann" else []
-    for n in range(nz + 3):
-        if bc == "dirichlet":
-            z = jn_zeros(n, nz)
-        else:
-            z = jnp_zeros(n, nz) if n > 0 else jnp_zeros(0, nz)  # J0' zeros exclude 0
+    n = 0
+    while True:
+        z = jn_zeros(n, nz) if bc == "dirichlet" else jnp_zeros(n, nz)  # J0' zeros exclude the 0 at the origin
+        if len(vals) >= k and z[0] ** 2 > np.sort(vals)[k - 1]:
+            break
         vals.extend(np.repeat(z**2, 1 if n == 0 else 2))
+        n += 1
     return np.sort(np.asarray(vals))[:k] / radius**2
 
 
