@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import ShapeSpecError
 from .mesh import TriangleMesh
 from .parametric import ParametricSurface
+from .sizing import divisions
 from .topology import unique_edges
 
 __all__ = [
@@ -35,18 +36,6 @@ __all__ = [
 ]
 
 
-def _divisions(length: float, h: float | None, resolution: int | None, default: int) -> int:
-    if resolution is not None:
-        if int(resolution) < 1:
-            raise ShapeSpecError(f"resolution must be a positive integer, got {resolution}")
-        return int(resolution)
-    if h is not None:
-        if not h > 0:
-            raise ShapeSpecError(f"target edge length h must be positive, got {h}")
-        return max(1, math.ceil(length / h))
-    return default
-
-
 def rectangle_mesh(
     a: float = 1.0, b: float = 1.0, *, h: float | None = None, resolution: int | None = None
 ) -> TriangleMesh:
@@ -58,7 +47,7 @@ def rectangle_mesh(
     if not (a > 0 and b > 0):
         raise ShapeSpecError(f"rectangle sides must be positive, got a={a}, b={b}")
     short = min(a, b)
-    n_short = _divisions(short, h, resolution, 16)
+    n_short = divisions(short, h, resolution, 16)
     hh = short / n_short
     nx, ny = max(1, round(a / hh)), max(1, round(b / hh))
     x, y = np.meshgrid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), indexing="ij")
@@ -73,7 +62,7 @@ def rectangle_mesh(
 def square_mesh(a: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> TriangleMesh:
     """Structured triangulation of the square ``[0, a]²``."""
     mesh = rectangle_mesh(a, a, h=h, resolution=resolution)
-    n = _divisions(a, h, resolution, 16)
+    n = divisions(a, h, resolution, 16)
     return TriangleMesh(mesh.points, mesh.cells, source=f"square:a={a},resolution={n}")
 
 
@@ -87,7 +76,7 @@ def disk_mesh(radius: float = 1.0, *, h: float | None = None, resolution: int | 
 
     if not radius > 0:
         raise ShapeSpecError(f"disk radius must be positive, got {radius}")
-    n = _divisions(radius, h, resolution, 12)
+    n = divisions(radius, h, resolution, 12)
     pts = [np.zeros((1, 2))]
     for i in range(1, n + 1):
         t = 2 * np.pi * (np.arange(6 * i) + 0.5 * (i % 2)) / (6 * i)
@@ -193,7 +182,7 @@ def torus_mesh(
     """
     if not (R > r > 0):
         raise ShapeSpecError(f"a torus needs R > r > 0, got R={R}, r={r}")
-    nv = max(3, _divisions(2 * np.pi * r, h, resolution, 16))
+    nv = max(3, divisions(2 * np.pi * r, h, resolution, 16))
     nu = max(3, round(nv * (R + r) / r)) if h is None else max(3, math.ceil(2 * np.pi * (R + r) / h))
     u, v = np.meshgrid(2 * np.pi * np.arange(nu) / nu, 2 * np.pi * np.arange(nv) / nv, indexing="ij")
     pts = np.column_stack(

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import ShapeSpecError
 from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
+from .sizing import divisions
 
 __all__ = [
     "annulus_surface",
@@ -46,18 +47,6 @@ def grid_triangulation(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.nda
     t1 = np.where(flip[:, None], np.column_stack([v00, v10, v01]), np.column_stack([v00, v10, v11]))
     t2 = np.where(flip[:, None], np.column_stack([v10, v11, v01]), np.column_stack([v00, v11, v01]))
     return uv, np.vstack([t1, t2])
-
-
-def _n(h: float | None, resolution: int | None, length: float, default: int, what: str) -> int:
-    if resolution is not None:
-        if int(resolution) < 1:
-            raise ShapeSpecError(f"{what}: resolution must be a positive integer, got {resolution}")
-        return int(resolution)
-    if h is not None:
-        if not h > 0:
-            raise ShapeSpecError(f"{what}: target edge length h must be positive, got {h}")
-        return max(1, math.ceil(length / h))
-    return default
 
 
 def triangle_subdivision(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -115,7 +104,7 @@ def ellipsoid_surface(
     axes = np.array([a, b, c], dtype=float)
     if not np.all(axes > 0):
         raise ShapeSpecError(f"ellipsoid semi-axes must be positive, got {axes.tolist()}")
-    n = _n(h, resolution, 1.1 * axes.max(), 6, "ellipsoid")
+    n = divisions(1.1 * axes.max(), h, resolution, 6, "ellipsoid")
     verts, faces = _icosahedron()
     uv, cells = triangle_subdivision(n)
     name = f"ellipsoid:a={a},b={b},c={c}"
@@ -151,7 +140,7 @@ def torus_surface(
     """
     if not R > r > 0:
         raise ShapeSpecError(f"a torus needs R > r > 0, got R={R}, r={r}")
-    nv = max(3, _n(h, resolution, 2 * math.pi * r, 12, "torus"))
+    nv = max(3, divisions(2 * math.pi * r, h, resolution, 12, "torus"))
     nu = max(3, round(nv * R / r))
     uv, cells = grid_triangulation(np.linspace(0, 2 * math.pi, nu + 1), np.linspace(0, 2 * math.pi, nv + 1))
 
@@ -186,7 +175,7 @@ def cylinder_surface(
     """
     if not (radius > 0 and height > 0):
         raise ShapeSpecError(f"cylinder radius and height must be positive, got {radius}, {height}")
-    nu = max(3, _n(h, resolution, 2 * math.pi * radius, 16, "cylinder"))
+    nu = max(3, divisions(2 * math.pi * radius, h, resolution, 16, "cylinder"))
     nz = max(1, round(nu * height / (2 * math.pi * radius)))
     uv, cells = grid_triangulation(np.linspace(0, 2 * math.pi, nu + 1), np.linspace(0, height, nz + 1))
 
@@ -218,7 +207,7 @@ def disk_surface(radius: float = 1.0, *, h: float | None = None, resolution: int
     """
     if not radius > 0:
         raise ShapeSpecError(f"disk radius must be positive, got {radius}")
-    nr = _n(h, resolution, radius, 8, "disk")
+    nr = divisions(radius, h, resolution, 8, "disk")
     uv, cells = grid_triangulation(np.linspace(0, radius, nr + 1), np.linspace(0, 2 * math.pi, 4 * nr + 1))
 
     def point(q: np.ndarray) -> np.ndarray:
@@ -252,7 +241,7 @@ def spherical_cap_surface(
     """
     if not (radius > 0 and 0 < angle < math.pi):
         raise ShapeSpecError(f"a spherical cap needs radius > 0 and 0 < angle < π, got {radius}, {angle}")
-    nr = _n(h, resolution, radius * angle, 8, "spherical cap")
+    nr = divisions(radius * angle, h, resolution, 8, "spherical cap")
     uv, cells = grid_triangulation(np.linspace(0, angle, nr + 1), np.linspace(0, 2 * math.pi, 4 * nr + 1))
 
     def point(q: np.ndarray) -> np.ndarray:
@@ -296,7 +285,7 @@ def annulus_surface(
     """
     if not 0 < a < b:
         raise ShapeSpecError(f"an annulus needs 0 < a < b, got a={a}, b={b}")
-    nr = _n(h, resolution, b - a, 6, "annulus")
+    nr = divisions(b - a, h, resolution, 6, "annulus")
     nt = max(6, round(nr * math.pi * (a + b) / (b - a)))
     uv, cells = grid_triangulation(np.linspace(a, b, nr + 1), np.linspace(0, 2 * math.pi, nt + 1))
     disk = disk_surface(b, resolution=1).patches[0].surface  # the same polar map
