@@ -1,6 +1,7 @@
 """Fingerprints: normalized, truncated spectra, their distances and their embedding (MDS)."""
 
 from .distance import DISTANCES, distance, distance_matrix
+from .invariants import Estimate, SurfaceInvariants, heat_trace_invariants, weyl_area
 from .mds import classical_mds
 from .model import Fingerprint
 from .normalize import NORMALIZATIONS, fingerprint, zero_mode_count
@@ -8,10 +9,14 @@ from .normalize import NORMALIZATIONS, fingerprint, zero_mode_count
 __all__ = [
     "DISTANCES",
     "NORMALIZATIONS",
+    "Estimate",
     "Fingerprint",
+    "SurfaceInvariants",
     "classical_mds",
     "distance",
     "distance_matrix",
     "fingerprint",
+    "heat_trace_invariants",
+    "weyl_area",
     "zero_mode_count",
 ]
