@@ -163,7 +163,7 @@ def heat_trace_invariants(
     length = None if closed else est(1)
     c0 = est(1 if closed else 2)
     chi = Estimate(6 * c0.value, 6 * c0.uncertainty)
-    rounded = int(round(chi.value))
+    rounded = round(chi.value)
     confident = abs(chi.value - rounded) < 0.2 and chi.uncertainty < 0.2
     return SurfaceInvariants(
         area=area,
