@@ -117,3 +117,20 @@ def test_compare_gives_distances_and_a_verdict(capsys):
     assert main(diff) == 0
     text = capsys.readouterr().out
     assert "different shapes" in text and "threshold 0.01" in text
+
+
+def test_invariants_from_a_spectrum_json(tmp_path, capsys):
+    from shapedna.geometry.exact import disk_eigenvalues
+    from shapedna.solve import Spectrum
+    from shapedna.spectrum_io import write_spectrum
+
+    spec = Spectrum(disk_eigenvalues(1000), 3, 50000, "dirichlet", np.pi, has_boundary=True, source="exact disk")
+    path = write_spectrum(spec, tmp_path / "disk.json")
+    out = tmp_path / "inv.json"
+    assert main(["invariants", str(path), "-o", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data) >= {"area", "boundary_length", "euler_characteristic"}
+    assert data["area"]["value"] == pytest.approx(np.pi, rel=1e-5)
+    assert data["boundary_length"]["value"] == pytest.approx(2 * np.pi, rel=1e-4)
+    assert data["chi_rounded"] == 1
+    assert "boundary length" in capsys.readouterr().out

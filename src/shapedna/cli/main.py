@@ -80,6 +80,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     cp.add_argument("--json", action="store_true", help="print the result as JSON")
     cp.set_defaults(func=cmd_compare)
+
+    iv = sub.add_parser(
+        "invariants",
+        help="area, boundary length and Euler characteristic read off the spectrum",
+        description="Estimate geometry from the heat trace of the spectrum (needs many eigenvalues: -k 500 or "
+        "more). INPUT may be a spectrum JSON. The true values are shown when the shape knows them.",
+    )
+    iv.add_argument("input", metavar="INPUT")
+    _spectrum_options(iv)
+    iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
+    iv.set_defaults(func=cmd_invariants, k=500)
     return parser
 
 
@@ -246,6 +257,35 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for m, d in dists.items():
         print(f"{m:>12}  {d:.6g}")
     print(f"mean relative difference {mean_rel:.3g} {'<' if same else '≥'} threshold {args.threshold:g}: {verdict}")
+    return 0
+
+
+def cmd_invariants(args: argparse.Namespace) -> int:
+    """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
+    import json
+
+    from ..fingerprint import heat_trace_invariants
+
+    spec = _spectrum_of(args.input, args)
+    inv = heat_trace_invariants(spec)
+    print(
+        f"# {spec.source}: {len(spec)} eigenvalues, {spec.boundary}, window t ∈ [{inv.window[0]:.3g}, {inv.window[1]:.3g}]"
+    )
+    rows = [("area", inv.area, spec.measure)]
+    if inv.boundary_length is not None:
+        rows.append(("boundary length", inv.boundary_length, None))
+    rows.append(("euler characteristic", inv.euler_characteristic, None))
+    print(f"{'invariant':<22} {'estimate':>14} {'± uncertainty':>14} {'discrete shape':>16}")
+    for name, e, true in rows:
+        shown = f"{true:>16.8g}" if true is not None else f"{'':>16}"
+        print(f"{name:<22} {e.value:>14.8g} {e.uncertainty:>14.2g} {shown}")
+    print(
+        f"χ rounded: {inv.chi} ({'confident' if inv.chi_confident else 'not confident'}); "
+        f"Weyl-slope area {inv.weyl_area:.6g}"
+    )
+    if args.output:
+        Path(args.output).write_text(json.dumps(inv.to_dict(), indent=1) + "\n")
+        print(f"# wrote {args.output}")
     return 0
 
 

@@ -15,9 +15,11 @@ two-term Weyl approximation ``∫_Λ^∞ e^(−λt) dN(λ)`` with
 This is fitted by least squares (relative residuals) on windows
 ``t ∈ [a/Λ, 10a/Λ]`` for ``a ∈ {12, 15, 18}`` with one to three correction terms;
 each invariant is the median of the nine fits and its uncertainty three times
-their robust (MAD-based) standard deviation.  Measured on 1000 exact eigenvalues: area to a
-few 1e-7 (disk, square, sphere, flat torus), boundary length to ~1e-5,
-χ to a few 1e-3.
+their robust (MAD-based) standard deviation.  Measured on 1000 exact eigenvalues
+(disk, square, rectangle, sphere, flat torus): area within 4e-6, boundary
+length within 4e-5, χ within 0.006.  The window starts at 12/λ_k, so the
+expansion must already hold there: with a few hundred eigenvalues of a
+curved or thin surface it does not, and the reported uncertainty says so.
 """
 
 from __future__ import annotations
