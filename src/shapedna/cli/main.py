@@ -268,9 +268,8 @@ def cmd_invariants(args: argparse.Namespace) -> int:
 
     spec = _spectrum_of(args.input, args)
     inv = heat_trace_invariants(spec)
-    print(
-        f"# {spec.source}: {len(spec)} eigenvalues, {spec.boundary}, window t ∈ [{inv.window[0]:.3g}, {inv.window[1]:.3g}]"
-    )
+    lo, hi = inv.window
+    print(f"# {spec.source}: {len(spec)} eigenvalues, {spec.boundary}, window t ∈ [{lo:.3g}, {hi:.3g}]")
     rows = [("area", inv.area, spec.measure)]
     if inv.boundary_length is not None:
         rows.append(("boundary length", inv.boundary_length, None))
