@@ -91,6 +91,36 @@ def build_parser() -> argparse.ArgumentParser:
     _spectrum_options(iv)
     iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
     iv.set_defaults(func=cmd_invariants, k=500)
+
+    md = sub.add_parser(
+        "mds",
+        help="2-D map of many shapes (classical MDS of fingerprint distances)",
+        description="Fingerprint every INPUT (same options for all), embed the distance matrix in the plane by "
+        "classical MDS and plot it.",
+    )
+    md.add_argument("inputs", metavar="INPUT", nargs="+")
+    _spectrum_options(md)
+    _fingerprint_options(md)
+    md.add_argument("--distance", default="euclidean", help="distance (default euclidean)")
+    md.add_argument("--groups", help="comma-separated group name per INPUT (colours)")
+    md.add_argument("--matrix", help="also write the distance matrix as a heat map to this file")
+    md.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
+    md.set_defaults(func=cmd_mds)
+
+    pl = sub.add_parser("plot", help="figures: spectrum or eigenfunction")
+    what = pl.add_subparsers(dest="what", metavar="WHAT")
+    what.required = True
+    ps = what.add_parser("spectrum", help="eigenvalues against index, with the Weyl line")
+    ps.add_argument("inputs", metavar="INPUT", nargs="+")
+    _spectrum_options(ps)
+    ps.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
+    ps.set_defaults(func=cmd_plot_spectrum)
+    pe = what.add_parser("eigenfunction", help="an eigenfunction drawn on its surface, three views")
+    pe.add_argument("input", metavar="INPUT")
+    _spectrum_options(pe)
+    pe.add_argument("--index", type=int, default=1, help="which eigenfunction (0 = the lowest; default 1)")
+    pe.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
+    pe.set_defaults(func=cmd_plot_eigenfunction)
     return parser
 
 
@@ -285,6 +315,73 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     if args.output:
         Path(args.output).write_text(json.dumps(inv.to_dict(), indent=1) + "\n")
         print(f"# wrote {args.output}")
+    return 0
+
+
+def cmd_mds(args: argparse.Namespace) -> int:
+    """``shapedna mds``: fingerprints → distance matrix → classical MDS → figure."""
+    import numpy as np
+
+    from ..fingerprint import classical_mds, distance_matrix, fingerprint
+    from ..plot import plot_distance_matrix, plot_mds
+
+    spectra = [_spectrum_of(x, args) for x in args.inputs]
+    n = args.n or min(len(s) - s.n_components for s in spectra)
+    fps = [fingerprint(s, normalization=args.normalization, n=n, reweight=args.reweight) for s in spectra]
+    d = distance_matrix(np.array([f.values for f in fps]), method=args.distance)
+    coords, explained = classical_mds(d)
+    labels = [Path(x).stem if Path(x).is_file() else x for x in args.inputs]
+    groups = args.groups.split(",") if args.groups else None
+    if groups is not None and len(groups) != len(labels):
+        raise ValueError(f"--groups names {len(groups)} groups for {len(labels)} inputs")
+    path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
+    print(
+        f"# {len(fps)} fingerprints, n = {n}, {args.normalization}, {args.distance}; "
+        f"{100 * explained:.1f} % of the variance in 2-D"
+    )
+    for lab, (x, y) in zip(labels, coords, strict=True):
+        print(f"{lab:<30} {x:>12.6g} {y:>12.6g}")
+    print(f"# wrote {path}")
+    if args.matrix:
+        print(f"# wrote {plot_distance_matrix(d, labels, args.matrix)}")
+    return 0
+
+
+def cmd_plot_spectrum(args: argparse.Namespace) -> int:
+    """``shapedna plot spectrum``."""
+    from ..plot import plot_spectrum
+
+    spectra = [_spectrum_of(x, args) for x in args.inputs]
+    print(f"# wrote {plot_spectrum(spectra, args.output, labels=args.inputs)}")
+    return 0
+
+
+def cmd_plot_eigenfunction(args: argparse.Namespace) -> int:
+    """``shapedna plot eigenfunction``: the eigenvector's values at the vertices, on the surface."""
+    import numpy as np
+
+    from ..geometry import ParametricSurface
+    from ..pipeline import load_shape
+    from ..plot import plot_eigenfunction
+
+    if not 0 <= args.index < args.k:
+        raise ValueError(f"--index {args.index} needs -k > {args.index}")
+    spec = _spectrum_of(args.input, args, vectors=True)
+    if spec.eigenvectors is None:
+        raise ValueError("eigenfunctions need a shape, not a spectrum file without eigenvectors")
+    shape = load_shape(args.input, h=args.h, resolution=args.resolution, height_scale=args.height_scale)
+    if isinstance(shape, ParametricSurface):
+        pts = np.vstack(shape.vertex_points())
+        offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
+        tris = np.vstack([p.cells + o for p, o in zip(shape.patches, offsets, strict=False)])
+    else:
+        pts, tris = shape.points, shape.cells
+    values = spec.eigenvectors[spec.vertex_dofs[: len(pts)], args.index]
+    lam = spec.eigenvalues[args.index]
+    out = plot_eigenfunction(
+        pts, tris, values, args.output, title=f"{spec.source}: eigenfunction {args.index}, λ = {lam:.6g}"
+    )
+    print(f"# wrote {out}")
     return 0
 
 
