@@ -23,7 +23,7 @@ def test_spectrum_and_matrix_figures(tmp_path):
     assert svg.lstrip().startswith("<?xml") and "<svg" in svg and "Weyl line" in svg
     d = np.array([[0, 1, 2], [1, 0, 1.5], [2, 1.5, 0]], float)
     assert is_png(plot_distance_matrix(d, ["a", "b", "c"], tmp_path / "d.png"))
-    with pytest.raises(ValueError, match=".png"):
+    with pytest.raises(ValueError, match=r"\.png"):
         plot_spectrum([spec], tmp_path / "s.txt")
 
 
