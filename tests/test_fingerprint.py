@@ -25,7 +25,7 @@ def pair():
     return compute_spectrum(mesh, k=30, degree=2), compute_spectrum(mesh.scaled(3.7), k=30, degree=2)
 
 
-@pytest.mark.parametrize("normalization", [n for n in NORMALIZATIONS if n != "none"])
+@pytest.mark.parametrize("normalization", [n for n in NORMALIZATIONS if n not in ("none", "spectral-area")])
 @pytest.mark.parametrize("reweight", [False, True])
 def test_scale_invariance(pair, normalization, reweight):
     a, b = (fingerprint(s, normalization=normalization, n=20, reweight=reweight) for s in pair)
@@ -104,3 +104,14 @@ def test_mds_recovers_a_euclidean_configuration():
     pts3 = np.column_stack([pts, rng.normal(size=12) * 0.5])
     _, explained3 = classical_mds(np.linalg.norm(pts3[:, None] - pts3[None], axis=2))
     assert 0.5 < explained3 < 1.0
+
+
+def test_spectral_area_normalization_is_scale_invariant_and_close_to_true_area():
+    from shapedna.geometry.exact import sphere_eigenvalues
+
+    lam = sphere_eigenvalues(800)
+    a = Spectrum(lam, 1, 10**5, "neumann", 4 * np.pi)
+    b = Spectrum(lam / 3.7**2, 1, 10**5, "neumann", 4 * np.pi * 3.7**2)
+    fa, fb = (fingerprint(s, normalization="spectral-area", n=50) for s in (a, b))
+    np.testing.assert_allclose(fa.values, fb.values, rtol=1e-6)  # the fit is scale-equivariant up to its accuracy
+    np.testing.assert_allclose(fa.values, fingerprint(a, normalization="area", n=50).values, rtol=1e-4)

@@ -46,3 +46,27 @@ def test_spectrum_object_and_json_keys():
     assert set(d["area"]) == {"value", "uncertainty"}
     with pytest.raises(ValueError, match="too few"):
         heat_trace_invariants(lam[:10], boundary="neumann", closed=True)
+
+
+def test_exact_ball_spectrum():
+    from shapedna.geometry.exact import ball_eigenvalues
+
+    lam = ball_eigenvalues(40)
+    assert lam[0] == pytest.approx(np.pi**2, rel=1e-13)  # j_0 = sin x / x: zeros nπ
+    assert np.sum(np.isclose(lam, lam[1])) == 3  # l = 1: three copies
+    np.testing.assert_allclose(ball_eigenvalues(30, bc="neumann")[1], 2.0815759778181**2, rtol=1e-10)  # j_1'
+
+
+@pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
+def test_solid_invariants_of_the_ball(bc):
+    from shapedna.fingerprint import solid_heat_trace_invariants
+    from shapedna.geometry.exact import ball_eigenvalues
+
+    inv = solid_heat_trace_invariants(ball_eigenvalues(K, bc=bc), boundary=bc)
+    volume, surface = 4 * np.pi / 3, 4 * np.pi
+    # the error bars are honest: they cover the actual error
+    assert abs(inv.volume.value - volume) <= inv.volume.uncertainty
+    assert abs(inv.surface_area.value - surface) <= inv.surface_area.uncertainty
+    if bc == "dirichlet":  # in three dimensions 1000 eigenvalues reach only λ ≈ 590: 0.1 % on the volume
+        assert abs(inv.volume.value / volume - 1) < 1e-3
+    assert set(inv.to_dict()) == {"volume", "surface_area"}

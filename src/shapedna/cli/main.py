@@ -294,9 +294,20 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
     import json
 
-    from ..fingerprint import heat_trace_invariants
+    from ..fingerprint import heat_trace_invariants, solid_heat_trace_invariants
 
     spec = _spectrum_of(args.input, args)
+    if spec.dim == 3:
+        solid = solid_heat_trace_invariants(spec.eigenvalues, boundary=spec.boundary)
+        print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
+        print(
+            f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spec.measure:.8g})"
+        )
+        print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}")
+        if args.output:
+            Path(args.output).write_text(json.dumps(solid.to_dict(), indent=1) + "\n")
+            print(f"# wrote {args.output}")
+        return 0
     inv = heat_trace_invariants(spec)
     lo, hi = inv.window
     print(f"# {spec.source}: {len(spec)} eigenvalues, {spec.boundary}, window t ∈ [{lo:.3g}, {hi:.3g}]")

@@ -30,7 +30,14 @@ import numpy as np
 
 from ..solve import Spectrum
 
-__all__ = ["Estimate", "SurfaceInvariants", "heat_trace_invariants", "weyl_area"]
+__all__ = [
+    "Estimate",
+    "SolidInvariants",
+    "SurfaceInvariants",
+    "heat_trace_invariants",
+    "solid_heat_trace_invariants",
+    "weyl_area",
+]
 
 WINDOWS = (12.0, 15.0, 18.0)
 EXTRA_TERMS = (1, 2, 3)
@@ -177,3 +184,56 @@ def heat_trace_invariants(
         weyl_area=weyl_area(lam, n_zero),
         window=(WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]),
     )
+
+
+@dataclass(frozen=True)
+class SolidInvariants:
+    """Volume and boundary surface area of a solid estimated from its spectrum."""
+
+    volume: Estimate
+    surface_area: Estimate
+    window: tuple[float, float]
+
+    def to_dict(self) -> dict:
+        """The JSON form written by ``shapedna invariants --output``."""
+        return {"volume": self.volume.to_dict(), "surface_area": self.surface_area.to_dict()}
+
+
+def _fit_solid(lam: np.ndarray, t: np.ndarray, sign: float, extra: int) -> np.ndarray:
+    from scipy.special import gammainc
+
+    big = lam[-1]
+    z = np.exp(-np.outer(t, lam)).sum(axis=1)
+    cols = [
+        gammainc(1.5, big * t) / (4 * np.pi * t) ** 1.5,
+        sign * (1 - np.exp(-big * t)) / (16 * np.pi * t),
+        gammainc(0.5, big * t) / np.sqrt(t),  # the curvature term, with its own Weyl tail (N ∝ √λ)
+    ]
+    cols += [t ** (j / 2) for j in range(extra)]  # 1, t^(1/2), ...
+    m = np.column_stack(cols) / z[:, None]
+    norms = np.linalg.norm(m, axis=0)
+    coef, *_ = np.linalg.lstsq(m / norms, np.ones_like(t), rcond=None)
+    return coef / norms
+
+
+def solid_heat_trace_invariants(eigenvalues: np.ndarray, *, boundary: str) -> SolidInvariants:
+    """Volume and surface area of a solid from ``Z(t) = V/(4πt)^(3/2) ∓ S/(16πt) + c t^(-1/2) + …``.
+
+    The tail beyond λ_k is the two-term Weyl integral, ``V P(3/2, Λt)/(4πt)^(3/2)``
+    and ``∓ S (1 − e^(−Λt))/(16πt)``; windows and uncertainties as for surfaces.
+    """
+    lam = np.maximum(np.sort(np.asarray(eigenvalues, dtype=np.float64)), 0.0)
+    if len(lam) < 20:
+        raise ValueError(f"{len(lam)} eigenvalues are too few to read the heat trace; compute at least 100")
+    sign = -1.0 if boundary == "dirichlet" else 1.0
+    fits = []
+    for a in WINDOWS:
+        t = np.geomspace(a / lam[-1], 10 * a / lam[-1], 80)
+        fits += [_fit_solid(lam, t, sign, extra)[:2] for extra in EXTRA_TERMS]
+    arr = np.array(fits)
+
+    def est(col: int) -> Estimate:
+        med = float(np.median(arr[:, col]))
+        return Estimate(med, float(3 * 1.4826 * np.median(np.abs(arr[:, col] - med))))
+
+    return SolidInvariants(est(0), est(1), (WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]))

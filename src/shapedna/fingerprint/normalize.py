@@ -12,6 +12,10 @@ Normalizations (all make a shape and its copy scaled by s give the same values):
 ``"area"``
     multiply by the true area (surfaces: ``λ·A``) or ``V^(2/3)`` (solids), taken
     from the spectrum's ``measure`` = 1ᵀB1 (method 4).
+``"spectral-area"``
+    multiply by the area estimated from the spectrum itself by the heat trace
+    (method 3; see :mod:`shapedna.fingerprint.invariants`) — for spectra that
+    come without their geometry.  Needs a few hundred eigenvalues.
 ``"none"``
     the eigenvalues as they are.
 
@@ -31,7 +35,7 @@ from .model import Fingerprint
 
 __all__ = ["NORMALIZATIONS", "fingerprint", "zero_mode_count"]
 
-NORMALIZATIONS = ("first", "slope", "area", "none")
+NORMALIZATIONS = ("first", "slope", "area", "spectral-area", "none")
 
 
 def zero_mode_count(spectrum: Spectrum) -> int:
@@ -49,7 +53,7 @@ def fingerprint(
     Parameters
     ----------
     spectrum : Spectrum
-    normalization : {"slope", "first", "area", "none"}
+    normalization : {"slope", "first", "area", "spectral-area", "none"}
         See the module docstring.
     n : int, optional
         Number of values kept after dropping zeros (default: all).
@@ -87,6 +91,10 @@ def fingerprint(
         if not np.isfinite(spectrum.measure) or spectrum.measure <= 0:
             raise ValueError("area normalization needs the spectrum's measure (area or volume)")
         scale = float(spectrum.measure) ** (2.0 / spectrum.dim)
+    elif normalization == "spectral-area":
+        from .invariants import heat_trace_invariants
+
+        scale = heat_trace_invariants(spectrum).area.value
     else:
         scale = 1.0
     values = kept * scale

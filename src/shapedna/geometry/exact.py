@@ -6,6 +6,7 @@ import numpy as np
 
 __all__ = [
     "annulus_eigenvalues",
+    "ball_eigenvalues",
     "disk_eigenvalues",
     "flat_torus_eigenvalues",
     "hemisphere_eigenvalues",
@@ -117,3 +118,32 @@ def annulus_eigenvalues(k: int, a: float = 0.5, b: float = 1.0, bc: str = "diric
             break
         vals.extend(np.repeat(np.square(roots), 1 if n == 0 else 2))
     return np.sort(np.asarray(vals))[:k]
+
+
+def ball_eigenvalues(k: int, radius: float = 1.0, bc: str = "dirichlet") -> np.ndarray:
+    """The ``k`` lowest eigenvalues of the solid ball: squared zeros of the spherical Bessel functions.
+
+    Dirichlet: zeros of ``j_l``; Neumann: zeros of ``j_l'`` (plus λ = 0); each with multiplicity ``2l + 1``.
+    """
+    from scipy.optimize import brentq
+    from scipy.special import spherical_jn
+
+    bc = _check_bc(bc)
+    # Weyl: N(λ) ≈ V λ^(3/2) / (6π²) ⇒ κ_k ≈ (9π k / 2)^(1/3) for the unit ball; scan well beyond
+    kmax = 2.0 * (4.5 * np.pi * k) ** (1 / 3) + 10.0
+    grid = np.linspace(1e-6, kmax, 20000)
+    vals: list[float] = [0.0] if bc == "neumann" else []
+    for ll in range(0, 10 * int(kmax) + 10):
+
+        def f(x, ll=ll):
+            return spherical_jn(ll, x, derivative=(bc == "neumann"))
+
+        fx = f(grid)
+        idx = np.flatnonzero(np.sign(fx[:-1]) * np.sign(fx[1:]) < 0)
+        roots = [brentq(f, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15) for i in idx]
+        if bc == "neumann" and ll == 1:  # j_1'(x) → 1/3 at 0: no spurious root there
+            roots = [r for r in roots if r > 1e-3]
+        if not roots or (len(vals) >= k and roots[0] ** 2 > np.sort(vals)[k - 1]):
+            break
+        vals.extend(np.repeat(np.square(roots), 2 * ll + 1))
+    return np.sort(np.asarray(vals))[:k] / radius**2
