@@ -102,6 +102,12 @@ class SurfaceInvariants:
         return out
 
 
+def _robust(values: np.ndarray) -> Estimate:
+    """Median of the fits, with 3 × their MAD-based standard deviation (single over-fitted windows do not inflate it)."""
+    med = float(np.median(values))
+    return Estimate(med, float(3 * 1.4826 * np.median(np.abs(values - med))))
+
+
 def weyl_area(eigenvalues: np.ndarray, n_zero: int = 0) -> float:
     """``4π / c`` with ``c`` the least-squares slope through the origin of ``λ_i`` against ``i`` (non-zero ones)."""
     lam = np.asarray(eigenvalues, dtype=np.float64)[n_zero:]
@@ -161,16 +167,9 @@ def heat_trace_invariants(
             fits.append(_fit(lam, t, sign, bool(closed), extra))
     fits_arr = np.array([f[: (2 if closed else 3)] for f in fits])  # area, [length], c0
 
-    def est(col: int, scale: float = 1.0) -> Estimate:
-        v = fits_arr[:, col] * scale
-        med = float(np.median(v))
-        # robust spread of the nine fits (3 × the MAD-based standard deviation): single over-fitted
-        # windows do not inflate it
-        return Estimate(med, float(3 * 1.4826 * np.median(np.abs(v - med))))
-
-    area = est(0)
-    length = None if closed else est(1)
-    c0 = est(1 if closed else 2)
+    area = _robust(fits_arr[:, 0])
+    length = None if closed else _robust(fits_arr[:, 1])
+    c0 = _robust(fits_arr[:, 1 if closed else 2])
     chi = Estimate(6 * c0.value, 6 * c0.uncertainty)
     rounded = round(chi.value)
     confident = abs(chi.value - rounded) < 0.2 and chi.uncertainty < 0.2
@@ -231,9 +230,4 @@ def solid_heat_trace_invariants(eigenvalues: np.ndarray, *, boundary: str) -> So
         t = np.geomspace(a / lam[-1], 10 * a / lam[-1], 80)
         fits += [_fit_solid(lam, t, sign, extra)[:2] for extra in EXTRA_TERMS]
     arr = np.array(fits)
-
-    def est(col: int) -> Estimate:
-        med = float(np.median(arr[:, col]))
-        return Estimate(med, float(3 * 1.4826 * np.median(np.abs(arr[:, col] - med))))
-
-    return SolidInvariants(est(0), est(1), (WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]))
+    return SolidInvariants(_robust(arr[:, 0]), _robust(arr[:, 1]), (WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]))
