@@ -103,7 +103,7 @@ class SurfaceInvariants:
 
 
 def _robust(values: np.ndarray) -> Estimate:
-    """Median of the fits, with 3 × their MAD-based standard deviation (single over-fitted windows do not inflate it)."""
+    """Median of the fits with 3 × their MAD-based standard deviation (robust to one over-fitted window)."""
     med = float(np.median(values))
     return Estimate(med, float(3 * 1.4826 * np.median(np.abs(values - med))))
 
