@@ -61,8 +61,10 @@ CHECKS = ("auto", "deflation", "inertia", "none")
 #: largest irreducible representation of a finite subgroup of O(3), so exact
 #: symmetry multiplicities of a mesh fit in one block).
 SAFE_BLOCK = 6
-#: Eigenvalues closer than this (relative) count as one cluster for the completeness decision.
-CLUSTER_GAP = 1e-5
+#: Eigenvalues closer than this (relative) count as one cluster for the completeness decision.  It is
+#: the residual tolerance of the iteration: eigenvalues further apart are told apart by the residual
+#: test itself (measured on the 164k-vertex icosphere: sub-clusters 3e-6 apart were all complete).
+CLUSTER_GAP = 1e-6
 METHODS = ("block", "arpack")
 
 
