@@ -212,5 +212,7 @@ def count_vertex_fans(
     c = np.concatenate([3 * g + jga, 3 * g + jgb])
     graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(3 * m, 3 * m))
     n_labels, labels = connected_components(graph, directed=False)
-    pairs = np.unique(corners.astype(np.int64) * n_labels + labels)  # distinct (vertex, fan) pairs
-    return np.bincount(pairs // n_labels, minlength=n_points)
+    # every fan (label) lies at one vertex: count the labels per vertex, no sorting needed
+    vertex_of_fan = np.empty(n_labels, dtype=np.intp)
+    vertex_of_fan[labels] = corners
+    return np.bincount(vertex_of_fan, minlength=n_points)
