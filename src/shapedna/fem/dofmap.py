@@ -71,7 +71,7 @@ def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> 
         raise ValueError(f"a dim-{dim} element needs cells with {dim + 1} vertices, got {cells.shape[1]}")
     cell_dofs = np.empty((m, element.n_basis), dtype=np.intp)
 
-    used = np.unique(cells)
+    used = np.flatnonzero(np.bincount(cells.ravel(), minlength=n_points))  # sorted, without a sort
     vertex_dofs = np.full(n_points, -1, dtype=np.intp)
     vertex_dofs[used] = np.arange(len(used))
     for j, dofs in enumerate(element.entity_dofs[0]):
@@ -84,7 +84,7 @@ def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> 
     facet_count = np.bincount(facet_inv, minlength=len(facets))
     boundary_facets = facets[facet_count == 1]
 
-    boundary: list[np.ndarray] = [vertex_dofs[np.unique(boundary_facets)]]
+    boundary: list[np.ndarray] = [vertex_dofs[np.flatnonzero(np.bincount(boundary_facets.ravel(), minlength=n_points))]]
     for edim in range(1, dim):
         per = comb(p - 1, edim)
         loc = local_entities(cells, edim + 1)  # (m, n_ent, edim+1)

@@ -136,7 +136,7 @@ class TriangleMesh:
     @cached_property
     def used_vertices(self) -> np.ndarray:
         """Sorted indices of the vertices that some triangle uses."""
-        return np.unique(self.cells)
+        return np.flatnonzero(np.bincount(self.cells.ravel(), minlength=self.n_points))
 
     # -- geometry ----------------------------------------------------------
     @cached_property
