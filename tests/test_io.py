@@ -84,10 +84,20 @@ def test_formats_round_trip_to_the_same_spectrum(tmp_path, ext):
     np.testing.assert_allclose(got, ref, rtol=rtol, atol=rtol * ref[-1])
 
 
-def test_volume_mesh_is_rejected_with_a_reason(tmp_path):
+@pytest.mark.parametrize("ext", [".vtu", ".msh", ".mesh"])
+def test_volume_meshes_read_as_tet_meshes_with_the_box_spectrum(tmp_path, ext):
     meshio = pytest.importorskip("meshio")
-    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
-    path = tmp_path / "tet.vtu"
-    meshio.write(path, meshio.Mesh(pts, [("tetra", np.array([[0, 1, 2, 3]]))]))
-    with pytest.raises(MeshFormatError, match="volume"):
-        read_mesh(path)
+    from shapedna.geometry.exact import box_eigenvalues
+    from shapedna.geometry.tetmesh import TetMesh, box_tet_mesh
+
+    box = box_tet_mesh(n=6)
+    path = tmp_path / f"cube{ext}"
+    meshio.write(path, meshio.Mesh(box.points, [("tetra", box.cells)]))
+    mesh = read_mesh(path)
+    assert isinstance(mesh, TetMesh) and mesh.volume == pytest.approx(1.0)
+    spec = compute_spectrum(path, k=4, degree=2, bc="dirichlet")
+    assert spec.dim == 3 and spec.measure == pytest.approx(1.0)
+    # the file holds the same mesh: the same spectrum to round-off, near the cube's (P2 at h = 1/6)
+    ref = compute_spectrum(box, k=4, degree=2, bc="dirichlet").eigenvalues
+    np.testing.assert_allclose(spec.eigenvalues, ref, rtol=1e-10)
+    assert np.all(spec.eigenvalues >= box_eigenvalues(1, 1, 1, 4))

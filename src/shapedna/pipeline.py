@@ -17,6 +17,7 @@ from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
 from .geometry.parametric import ParametricSurface
+from .geometry.tetmesh import TetMesh
 from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.spectrum import BOUNDARY_CONDITIONS
@@ -52,7 +53,7 @@ def load_shape(
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
-    if isinstance(shape, ParametricSurface):
+    if isinstance(shape, ParametricSurface | TetMesh):
         return shape
     if isinstance(shape, TriangleMesh):
         mesh = shape
@@ -101,7 +102,7 @@ def discretize(
     topological DOF map); a parametric surface through its maps (curved
     cells, DOFs glued by position).
     """
-    element = lagrange_element(2, degree)
+    element = lagrange_element(3 if isinstance(shape, TetMesh) else 2, degree)
     if isinstance(shape, ParametricSurface):
         offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
         cell_map = ParametricCellMap([(p.uv, p.cells, p.surface) for p in shape.patches])
@@ -121,7 +122,7 @@ def _dof_components(cell_dofs: np.ndarray, n_dofs: int) -> int:
     return int(connected_components(graph, directed=False)[0])
 
 
-def _geometry_hash(mesh: TriangleMesh) -> str:
+def _geometry_hash(mesh: TriangleMesh | TetMesh) -> str:
     h = hashlib.sha256()
     h.update(np.ascontiguousarray(mesh.points).tobytes())
     h.update(np.ascontiguousarray(mesh.cells, dtype=np.int64).tobytes())
@@ -190,7 +191,7 @@ def compute_spectrum(
     t1 = time.perf_counter()
     a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
     measure = float(b.sum())
-    if isinstance(shape, TriangleMesh):
+    if isinstance(shape, TriangleMesh | TetMesh):
         n_components, source_hash = shape.n_components, _geometry_hash(shape)
     else:
         n_components, source_hash = _dof_components(dofmap.cell_dofs, dofmap.n_dofs), shape.content_hash()
@@ -217,7 +218,7 @@ def compute_spectrum(
         n_dofs=dofmap.n_dofs,
         boundary=bc,
         measure=measure,
-        dim=2,
+        dim=3 if isinstance(shape, TetMesh) else 2,
         has_boundary=has_boundary,
         n_components=n_components,
         eigenvectors=vecs,

@@ -7,6 +7,7 @@ import numpy as np
 __all__ = [
     "annulus_eigenvalues",
     "ball_eigenvalues",
+    "box_eigenvalues",
     "disk_eigenvalues",
     "flat_torus_eigenvalues",
     "hemisphere_eigenvalues",
@@ -147,3 +148,12 @@ def ball_eigenvalues(k: int, radius: float = 1.0, bc: str = "dirichlet") -> np.n
             break
         vals.extend(np.repeat(np.square(roots), 2 * ll + 1))
     return np.sort(np.asarray(vals))[:k] / radius**2
+
+
+def box_eigenvalues(a: float, b: float, c: float, k: int, bc: str = "dirichlet") -> np.ndarray:
+    """The ``k`` lowest eigenvalues π²((l/a)² + (m/b)² + (n/c)²) of the box (l, m, n ≥ 1 Dirichlet, ≥ 0 Neumann)."""
+    lo = 1 if _check_bc(bc) == "dirichlet" else 0
+    n = lo + int(np.ceil(3 * k ** (1 / 3))) + 4
+    ll, mm, nn = np.meshgrid(*(np.arange(lo, lo + n),) * 3, indexing="ij")
+    vals = np.sort((np.pi**2 * ((ll / a) ** 2 + (mm / b) ** 2 + (nn / c) ** 2)).ravel())
+    return vals[:k]

@@ -20,6 +20,7 @@ import numpy as np
 from .._optional import require
 from ..errors import MeshError, MeshFormatError
 from .mesh import TriangleMesh
+from .tetmesh import TetMesh
 
 __all__ = ["MESHIO_SURFACE_TYPES", "read_mesh", "read_off", "triangulate_faces"]
 
@@ -29,8 +30,8 @@ MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
 _COMMENT = re.compile(r"#[^\n]*")
 
 
-def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMesh:
-    """Read a surface mesh file into a :class:`TriangleMesh`.
+def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMesh | TetMesh:
+    """Read a mesh file: a :class:`TriangleMesh` for surfaces, a :class:`TetMesh` for volume meshes.
 
     Parameters
     ----------
@@ -54,7 +55,9 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMe
     if path.suffix.lower() == ".off":
         points, faces = read_off(path)
     else:
-        points, faces = _read_meshio(path)
+        points, faces, tets = _read_meshio(path)
+        if not faces:
+            return TetMesh(points, tets, source=str(path))
     tris, notes = triangulate_faces(points, faces)
     for note in notes:
         logger.info("%s: %s", path.name, note)
@@ -181,7 +184,8 @@ def _parse_faces(lines: list[str], path: Path) -> list[np.ndarray]:
         raise MeshFormatError(f"{path}: a face line holds something that is not a vertex index") from None
 
 
-def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray]]:
+def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray], np.ndarray | None]:
+    """Points, surface faces grouped by size, and tetrahedra (or None) of a file meshio reads."""
     meshio = require("meshio", extra="io", purpose=f"reading {path.suffix or 'this'} files")
     try:
         with warnings.catch_warnings():
@@ -189,16 +193,20 @@ def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray]]:
             m = meshio.read(path)
     except Exception as err:  # meshio raises many types; turn them into one
         raise MeshFormatError(f"cannot read {path}: {type(err).__name__}: {err}") from err
+    points = np.asarray(m.points, dtype=np.float64)
+    tets = [np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type == "tetra"]
+    if any(c.type.startswith("tetra") and c.type != "tetra" for c in m.cells):
+        raise MeshFormatError(f"{path} holds higher-order tetrahedra; only linear 'tetra' cells are read")
+    if tets:  # a volume mesh: boundary triangles stored alongside are not the shape
+        return points, [], np.vstack(tets)
     faces = [np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type in MESHIO_SURFACE_TYPES]
     faces += [
         np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type.startswith("polygon") and c.type != "polygon"
     ]
     if not faces:
         kinds = ", ".join(sorted({c.type for c in m.cells})) or "none"
-        if any(c.type.startswith("tetra") for c in m.cells):
-            raise MeshFormatError(f"{path} is a volume (tetrahedral) mesh; surface meshes need triangles")
-        raise MeshFormatError(f"{path} holds no surface cells (cell types: {kinds})")
-    return np.asarray(m.points, dtype=np.float64), faces
+        raise MeshFormatError(f"{path} holds neither surface triangles nor tetrahedra (cell types: {kinds})")
+    return points, faces, None
 
 
 def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.ndarray, list[str]]:

@@ -216,6 +216,21 @@ class ShapeInfo:
         }
 
 
+def _box(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, h: float | None = None, resolution: int | None = None):
+    """Structured tetrahedral box; ``resolution`` divisions of the shortest side (default 6)."""
+    from .tetmesh import box_tet_mesh
+
+    if not (a > 0 and b > 0 and c > 0):
+        raise ShapeSpecError(f"box sides must be positive, got {a}, {b}, {c}")
+    n = divisions(min(a, b, c), h, resolution, 6, "box")
+    return box_tet_mesh(a, b, c, n=n, source=f"box:a={a},b={b},c={c},resolution={n}")
+
+
+def _cube(a: float = 1.0, *, h: float | None = None, resolution: int | None = None):
+    """Structured tetrahedral cube."""
+    return _box(a, a, a, h=h, resolution=resolution)
+
+
 def _shapes() -> dict[str, ShapeInfo]:
     from . import surfaces
 
@@ -234,6 +249,8 @@ def _shapes() -> dict[str, ShapeInfo]:
         ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
         ShapeInfo("square", square_mesh, "square [0,a]² (a=1), structured triangles"),
         ShapeInfo("rectangle", rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
+        ShapeInfo("cube", _cube, "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),
+        ShapeInfo("box", _box, "solid box [0,a]×[0,b]×[0,c] (a=1, b=1, c=1)"),
         ShapeInfo("icosphere", icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),
         ShapeInfo("torus-mesh", torus_mesh, "polyhedral torus of revolution (R=2, r=1)"),
         ShapeInfo("polygon-disk", disk_mesh, "polygonal disk (radius=1); resolution = rings"),

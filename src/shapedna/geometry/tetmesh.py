@@ -1,0 +1,149 @@
+"""Tetrahedral meshes of solids: immutable, validated, positively oriented."""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+
+from ..errors import DegenerateMeshError, EmptyMeshError, MeshError
+from . import topology
+
+__all__ = ["TetMesh", "box_tet_mesh"]
+
+
+class TetMesh:
+    """A tetrahedral mesh of a solid in R³.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+    cells : (m, 4) array_like of int
+    source : str, optional
+    notes : tuple of str, optional
+
+    Raises
+    ------
+    EmptyMeshError, MeshError
+        Empty input, wrong shapes, non-finite points, indices out of range, a
+        cell repeating a vertex.
+    DegenerateMeshError
+        Cells of (numerically) zero volume.
+
+    Notes
+    -----
+    Cells with negative orientation are reordered (two vertices swapped):
+    orientation does not change the spectrum, and the note says how many.
+    """
+
+    __slots__ = ("__dict__", "cells", "notes", "points", "source")
+
+    def __init__(self, points, cells, *, source: str = "", notes: tuple[str, ...] = ()) -> None:
+        pts = np.asarray(points, dtype=np.float64)
+        tet = np.asarray(cells)
+        if pts.size == 0 or tet.size == 0:
+            raise EmptyMeshError(f"tetrahedral mesh {source} is empty ({len(pts)} points, {len(tet)} cells)")
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise MeshError(f"points must have shape (n, 3), got {pts.shape}")
+        if tet.ndim != 2 or tet.shape[1] != 4 or not np.issubdtype(tet.dtype, np.integer):
+            raise MeshError(f"cells must be an (m, 4) integer array, got {tet.shape} {tet.dtype}")
+        if not np.isfinite(pts).all():
+            raise MeshError("tetrahedral mesh has non-finite coordinates; fix or remove those vertices")
+        tet = tet.astype(np.intp)
+        if tet.min() < 0 or tet.max() >= len(pts):
+            raise MeshError(f"cell vertex indices must lie in [0, {len(pts) - 1}]")
+        if np.any(np.sort(tet, axis=1)[:, 1:] == np.sort(tet, axis=1)[:, :-1]):
+            raise MeshError("a tetrahedron repeats a vertex; remove it")
+        vol = self._signed_volumes(pts, tet)
+        scale = np.max(np.abs(pts[tet] - pts[tet[:, :1]]), axis=(1, 2)) ** 3
+        bad = np.flatnonzero(np.abs(vol) <= 1e-12 * scale)
+        if len(bad):
+            raise DegenerateMeshError(
+                f"{len(bad)} of {len(tet)} tetrahedra have zero volume (first: {bad[0]})", cells=bad
+            )
+        neg = vol < 0
+        notes = tuple(notes)
+        if neg.any():
+            tet = tet.copy()
+            tet[neg, 0], tet[neg, 1] = tet[neg, 1], tet[neg, 0].copy()
+            notes += (f"reoriented {int(neg.sum())} negatively oriented tetrahedra (the spectrum does not change)",)
+        pts, tet = pts.copy(), tet.copy()
+        pts.setflags(write=False)
+        tet.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "cells", tet)
+        object.__setattr__(self, "source", str(source))
+        object.__setattr__(self, "notes", notes)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise AttributeError("TetMesh is immutable; build a new one")
+
+    def __repr__(self) -> str:
+        return f"TetMesh(n_points={len(self.points)}, n_cells={len(self.cells)})"
+
+    @staticmethod
+    def _signed_volumes(pts: np.ndarray, tet: np.ndarray) -> np.ndarray:
+        p = pts[tet]
+        return np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0]) / 6.0
+
+    @property
+    def n_points(self) -> int:
+        """Number of vertices."""
+        return len(self.points)
+
+    @property
+    def n_cells(self) -> int:
+        """Number of tetrahedra."""
+        return len(self.cells)
+
+    @property
+    def volume(self) -> float:
+        """Total volume."""
+        return float(self._signed_volumes(self.points, self.cells).sum())
+
+    @cached_property
+    def boundary_faces(self) -> np.ndarray:
+        """Triangles that belong to one tetrahedron only, ``(b, 3)``."""
+        faces = topology.local_entities(self.cells, 3).reshape(-1, 3)
+        uniq, inv = topology.entity_ids(faces)
+        return uniq[np.bincount(inv, minlength=len(uniq)) == 1]
+
+    @cached_property
+    def n_components(self) -> int:
+        """Number of connected components."""
+        return topology.vertex_components(self.n_points, self.cells)[0]
+
+    def transformed(self, matrix=None, offset=None) -> TetMesh:
+        """Mesh with points ``x @ matrix.T + offset``."""
+        pts = self.points if matrix is None else self.points @ np.asarray(matrix, float).T
+        pts = pts if offset is None else pts + np.asarray(offset, float)
+        return TetMesh(pts, self.cells, source=self.source, notes=self.notes)
+
+
+def box_tet_mesh(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, n: int = 4, source: str = "") -> TetMesh:
+    """Structured mesh of ``[0,a]×[0,b]×[0,c]``: ``n`` divisions along the shortest side, 6 tets per cell.
+
+    Every cell is split along its main diagonal (Kuhn/Freudenthal), which
+    matches across neighbouring cells, so the mesh is conforming.
+    """
+    short = min(a, b, c)
+    nx, ny, nz = (max(1, round(n * s / short)) for s in (a, b, c))
+    x, y, z = np.meshgrid(
+        np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), np.linspace(0, c, nz + 1), indexing="ij"
+    )
+    pts = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+
+    def vid(i, j, k):
+        return (i * (ny + 1) + j) * (nz + 1) + k
+
+    i, j, k = (g.ravel() for g in np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"))
+    corner = {(di, dj, dk): vid(i + di, j + dj, k + dk) for di in (0, 1) for dj in (0, 1) for dk in (0, 1)}
+    tets = []
+    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
+        path = [(0, 0, 0)]
+        for axis in perm:
+            step = list(path[-1])
+            step[axis] = 1
+            path.append(tuple(step))
+        tets.append(np.column_stack([corner[p] for p in path]))
+    return TetMesh(pts, np.vstack(tets), source=source or f"box:a={a},b={b},c={c},resolution={n}")
