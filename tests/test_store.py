@@ -1,0 +1,63 @@
+"""The SQLite store: exact round trip, de-duplication, concurrent writers, retrieval."""
+
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+
+from shapedna import compute_spectrum
+from shapedna.store import Store
+
+
+@pytest.fixture(scope="module")
+def spectra():
+    specs = {
+        "sphere": compute_spectrum("sphere", k=20, degree=2, resolution=3),
+        "ellipsoid": compute_spectrum("ellipsoid:a=1,b=1,c=1.5", k=20, degree=2, resolution=3),
+        "torus": compute_spectrum("torus", k=20, degree=2, resolution=6),
+        "big sphere": compute_spectrum("sphere:radius=4", k=20, degree=2, resolution=3),
+    }
+    return specs
+
+
+def test_round_trip_is_bit_identical_and_deduplicated(tmp_path, spectra):
+    path = tmp_path / "db.sqlite"
+    with Store(path) as db:
+        ids = {name: db.add(s, name=name, tags=("test",)) for name, s in spectra.items()}
+        assert db.add(spectra["torus"], name="again") == ids["torus"]  # same computation: no new row
+        assert len(db) == 4
+    with Store(path) as db:  # reopened from the file
+        got = db.get(ids["torus"])
+        assert np.array_equal(got.spectrum.eigenvalues, spectra["torus"].eigenvalues)
+        assert got.spectrum.eigenvalues.dtype == np.float64 and got.tags == ("test",)
+        assert got.spectrum.source_hash == spectra["torus"].source_hash
+        assert db.remove(ids["torus"]) and len(db) == 3
+        with pytest.raises(KeyError):
+            db.get(ids["torus"])
+
+
+def test_query_ranks_copies_first_whatever_their_size(tmp_path, spectra):
+    with Store(tmp_path / "db.sqlite") as db:
+        for name in ("ellipsoid", "torus", "big sphere"):
+            db.add(spectra[name], name=name)
+        hits = db.query(spectra["sphere"], top=3)
+        assert [h[1].name for h in hits][0] == "big sphere"  # the same shape, 4× larger
+        assert hits[0][0] < 1e-8 < hits[1][0]
+
+
+def _writer(args):
+    path, r = args
+    spec = compute_spectrum(f"sphere:radius={r}", k=8, degree=1, resolution=2)
+    with Store(path) as db:
+        return db.add(spec, name=f"r={r}")
+
+
+def test_concurrent_writers(tmp_path):
+    path = str(tmp_path / "db.sqlite")
+    Store(path).close()
+    radii = [1.0 + 0.1 * i for i in range(8)]
+    with mp.get_context("spawn").Pool(4) as pool:
+        ids = pool.map(_writer, [(path, r) for r in radii] * 2)  # every shape twice, racing
+    with Store(path) as db:
+        assert len(db) == 8 and len(set(ids)) == 8
+        assert sorted(s.name for s in db.all()) == sorted(f"r={r}" for r in radii)
