@@ -61,3 +61,22 @@ def test_concurrent_writers(tmp_path):
     with Store(path) as db:
         assert len(db) == 8 and len(set(ids)) == 8
         assert sorted(s.name for s in db.all()) == sorted(f"r={r}" for r in radii)
+
+
+def test_cli_db_add_list_query(tmp_path, capsys):
+    import json
+
+    from shapedna.cli.main import main
+
+    db = str(tmp_path / "shapes.sqlite")
+    shapes = ["sphere:radius=2", "torus", "ellipsoid:a=1,b=1,c=1.5", "no-such-shape"]
+    assert main(["db", "add", *shapes, "--db", db, "-p", "2", "-k", "15", "--resolution", "3"]) == 1  # one failure
+    out = capsys.readouterr().out
+    assert "3 stored, 1 failed" in out
+    with Store(db) as store:
+        assert len(store) == 3 and store.failures()[0][0] == "no-such-shape"
+    assert main(["db", "list", "--db", db]) == 0
+    assert "torus" in capsys.readouterr().out
+    assert main(["db", "query", "sphere", "--db", db, "-p", "2", "-k", "15", "--resolution", "3", "--json"]) == 0
+    hits = json.loads(capsys.readouterr().out)
+    assert hits[0]["name"] == "sphere:radius=2" and hits[0]["distance"] < 1e-8

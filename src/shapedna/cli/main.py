@@ -107,6 +107,28 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
     md.set_defaults(func=cmd_mds)
 
+    db = sub.add_parser("db", help="the fingerprint store (SQLite): add, list, query")
+    dbs = db.add_subparsers(dest="db_command", metavar="ACTION")
+    dbs.required = True
+    da = dbs.add_parser("add", help="compute and store spectra (failures are recorded, not fatal)")
+    da.add_argument("inputs", metavar="INPUT", nargs="+", help="shapes, mesh files or spectrum JSON files")
+    _spectrum_options(da)
+    da.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
+    da.add_argument("--tags", default="", help="comma-separated tags")
+    da.set_defaults(func=cmd_db_add)
+    dl = dbs.add_parser("list", help="stored shapes")
+    dl.add_argument("--db", default="shapedna.sqlite")
+    dl.set_defaults(func=cmd_db_list)
+    dq = dbs.add_parser("query", help="rank stored shapes by fingerprint distance to INPUT")
+    dq.add_argument("input", metavar="INPUT")
+    _spectrum_options(dq)
+    _fingerprint_options(dq)
+    dq.add_argument("--db", default="shapedna.sqlite")
+    dq.add_argument("--top", type=int, default=5)
+    dq.add_argument("--distance", default="euclidean")
+    dq.add_argument("--json", action="store_true", help="machine-readable result")
+    dq.set_defaults(func=cmd_db_query)
+
     pl = sub.add_parser("plot", help="figures: spectrum or eigenfunction")
     what = pl.add_subparsers(dest="what", metavar="WHAT")
     what.required = True
@@ -355,6 +377,65 @@ def cmd_mds(args: argparse.Namespace) -> int:
     print(f"# wrote {path}")
     if args.matrix:
         print(f"# wrote {plot_distance_matrix(d, labels, args.matrix)}")
+    return 0
+
+
+def cmd_db_add(args: argparse.Namespace) -> int:
+    """``shapedna db add``: compute what is missing; record failures and go on."""
+    from ..errors import ShapeDNAError
+    from ..store import Store
+
+    tags = tuple(t for t in args.tags.split(",") if t)
+    ok = failed = 0
+    with Store(args.db) as db:
+        for source in args.inputs:
+            try:
+                spec = _spectrum_of(source, args)
+            except (ShapeDNAError, ValueError, OSError) as err:
+                db.record_failure(source, " ".join(str(err).split()))
+                print(f"failed  {source}: {err}")
+                failed += 1
+                continue
+            sid = db.add(spec, name=source, tags=tags)
+            print(f"stored  {source} as #{sid}")
+            ok += 1
+        print(f"# {ok} stored, {failed} failed; {len(db)} shapes in {args.db}")
+    return 0 if failed == 0 else 1
+
+
+def cmd_db_list(args: argparse.Namespace) -> int:
+    """``shapedna db list``."""
+    from ..store import Store
+
+    if not Path(args.db).is_file():
+        raise FileNotFoundError(f"store not found: {args.db}")
+    with Store(args.db) as db:
+        for row in db.all():
+            s = row.spectrum
+            print(f"#{row.id:<5} {row.name:<40} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
+    return 0
+
+
+def cmd_db_query(args: argparse.Namespace) -> int:
+    """``shapedna db query``: nearest stored shapes."""
+    import json
+
+    from ..store import Store
+
+    if not Path(args.db).is_file():
+        raise FileNotFoundError(f"store not found: {args.db}")
+    spec = _spectrum_of(args.input, args)
+    with Store(args.db) as db:
+        hits = db.query(spec, top=args.top, normalization=args.normalization, n=args.n, method=args.distance)
+    if args.json:
+        print(
+            json.dumps(
+                [{"id": h.id, "name": h.name, "source": h.spectrum.source, "distance": d} for d, h in hits], indent=1
+            )
+        )
+        return 0
+    for rank, (d, h) in enumerate(hits, 1):
+        print(f"{rank:>3}. {h.name:<40} distance {d:.6g}")
     return 0
 
 
