@@ -41,7 +41,7 @@ def test_query_ranks_copies_first_whatever_their_size(tmp_path, spectra):
         for name in ("ellipsoid", "torus", "big sphere"):
             db.add(spectra[name], name=name)
         hits = db.query(spectra["sphere"], top=3)
-        assert [h[1].name for h in hits][0] == "big sphere"  # the same shape, 4× larger
+        assert hits[0][1].name == "big sphere"  # the same shape, 4× larger
         assert hits[0][0] < 1e-8 < hits[1][0]
 
 
