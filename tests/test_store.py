@@ -80,3 +80,30 @@ def test_cli_db_add_list_query(tmp_path, capsys):
     assert main(["db", "query", "sphere", "--db", db, "-p", "2", "-k", "15", "--resolution", "3", "--json"]) == 0
     hits = json.loads(capsys.readouterr().out)
     assert hits[0]["name"] == "sphere:radius=2" and hits[0]["distance"] < 1e-8
+
+
+def test_cli_db_folder_jobs_resume_show_remove_export(tmp_path, capsys, shared_meshes):
+    import json
+
+    from shapedna.cli.main import main
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for name in ("cow.off", "hand.off", "degtri_sliding.off"):
+        (folder / name).write_bytes((shared_meshes / name).read_bytes())
+    db = str(tmp_path / "s.sqlite")
+    args = ["db", "add", str(folder), "--db", db, "-k", "10"]
+    assert main([*args, "--jobs", "2"]) == 1  # the degenerate mesh fails, the others are stored
+    assert "2 stored, 1 failed" in capsys.readouterr().out
+    assert main(args) == 1  # resume: the two stored ones are skipped, only the broken one is retried
+    assert "0 stored, 1 failed, 2 already there" in capsys.readouterr().out
+    assert main(["db", "show", "1", "--db", db]) == 0
+    assert "eigenvalues:" in capsys.readouterr().out
+    out = tmp_path / "all.json"
+    assert main(["db", "export", str(out), "--db", db]) == 0
+    rows = json.loads(out.read_text())
+    assert len(rows) == 2 and all(len(r["eigenvalues"]) == 10 for r in rows)
+    assert main(["db", "export", str(tmp_path / "all.csv"), "--db", db]) == 0
+    assert main(["db", "remove", "1", "--db", db]) == 0
+    with Store(db) as store:
+        assert len(store) == 1

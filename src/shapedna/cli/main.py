@@ -115,7 +115,20 @@ def build_parser() -> argparse.ArgumentParser:
     _spectrum_options(da)
     da.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
     da.add_argument("--tags", default="", help="comma-separated tags")
+    da.add_argument("--jobs", type=int, default=1, help="worker processes computing spectra (default 1)")
     da.set_defaults(func=cmd_db_add)
+    dsh = dbs.add_parser("show", help="one stored shape")
+    dsh.add_argument("id", type=int)
+    dsh.add_argument("--db", default="shapedna.sqlite")
+    dsh.set_defaults(func=cmd_db_show)
+    drm = dbs.add_parser("remove", help="delete stored shapes")
+    drm.add_argument("ids", type=int, nargs="+")
+    drm.add_argument("--db", default="shapedna.sqlite")
+    drm.set_defaults(func=cmd_db_remove)
+    dex = dbs.add_parser("export", help="write the store to .json or .csv")
+    dex.add_argument("file")
+    dex.add_argument("--db", default="shapedna.sqlite")
+    dex.set_defaults(func=cmd_db_export)
     dl = dbs.add_parser("list", help="stored shapes")
     dl.add_argument("--db", default="shapedna.sqlite")
     dl.set_defaults(func=cmd_db_list)
@@ -380,36 +393,114 @@ def cmd_mds(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_db_add(args: argparse.Namespace) -> int:
-    """``shapedna db add``: compute what is missing; record failures and go on."""
+MESH_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh", ".json", ".3dm")
+
+
+def _expand_inputs(items: Sequence[str]) -> list[str]:
+    """Files, folders (their mesh/NURBS files) and glob patterns; anything else is a shape spec."""
+    import glob
+
+    out: list[str] = []
+    for item in items:
+        path = Path(item)
+        if path.is_dir():
+            out += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+        elif any(c in item for c in "*?[") and not path.exists():
+            out += sorted(glob.glob(item))
+        else:
+            out.append(item)
+    return out
+
+
+def _compute_for_store(job: tuple[str, dict]) -> tuple[str, object, str | None]:
+    """Worker: the spectrum of one input, or the one-line error (run in a separate process)."""
     from ..errors import ShapeDNAError
+
+    source, options = job
+    try:
+        return source, _spectrum_of(source, argparse.Namespace(**options)), None
+    except (ShapeDNAError, ValueError, OSError) as err:
+        return source, None, " ".join(str(err).split())
+
+
+def cmd_db_add(args: argparse.Namespace) -> int:
+    """``shapedna db add``: compute what is missing (in parallel with --jobs), record failures and go on."""
+    from concurrent.futures import ProcessPoolExecutor
+
     from ..store import Store
 
     tags = tuple(t for t in args.tags.split(",") if t)
-    ok = failed = 0
+    options = {k: v for k, v in vars(args).items() if k != "func"}
+    ok = failed = skipped = 0
     with Store(args.db) as db:
-        for source in args.inputs:
-            try:
-                spec = _spectrum_of(source, args)
-            except (ShapeDNAError, ValueError, OSError) as err:
-                db.record_failure(source, " ".join(str(err).split()))
-                print(f"failed  {source}: {err}")
+        todo = []
+        for source in _expand_inputs(args.inputs):
+            if db.has_source(source, args.degree, args.bc, args.k):
+                skipped += 1  # resume: already computed with these settings
+            else:
+                todo.append((source, options))
+        jobs = [_compute_for_store(j) for j in todo] if args.jobs <= 1 else None
+        if jobs is None:
+            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+                jobs = pool.map(_compute_for_store, todo)
+        for i, (source, spec, error) in enumerate(jobs, 1):
+            if error is not None:
+                db.record_failure(source, error)
+                print(f"[{i}/{len(todo)}] failed  {source}: {error}")
                 failed += 1
                 continue
             sid = db.add(spec, name=source, tags=tags)
-            print(f"stored  {source} as #{sid}")
+            print(f"[{i}/{len(todo)}] stored  {source} as #{sid}")
             ok += 1
-        print(f"# {ok} stored, {failed} failed; {len(db)} shapes in {args.db}")
+        print(f"# {ok} stored, {failed} failed, {skipped} already there; {len(db)} shapes in {args.db}")
     return 0 if failed == 0 else 1
+
+
+def cmd_db_show(args: argparse.Namespace) -> int:
+    """``shapedna db show``."""
+    from ..store import Store
+
+    with Store(_existing(args.db)) as db:
+        row = db.get(args.id)
+    s = row.spectrum
+    print(f"#{row.id} {row.name} ({s.source}); tags: {' '.join(row.tags) or '-'}")
+    print(
+        f"P{s.degree}, {s.n_dofs} DOFs, {s.boundary}, dim {s.dim}, measure {s.measure:.10g}, hash {s.source_hash[:16]}"
+    )
+    print("eigenvalues: " + " ".join(f"{x:.8g}" for x in s.eigenvalues))
+    return 0
+
+
+def cmd_db_remove(args: argparse.Namespace) -> int:
+    """``shapedna db remove``."""
+    from ..store import Store
+
+    with Store(_existing(args.db)) as db:
+        gone = [i for i in args.ids if db.remove(i)]
+    print(f"removed {len(gone)} of {len(args.ids)}")
+    return 0 if len(gone) == len(args.ids) else 1
+
+
+def cmd_db_export(args: argparse.Namespace) -> int:
+    """``shapedna db export``."""
+    from ..store import Store
+
+    with Store(_existing(args.db)) as db:
+        print(f"wrote {db.export(args.file)} ({len(db)} shapes)")
+    return 0
+
+
+def _existing(path: str) -> str:
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"store not found: {path}")
+    return path
 
 
 def cmd_db_list(args: argparse.Namespace) -> int:
     """``shapedna db list``."""
     from ..store import Store
 
-    if not Path(args.db).is_file():
-        raise FileNotFoundError(f"store not found: {args.db}")
-    with Store(args.db) as db:
+    with Store(_existing(args.db)) as db:
         for row in db.all():
             s = row.spectrum
             print(f"#{row.id:<5} {row.name:<40} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
@@ -422,10 +513,8 @@ def cmd_db_query(args: argparse.Namespace) -> int:
 
     from ..store import Store
 
-    if not Path(args.db).is_file():
-        raise FileNotFoundError(f"store not found: {args.db}")
     spec = _spectrum_of(args.input, args)
-    with Store(args.db) as db:
+    with Store(_existing(args.db)) as db:
         hits = db.query(spec, top=args.top, normalization=args.normalization, n=args.n, method=args.distance)
     if args.json:
         print(

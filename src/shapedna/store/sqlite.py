@@ -169,6 +169,49 @@ class Store:
         ).fetchone()
         return None if row is None else int(row[0])
 
+    def has_source(self, source: str, degree: int, boundary: str, k: int) -> bool:
+        """Whether a spectrum of ``source`` with these settings is stored (to resume without recomputing)."""
+        row = self._db.execute(
+            "SELECT 1 FROM spectra WHERE source = ? AND degree = ? AND boundary = ? AND k = ? LIMIT 1",
+            (source, degree, boundary, k),
+        ).fetchone()
+        return row is not None
+
+    def export(self, path: str | Path) -> Path:
+        """Write every stored spectrum to ``.json`` (full records) or ``.csv`` (one row per shape)."""
+        path = Path(path)
+        rows = self.all()
+        if path.suffix.lower() == ".json":
+            path.write_text(
+                json.dumps(
+                    [{"id": r.id, "name": r.name, "tags": list(r.tags), **r.spectrum.to_dict()} for r in rows], indent=1
+                )
+            )
+        elif path.suffix.lower() == ".csv":
+            import csv
+
+            with path.open("w", newline="") as fh:
+                w = csv.writer(fh)
+                w.writerow(["id", "name", "source", "degree", "boundary", "dim", "n_dofs", "measure", "eigenvalues"])
+                for r in rows:
+                    s = r.spectrum
+                    w.writerow(
+                        [
+                            r.id,
+                            r.name,
+                            s.source,
+                            s.degree,
+                            s.boundary,
+                            s.dim,
+                            s.n_dofs,
+                            repr(s.measure),
+                            " ".join(repr(float(x)) for x in s.eigenvalues),
+                        ]
+                    )
+        else:
+            raise ValueError(f"export to .json or .csv, not {path.suffix or 'a file without extension'}")
+        return path
+
     def __len__(self) -> int:
         return int(self._db.execute("SELECT COUNT(*) FROM spectra").fetchone()[0])
 
