@@ -247,39 +247,18 @@ def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.n
 
 
 def _ear_clip(points: np.ndarray, face: np.ndarray) -> np.ndarray:
-    """Ear-clipping triangulation of one simple polygon (vertex indices ``face``)."""
+    """Ear-clipping triangulation of one polygonal face, in the plane of its Newell normal."""
+    from .polygon import ear_clip
+
     p3 = points[face]
     normal = np.sum(np.cross(p3, np.roll(p3, -1, axis=0)), axis=0)  # Newell
     axis = int(np.argmax(np.abs(normal)))
-    keep = [i for i in range(3) if i != axis]
-    p = p3[:, keep]
+    p = p3[:, [i for i in range(3) if i != axis]]
     signed_area = np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1])
     if signed_area < 0:  # make the projected polygon counter-clockwise
         p = p[:, ::-1]
-    idx = list(range(len(face)))
-    out: list[tuple[int, int, int]] = []
-
-    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-        return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
-
-    guard = 0
-    while len(idx) > 3 and guard < 10 * len(face) ** 2:
-        guard += 1
-        n = len(idx)
-        for j in range(n):
-            i0, i1, i2 = idx[j - 1], idx[j], idx[(j + 1) % n]
-            if cross(p[i0], p[i1], p[i2]) <= 0:
-                continue
-            inside = any(
-                cross(p[i0], p[i1], p[q]) >= 0 and cross(p[i1], p[i2], p[q]) >= 0 and cross(p[i2], p[i0], p[q]) >= 0
-                for q in idx
-                if q not in (i0, i1, i2)
-            )
-            if not inside:
-                out.append((i0, i1, i2))
-                idx.pop(j)
-                break
-        else:
-            raise MeshError(f"polygon face {face.tolist()} is not simple; cannot triangulate it")
-    out.append(tuple(idx))  # type: ignore[arg-type]
-    return face[np.array(out, dtype=np.intp)]
+    try:
+        tris = ear_clip(p)
+    except MeshError:
+        raise MeshError(f"polygon face {face.tolist()} is not simple; cannot triangulate it") from None
+    return face[np.array(tris, dtype=np.intp)]

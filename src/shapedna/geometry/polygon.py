@@ -62,7 +62,13 @@ def interior_angles(p: np.ndarray) -> np.ndarray:
     return np.mod(ang, 2 * np.pi)
 
 
-def _ear_clip(p: np.ndarray) -> list[list[int]]:
+def ear_clip(p: np.ndarray) -> list[list[int]]:
+    """Ear-clipping triangulation of the simple counter-clockwise polygon ``p`` ``(n, 2)``.
+
+    Returns index triples in the polygon's own orientation.  Raises
+    :class:`~shapedna.errors.MeshError` when no ear exists (a polygon that is
+    not simple).
+    """
     idx = list(range(len(p)))
     tris: list[list[int]] = []
 
@@ -83,8 +89,8 @@ def _ear_clip(p: np.ndarray) -> list[list[int]]:
             tris.append([i0, i1, i2])
             idx.pop(j)
             break
-        else:  # pragma: no cover - a simple polygon always has an ear
-            raise MeshError("ear clipping failed; is the polygon simple?")
+        else:
+            raise MeshError("ear clipping found no ear: the polygon is not simple")
     tris.append(idx)
     return tris
 
@@ -144,7 +150,7 @@ def polygon_mesh(
     """
     p = _check_polygon(np.asarray(vertices, dtype=np.float64))
     n = len(p)
-    tris = _delaunay_flips(p, _ear_clip(p))
+    tris = _delaunay_flips(p, ear_clip(p))
     coarse = np.array(tris, dtype=np.intp)
     longest = max(np.linalg.norm(p[t[i]] - p[t[(i + 1) % 3]]) for t in coarse for i in range(3))
     if resolution is not None:
