@@ -8,7 +8,7 @@ from shapedna import compute_spectrum
 from shapedna.geometry.exact import rectangle_eigenvalues, sphere_eigenvalues
 
 # divisions per side: coarse enough to stay far above round-off, fine enough to be asymptotic
-DIVISIONS = {1: (8, 16, 32), 2: (8, 16, 32), 3: (4, 8, 16)}
+DIVISIONS = {1: (8, 16, 32), 2: (8, 16, 32), 3: (6, 12, 24)}
 
 
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])

@@ -21,6 +21,7 @@ from ..errors import ShapeSpecError
 from .mesh import TriangleMesh
 from .parametric import ParametricSurface
 from .sizing import divisions
+from .surfaces import grid_triangulation
 from .topology import unique_edges
 
 __all__ = [
@@ -39,7 +40,7 @@ __all__ = [
 def rectangle_mesh(
     a: float = 1.0, b: float = 1.0, *, h: float | None = None, resolution: int | None = None
 ) -> TriangleMesh:
-    """Structured triangulation of ``[0, a] × [0, b]`` (z = 0).
+    """Structured triangulation of ``[0, a] × [0, b]`` (z = 0), diagonals alternating cell by cell.
 
     ``resolution`` is the number of divisions of the shorter side; otherwise
     ``h`` is the target edge length (default: 16 divisions of the shorter side).
@@ -50,13 +51,8 @@ def rectangle_mesh(
     n_short = divisions(short, h, resolution, 16)
     hh = short / n_short
     nx, ny = max(1, round(a / hh)), max(1, round(b / hh))
-    x, y = np.meshgrid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), indexing="ij")
-    pts = np.column_stack([x.ravel(), y.ravel(), np.zeros(x.size)])
-    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
-    v00 = (i * (ny + 1) + j).ravel()
-    v10, v01, v11 = v00 + ny + 1, v00 + 1, v00 + ny + 2
-    tris = np.vstack([np.column_stack([v00, v10, v11]), np.column_stack([v00, v11, v01])])
-    return TriangleMesh(pts, tris, source=f"rectangle:a={a},b={b},resolution={n_short}")
+    uv, tris = grid_triangulation(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1))
+    return TriangleMesh(uv, tris, source=f"rectangle:a={a},b={b},resolution={n_short}")
 
 
 def square_mesh(a: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> TriangleMesh:
