@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ShapeDNAError
+from ..fingerprint import DISTANCES
 from ..geometry.shapes import SHAPES
 
 __all__ = ["build_parser", "main"]
@@ -101,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     md.add_argument("inputs", metavar="INPUT", nargs="+")
     _spectrum_options(md)
     _fingerprint_options(md)
-    md.add_argument("--distance", default="euclidean", help="distance (default euclidean)")
+    md.add_argument("--distance", default="euclidean", choices=DISTANCES, help="distance (default euclidean)")
     md.add_argument("--groups", help="comma-separated group name per INPUT (colours)")
     md.add_argument("--matrix", help="also write the distance matrix as a heat map to this file")
     md.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
@@ -138,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     _fingerprint_options(dq)
     dq.add_argument("--db", default="shapedna.sqlite")
     dq.add_argument("--top", type=int, default=5)
-    dq.add_argument("--distance", default="euclidean")
+    dq.add_argument("--distance", default="euclidean", choices=DISTANCES)
     dq.add_argument("--json", action="store_true", help="machine-readable result")
     dq.set_defaults(func=cmd_db_query)
 
@@ -213,7 +214,7 @@ def _spectrum_options(sp: argparse.ArgumentParser) -> None:
 def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False):
     """A spectrum JSON file is read; anything else is computed with the command's options."""
     from ..pipeline import compute_spectrum
-    from ..spectrum_io import read_spectrum
+    from ..solve import Spectrum
 
     path = Path(source)
     if path.suffix.lower() == ".json" and path.is_file():
@@ -223,8 +224,8 @@ def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False
             data = json.loads(path.read_text())
         except json.JSONDecodeError:
             data = None
-        if isinstance(data, dict) and "eigenvalues" in data:
-            return read_spectrum(path)
+        if isinstance(data, dict) and "eigenvalues" in data:  # a spectrum; NURBS JSON goes to compute_spectrum
+            return Spectrum.from_dict(data)
     return compute_spectrum(
         source,
         k=args.k,
