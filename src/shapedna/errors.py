@@ -16,8 +16,10 @@ __all__ = [
     "MeshFormatError",
     "MissingDependencyError",
     "NonManifoldError",
+    "NurbsError",
     "ShapeDNAError",
     "ShapeSpecError",
+    "SpectrumFormatError",
 ]
 
 
@@ -67,6 +69,14 @@ class NonManifoldError(MeshError):
 
 class ShapeSpecError(ShapeDNAError, ValueError):
     """A built-in shape specification such as ``torus:R=2,r=1`` is malformed."""
+
+
+class NurbsError(ShapeDNAError, ValueError):
+    """Inconsistent degrees, knots, control points or weights of a B-spline/NURBS patch."""
+
+
+class SpectrumFormatError(ShapeDNAError, ValueError):
+    """A spectrum file cannot be written or parsed."""
 
 
 class EigenNoConvergence(ShapeDNAError, RuntimeError):

@@ -9,16 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ShapeDNAError
+from .errors import SpectrumFormatError
 from .solve import Spectrum
 
 __all__ = ["SPECTRUM_FORMATS", "read_spectrum", "write_spectrum"]
 
 SPECTRUM_FORMATS = (".json", ".csv", ".ev")
-
-
-class SpectrumFormatError(ShapeDNAError, ValueError):
-    """A spectrum file cannot be written or parsed."""
 
 
 def _fmt(x: float) -> str:

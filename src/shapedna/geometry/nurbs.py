@@ -24,15 +24,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshFormatError, ShapeDNAError
+from ..errors import MeshFormatError, NurbsError
 from .parametric import ParametricSurface, SurfaceMap
 from .surfaces import grid_triangulation
 
-__all__ = ["BSplineSurface", "NurbsError", "bspline_basis", "random_bspline_patch", "read_nurbs_json"]
-
-
-class NurbsError(ShapeDNAError, ValueError):
-    """Inconsistent degrees, knots, control points or weights."""
+__all__ = [
+    "BSplineSurface",
+    "NurbsError",
+    "bspline_basis",
+    "random_bspline_patch",
+    "read_nurbs_json",
+    "read_nurbs_patches",
+]
 
 
 def bspline_basis(knots: np.ndarray, degree: int, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
