@@ -130,7 +130,7 @@ def test_torus_p3_self_convergence_and_double_eigenvalues():
     specs = [compute_spectrum("torus:R=2,r=1", k=20, degree=3, resolution=n).eigenvalues for n in (6, 12, 24)]
     d1 = np.max(np.abs(specs[0] - specs[2])[1:] / specs[2][1:])
     d2 = np.max(np.abs(specs[1] - specs[2])[1:] / specs[2][1:])
-    # e_n ≈ C h⁶: (e_6 − e_24) / (e_12 − e_24) = (64 − 1/64... ) ≈ 64·(1 − 4⁻³)/(1 − 2⁻⁶·... ) > 40
+    # e_n ≈ C h⁶: (e_6 − e_24) / (e_12 − e_24) = (4⁶ − 1) / (2⁶ − 1) = 65 in the asymptotic regime
     assert d1 / d2 > 40
     lam = specs[2]
     # rotational symmetry about the axis: every mode with angular number m ≠ 0 comes in a pair

@@ -53,9 +53,9 @@ def test_entity_dofs_counts_and_placement(dim, p):
     el = lagrange_element(dim, p)
     verts = np.vstack([np.zeros(dim), np.eye(dim)])
     for edim, per_entity in enumerate(el.entity_dofs):
-        for ent_index, dofs in enumerate(per_entity):
+        assert len(per_entity) == comb(dim + 1, edim + 1)  # vertices, edges, faces, cell
+        for dofs in per_entity:
             assert len(dofs) == comb(p - 1, edim)
-            del ent_index
     # edge (0, 1) nodes run from vertex 0 towards vertex 1
     edge = el.nodes[list(el.entity_dofs[1][0])]
     if p > 1:
