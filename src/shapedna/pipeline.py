@@ -16,6 +16,7 @@ from .fem.dofmap import build_dofmap_by_position
 from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
+from .geometry.io import SHAPE_FILE_SUFFIXES
 from .geometry.parametric import ParametricSurface
 from .geometry.tetmesh import TetMesh
 from .geometry.topology import connected_components
@@ -36,13 +37,13 @@ def _version() -> str:
 
 
 def load_shape(
-    shape: TriangleMesh | ParametricSurface | str | Path,
+    shape: TriangleMesh | TetMesh | ParametricSurface | str | Path,
     *,
     h: float | None = None,
     resolution: int | None = None,
     repair: str | None = None,
     height_scale: float = 0.1,
-) -> TriangleMesh | ParametricSurface:
+) -> TriangleMesh | TetMesh | ParametricSurface:
     """A shape from a mesh or surface object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
 
     A string names a file if such a file exists, else a built-in shape.
@@ -56,10 +57,7 @@ def load_shape(
     if isinstance(shape, ParametricSurface | TetMesh):
         return shape
     if isinstance(shape, TriangleMesh):
-        mesh = shape
-        if repair == "drop-degenerate" and len(mesh.degenerate_triangles()):
-            mesh, _ = remove_degenerate_triangles(mesh)
-        return mesh
+        return _repaired(shape, repair)
     path = Path(shape)
     if path.is_file() and path.suffix.lower() in (".json", ".3dm"):
         from .geometry.nurbs import read_nurbs_patches
@@ -74,18 +72,14 @@ def load_shape(
         surface = height_field_surface(read_image(path), scale=height_scale, resolution=resolution, name=path.name)
         return ParametricSurface(surface.patches, source=str(path), notes=("image as height field, BT.601 luminance",))
     if path.is_file():
-        mesh = read_mesh(path, allow_degenerate=repair == "drop-degenerate")
-        if repair == "drop-degenerate":
-            mesh, _ = remove_degenerate_triangles(mesh) if len(mesh.degenerate_triangles()) else (mesh, None)
-        return mesh
+        return _repaired(read_mesh(path, allow_degenerate=repair == "drop-degenerate"), repair)
     text = str(shape)
     if text.lower().startswith("polygon:"):
         from .geometry.polygon import polygon_mesh, read_polygon
 
         file = Path(text.split(":", 1)[1])
         return polygon_mesh(read_polygon(file), h=h, resolution=resolution, name=f"polygon:{file}")
-    looks_like_file = path.suffix.lower() in {".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh"}
-    if looks_like_file or "/" in text:
+    if path.suffix.lower() in SHAPE_FILE_SUFFIXES or "/" in text:
         raise FileNotFoundError(f"mesh file not found: {text}")
     try:
         return shape_from_spec(text, h=h, resolution=resolution)
@@ -93,8 +87,15 @@ def load_shape(
         raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
 
 
+def _repaired(mesh: TriangleMesh | TetMesh, repair: str | None) -> TriangleMesh | TetMesh:
+    """Apply the requested repair (only triangle meshes have one: dropping zero-area triangles)."""
+    if repair == "drop-degenerate" and isinstance(mesh, TriangleMesh) and len(mesh.degenerate_triangles()):
+        mesh, _ = remove_degenerate_triangles(mesh)
+    return mesh
+
+
 def discretize(
-    shape: TriangleMesh | ParametricSurface, degree: int, *, quadrature_degree: int | None = None
+    shape: TriangleMesh | TetMesh | ParametricSurface, degree: int, *, quadrature_degree: int | None = None
 ) -> tuple[sp.csr_array, sp.csr_array, object]:
     """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``shape``.
 
@@ -130,7 +131,7 @@ def _geometry_hash(mesh: TriangleMesh | TetMesh) -> str:
 
 
 def compute_spectrum(
-    shape: TriangleMesh | ParametricSurface | str | Path,
+    shape: TriangleMesh | TetMesh | ParametricSurface | str | Path,
     *,
     k: int = 50,
     degree: int = 1,

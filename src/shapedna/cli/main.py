@@ -394,18 +394,17 @@ def cmd_mds(args: argparse.Namespace) -> int:
     return 0
 
 
-MESH_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh", ".json", ".3dm")
-
-
 def _expand_inputs(items: Sequence[str]) -> list[str]:
     """Files, folders (their mesh/NURBS files) and glob patterns; anything else is a shape spec."""
     import glob
+
+    from ..geometry.io import SHAPE_FILE_SUFFIXES
 
     out: list[str] = []
     for item in items:
         path = Path(item)
         if path.is_dir():
-            out += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+            out += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in SHAPE_FILE_SUFFIXES)
         elif any(c in item for c in "*?[") and not path.exists():
             out += sorted(glob.glob(item))
         else:

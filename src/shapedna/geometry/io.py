@@ -27,6 +27,8 @@ __all__ = ["MESHIO_SURFACE_TYPES", "read_mesh", "read_off", "triangulate_faces"]
 logger = logging.getLogger(__name__)
 
 MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
+#: Files that hold a shape: meshes (surface or volume) and NURBS patches.
+SHAPE_FILE_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh", ".json", ".3dm")
 _COMMENT = re.compile(r"#[^\n]*")
 
 
