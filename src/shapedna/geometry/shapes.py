@@ -79,7 +79,7 @@ def disk_mesh(radius: float = 1.0, *, h: float | None = None, resolution: int | 
         pts.append(radius * i / n * np.column_stack([np.cos(t), np.sin(t)]))
     p2 = np.vstack(pts)
     tri = Delaunay(p2).simplices
-    return TriangleMesh(p2, tri, source=f"disk:radius={radius},resolution={n}")
+    return TriangleMesh(p2, tri, source=f"polygon-disk:radius={radius},resolution={n}")
 
 
 _ICO_CACHE: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -165,7 +165,7 @@ def icosphere(radius: float = 1.0, *, h: float | None = None, resolution: int | 
             v = np.vstack([v, mid])
         _ICO_CACHE[level] = (v, f)
     v, f = _ICO_CACHE[level]
-    return TriangleMesh(radius * v, f, source=f"sphere:radius={radius},resolution={level}")
+    return TriangleMesh(radius * v, f, source=f"icosphere:radius={radius},resolution={level}")
 
 
 def torus_mesh(
@@ -190,7 +190,7 @@ def torus_mesh(
     v01 = (i * nv + (j + 1) % nv).ravel()
     v11 = (((i + 1) % nu) * nv + (j + 1) % nv).ravel()
     tris = np.vstack([np.column_stack([v00, v10, v11]), np.column_stack([v00, v11, v01])])
-    return TriangleMesh(pts, tris, source=f"torus:R={R},r={r},resolution={nv}")
+    return TriangleMesh(pts, tris, source=f"torus-mesh:R={R},r={r},resolution={nv}")
 
 
 @dataclass(frozen=True)
