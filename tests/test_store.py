@@ -107,3 +107,98 @@ def test_cli_db_folder_jobs_resume_show_remove_export(tmp_path, capsys, shared_m
     assert main(["db", "remove", "1", "--db", db]) == 0
     with Store(db) as store:
         assert len(store) == 1
+
+
+def test_vectorized_fingerprints_and_ranking_equal_brute_force(tmp_path):
+    from shapedna.fingerprint import NORMALIZATIONS, distance_matrix, fingerprint
+
+    specs = [
+        compute_spectrum("sphere:radius=2", k=14, degree=1, resolution=3),
+        compute_spectrum("disk", k=12, degree=2, bc="dirichlet", resolution=4),  # no zero mode
+        compute_spectrum("torus", k=16, degree=1, resolution=6),
+        compute_spectrum("rectangle:a=1,b=2", k=12, degree=2, resolution=4),
+        compute_spectrum("cylinder", k=20, degree=1, resolution=8),
+    ]
+    with Store(tmp_path / "db.sqlite") as db:
+        ids = db.add_many(specs)
+        for norm in (x for x in NORMALIZATIONS if x != "spectral-area"):
+            got_ids, mat = db.fingerprint_matrix(10, normalization=norm, reweight=norm == "slope")
+            assert got_ids.tolist() == ids
+            want = np.array([fingerprint(s, normalization=norm, n=10, reweight=norm == "slope").values for s in specs])
+            assert np.allclose(mat, want, rtol=1e-14, atol=0)  # the same arithmetic, up to BLAS summation order
+        query = compute_spectrum("ellipsoid:a=1,b=1,c=1.3", k=14, degree=1, resolution=3)
+        hits = db.query(query, top=5, normalization="first", n=10, method="wesd")
+        q = fingerprint(query, normalization="first", n=10).values
+        brute = distance_matrix(
+            q[None],
+            want_first := np.array([fingerprint(s, normalization="first", n=10).values for s in specs]),
+            method="wesd",
+        )[0]
+        assert want_first.shape == (5, 10)
+        assert [h.id for _, h in hits] == [ids[i] for i in np.argsort(brute, kind="stable")]
+        assert np.allclose([d for d, _ in hits], np.sort(brute), rtol=1e-12, atol=0)
+
+
+def test_a_version_1_store_is_migrated(tmp_path):
+    import sqlite3
+
+    from shapedna.store.sqlite import _SCHEMA
+
+    path = tmp_path / "v1.sqlite"
+    con = sqlite3.connect(path)
+    con.executescript(_SCHEMA.replace("    errors BLOB,\n", ""))
+    con.execute("INSERT INTO meta VALUES ('schema_version', '1')")
+    con.commit()
+    con.close()
+    spec = compute_spectrum("torus", k=6, degree=1, resolution=6, estimate_errors=True)
+    with Store(path) as db:
+        sid = db.add(spec)
+        assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
+    with sqlite3.connect(path) as con:
+        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "2"
+
+
+def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    db = tmp_path / "k.sqlite"
+    shapes = [f"sphere:radius={1 + i / 10}" for i in range(12)]
+    argv = [
+        sys.executable,
+        "-m",
+        "shapedna",
+        "db",
+        "add",
+        *shapes,
+        "--db",
+        str(db),
+        "-p",
+        "3",
+        "-k",
+        "30",
+        "--resolution",
+        "5",
+    ]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            if db.exists():
+                with Store(db) as store:
+                    if len(store) >= 2:
+                        break
+            time.sleep(0.05)
+        proc.kill()  # SIGKILL: no clean-up of any kind
+    finally:
+        proc.wait()
+    with Store(db) as store:
+        done = len(store)
+        assert 2 <= done and all(len(r.spectrum) == 30 for r in store.all())  # only whole rows
+    if done == len(shapes):
+        pytest.skip("the add finished before it could be killed")
+    out = subprocess.run(argv, capture_output=True, text=True, check=True).stdout
+    assert f"{len(shapes) - done} stored, 0 failed, {done} already there" in out
+    with Store(db) as store:
+        assert sorted(r.name for r in store.all()) == sorted(shapes)

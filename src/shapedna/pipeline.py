@@ -13,6 +13,7 @@ import scipy.sparse as sp
 from .errors import ShapeSpecError
 from .fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_element
 from .fem.dofmap import build_dofmap_by_position
+from .fem.lagrange import MAX_DEGREE
 from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
@@ -147,6 +148,7 @@ def compute_spectrum(
     seed: int = 0,
     quadrature_degree: int | None = None,
     height_scale: float = 0.1,
+    estimate_errors: bool = False,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
 
@@ -176,7 +178,15 @@ def compute_spectrum(
         Raise it for strongly curved maps (default 2p + 4 there; exact 2p on flat cells).
     height_scale : float
         Height of an image's brightest pixel when ``shape`` is an image file.
+    estimate_errors : bool
+        Also solve with degree p + 1 on the same cells and set
+        ``Spectrum.errors = λ(P_p) − λ(P_{p+1})`` (see :class:`Spectrum`).  This
+        estimates the error of the discretized operator; for a triangle mesh
+        that stands for a smooth surface it does not include the polyhedral
+        approximation (small against the P1 error, not against P2/P3's).
     """
+    if estimate_errors and degree >= MAX_DEGREE:
+        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
     bc = bc.lower()
     if bc not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
@@ -213,6 +223,24 @@ def compute_spectrum(
         full[free] = vecs
         vecs = full
     timings = {"load": t1 - t0, "assemble": t2 - t1, **result.info.timings}
+    errors = None
+    if estimate_errors:
+        t3 = time.perf_counter()
+        finer = compute_spectrum(
+            shape,
+            k=k,
+            degree=degree + 1,
+            bc=bc,
+            allow_nonmanifold=True,
+            backend=backend,
+            check=check,
+            method=method,
+            seed=seed,
+            quadrature_degree=quadrature_degree,
+        )
+        errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
+        timings["error_estimate"] = time.perf_counter() - t3
+        notes.append(f"error estimate: λ(P{degree}) − λ(P{degree + 1}) on the same cells")
     return Spectrum(
         eigenvalues=result.eigenvalues,
         degree=degree,
@@ -230,4 +258,5 @@ def compute_spectrum(
         notes=tuple(notes),
         timings=timings,
         version=_version(),
+        errors=errors,
     )

@@ -143,6 +143,45 @@ def build_parser() -> argparse.ArgumentParser:
     dq.add_argument("--json", action="store_true", help="machine-readable result")
     dq.set_defaults(func=cmd_db_query)
 
+    idf = sub.add_parser(
+        "identify",
+        help="is SUSPECT a copy of a stored shape? (verdict with evidence)",
+        description="Compute the suspect's spectrum with error estimates (degree p and p+1), rank the stored "
+        "shapes by fingerprint distance and compare the nearest ones with a threshold calibrated from the "
+        "estimated discretization error of both spectra: ‖b_suspect + b_stored‖₂ with b = |f(λ − 2e) − f(λ)|. "
+        "Verdict: copy (exactly one stored shape within its threshold, the nearest), ambiguous (several: the "
+        "numerical error is too large to tell them apart — refine or raise the degree), or no copy. "
+        "Exit status 0 for a copy, 3 otherwise, 1 on error.",
+    )
+    idf.add_argument("input", metavar="SUSPECT", help="shape, mesh file or spectrum JSON with errors")
+    _spectrum_options(idf)
+    _fingerprint_options(idf, default="first")
+    idf.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
+    idf.add_argument("--top", type=int, default=5, help="stored shapes examined (default 5)")
+    idf.add_argument(
+        "--tolerance", type=float, default=0.0, help="accepted relative change of each value on top of the budget"
+    )
+    idf.add_argument("--json", action="store_true", help="print the verdict and its evidence as JSON")
+    idf.set_defaults(func=cmd_identify, estimate_errors=True)
+
+    vf = sub.add_parser(
+        "verify",
+        help="did a conversion preserve the shape? (per-eigenvalue error budget)",
+        description="Compute both spectra with error estimates (degree p and p+1 on the same cells) and compare "
+        "every eigenvalue: preserved when each relative difference is within the budget of both spectra "
+        "(+ --tolerance). The default normalization 'none' counts a change of size or units as a change. "
+        "Exit status 0 when preserved, 3 when changed, 1 on error.",
+    )
+    vf.add_argument("original", metavar="ORIGINAL")
+    vf.add_argument("converted", metavar="CONVERTED")
+    _spectrum_options(vf)
+    _fingerprint_options(vf, default="none")
+    vf.add_argument(
+        "--tolerance", type=float, default=0.0, help="accepted relative change of each eigenvalue (default 0)"
+    )
+    vf.add_argument("--json", action="store_true", help="print the per-eigenvalue table and verdict as JSON")
+    vf.set_defaults(func=cmd_verify, estimate_errors=True, k=30)
+
     pl = sub.add_parser("plot", help="figures: spectrum or eigenfunction")
     what = pl.add_subparsers(dest="what", metavar="WHAT")
     what.required = True
@@ -160,10 +199,10 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _fingerprint_options(p: argparse.ArgumentParser) -> None:
+def _fingerprint_options(p: argparse.ArgumentParser, default: str = "slope") -> None:
     from ..fingerprint import NORMALIZATIONS
 
-    p.add_argument("--normalization", choices=NORMALIZATIONS, default="slope", help="default slope (fitted line)")
+    p.add_argument("--normalization", choices=NORMALIZATIONS, default=default, help=f"default {default}")
     p.add_argument("-n", type=int, default=None, help="number of values after dropping zero modes (default: all)")
     p.add_argument("--reweight", action="store_true", help="divide value i by i")
 
@@ -209,6 +248,11 @@ def _spectrum_options(sp: argparse.ArgumentParser) -> None:
         choices=("block", "arpack"),
         help="eigensolver: block shift-invert Lanczos (default) or ARPACK",
     )
+    sp.add_argument(
+        "--estimate-errors",
+        action="store_true",
+        help="also solve with degree p+1 on the same cells: error estimate λ(P_p) − λ(P_p+1) of every eigenvalue",
+    )
 
 
 def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False):
@@ -240,6 +284,7 @@ def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False
         check=args.check,
         method=args.method,
         height_scale=args.height_scale,
+        estimate_errors=getattr(args, "estimate_errors", False),
     )
 
 
@@ -264,9 +309,14 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
     if args.output:
         path = write_spectrum(spec, args.output, eigenvectors=args.vectors)
         print(f"# wrote {path}")
-    print(f"{'i':>5}  {'eigenvalue':>22}")
-    for i, lam in enumerate(spec.eigenvalues):
-        print(f"{i:>5}  {lam:>22.12g}")
+    if spec.errors is None:
+        print(f"{'i':>5}  {'eigenvalue':>22}")
+        for i, lam in enumerate(spec.eigenvalues):
+            print(f"{i:>5}  {lam:>22.12g}")
+        return 0
+    print(f"{'i':>5}  {'eigenvalue':>22}  {'estimated error':>16}")
+    for i, (lam, err) in enumerate(zip(spec.eigenvalues, spec.errors, strict=True)):
+        print(f"{i:>5}  {lam:>22.12g}  {err:>16.3g}")
     return 0
 
 
@@ -423,9 +473,43 @@ def _compute_for_store(job: tuple[str, dict]) -> tuple[str, object, str | None]:
         return source, None, " ".join(str(err).split())
 
 
+class _Progress:
+    """A progress bar on stderr (when it is a terminal) under the per-item lines printed on stdout."""
+
+    def __init__(self, total: int, *, width: int = 30) -> None:
+        import time
+
+        self.total, self.width, self.done = total, width, 0
+        self.start = time.perf_counter()
+        self.live = sys.stderr.isatty() and total > 0
+
+    def step(self, line: str) -> None:
+        """Print ``line`` and advance the bar by one."""
+        import time
+
+        self.done += 1
+        if self.live:
+            sys.stderr.write("\r\033[K")
+        print(line, flush=True)
+        if not self.live:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done)
+        filled = int(self.width * self.done / self.total)
+        bar = "#" * filled + "." * (self.width - filled)
+        sys.stderr.write(f"[{bar}] {self.done}/{self.total}  {elapsed:.0f} s elapsed, ~{eta:.0f} s left")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self.live:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+
+
 def cmd_db_add(args: argparse.Namespace) -> int:
     """``shapedna db add``: compute what is missing (in parallel with --jobs), record failures and go on."""
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     from ..store import Store
 
@@ -435,23 +519,32 @@ def cmd_db_add(args: argparse.Namespace) -> int:
     with Store(args.db) as db:
         todo = []
         for source in _expand_inputs(args.inputs):
-            if db.has_source(source, args.degree, args.bc, args.k):
+            if db.has_source(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors):
                 skipped += 1  # resume: already computed with these settings
             else:
                 todo.append((source, options))
-        jobs = [_compute_for_store(j) for j in todo] if args.jobs <= 1 else None
-        if jobs is None:
-            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                jobs = pool.map(_compute_for_store, todo)
-        for i, (source, spec, error) in enumerate(jobs, 1):
+        progress = _Progress(len(todo))
+
+        def store(i: int, source: str, spec, error: str | None) -> None:
+            nonlocal ok, failed
             if error is not None:
                 db.record_failure(source, error)
-                print(f"[{i}/{len(todo)}] failed  {source}: {error}")
+                progress.step(f"[{i}/{len(todo)}] failed  {source}: {error}")
                 failed += 1
-                continue
-            sid = db.add(spec, name=source, tags=tags)
-            print(f"[{i}/{len(todo)}] stored  {source} as #{sid}")
-            ok += 1
+            else:
+                sid = db.add(spec, name=source, tags=tags)  # each result is committed as it arrives
+                progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}")
+                ok += 1
+
+        if args.jobs <= 1:
+            for i, job in enumerate(todo, 1):
+                store(i, *_compute_for_store(job))
+        else:
+            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+                futures = [pool.submit(_compute_for_store, job) for job in todo]
+                for i, fut in enumerate(as_completed(futures), 1):
+                    store(i, *fut.result())
+        progress.close()
         print(f"# {ok} stored, {failed} failed, {skipped} already there; {len(db)} shapes in {args.db}")
     return 0 if failed == 0 else 1
 
@@ -526,6 +619,73 @@ def cmd_db_query(args: argparse.Namespace) -> int:
     for rank, (d, h) in enumerate(hits, 1):
         print(f"{rank:>3}. {h.name:<40} distance {d:.6g}")
     return 0
+
+
+#: Exit status of identify/verify when the verdict is negative (1 is an error, 2 a usage error).
+NEGATIVE_VERDICT = 3
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    """``shapedna identify``: copy / ambiguous / no copy, with the evidence."""
+    import json
+
+    from ..identification import identify
+    from ..store import Store
+
+    spec = _spectrum_of(args.input, args)
+    with Store(_existing(args.db)) as db:
+        result = identify(spec, db, normalization=args.normalization, n=args.n, top=args.top, tolerance=args.tolerance)
+    if args.json:
+        print(json.dumps({"suspect": args.input, **result.to_dict()}, indent=1))
+    else:
+        print(f"# {args.input}: P{spec.degree}, {spec.n_dofs} DOFs; {result.n} values, {result.normalization}")
+        print(f"{'rank':>4}  {'id':>6}  {'name':<44} {'distance':>10} {'threshold':>10}  within")
+        for rank, c in enumerate(result.candidates, 1):
+            mark = "yes" if c.within else "no"
+            own = "" if c.stored_budget else " (suspect's budget)"
+            print(f"{rank:>4}  #{c.id:<5}  {c.name[:44]:<44} {c.distance:>10.3g} {c.threshold:>10.3g}  {mark}{own}")
+        for note in result.notes:
+            print(f"# note: {note}")
+        if result.match is not None:
+            m, r = result.match, result.runner_up
+            gap = f"; runner-up #{r.id} {r.name} at {r.distance:.3g} (threshold {r.threshold:.3g})" if r else ""
+            print(f"verdict: copy of #{m.id} {m.name} (distance {m.distance:.3g} ≤ {m.threshold:.3g}{gap})")
+        else:
+            print(f"verdict: {result.verdict}")
+    return 0 if result.verdict == "copy" else NEGATIVE_VERDICT
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    """``shapedna verify``: per-eigenvalue differences against the error budget of both spectra."""
+    import json
+
+    from ..identification import SAFETY, verify
+
+    orig, conv = _spectrum_of(args.original, args), _spectrum_of(args.converted, args)
+    result = verify(orig, conv, normalization=args.normalization, n=args.n, tolerance=args.tolerance)
+    verdict = "preserved" if result.preserved else "changed"
+    if args.json:
+        print(json.dumps({"original": args.original, "converted": args.converted, **result.to_dict()}, indent=1))
+        return 0 if result.preserved else NEGATIVE_VERDICT
+    print(f"# {args.original} (P{orig.degree}, {orig.n_dofs} DOFs)")
+    print(f"# vs {args.converted} (P{conv.degree}, {conv.n_dofs} DOFs)")
+    print(
+        f"# {result.n} values, normalization {result.normalization}; budget = estimated error of both × {SAFETY:g}"
+        f" + tolerance {result.tolerance:g}"
+    )
+    print(f"{'i':>4}  {'original':>16} {'converted':>16} {'rel. diff':>10} {'budget':>10}  ok")
+    for i in range(result.n):
+        r, b = result.relative_difference[i], result.relative_budget[i]
+        print(
+            f"{i + 1:>4}  {result.values_original[i]:>16.10g} {result.values_converted[i]:>16.10g} "
+            f"{r:>10.2e} {b:>10.2e}  {'yes' if r <= b else 'NO'}"
+        )
+    for note in result.notes:
+        print(f"# note: {note}")
+    bad = result.failing
+    detail = f": {len(bad)} of {result.n} values outside the budget (first: {bad[0]})" if len(bad) else ""
+    print(f"verdict: {verdict}{detail}")
+    return 0 if result.preserved else NEGATIVE_VERDICT
 
 
 def cmd_plot_spectrum(args: argparse.Namespace) -> int:

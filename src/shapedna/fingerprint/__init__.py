@@ -11,7 +11,7 @@ from .invariants import (
 )
 from .mds import classical_mds
 from .model import Fingerprint
-from .normalize import NORMALIZATIONS, fingerprint, zero_mode_count
+from .normalize import NORMALIZATIONS, fingerprint, normalized_rows, zero_mode_count
 
 __all__ = [
     "DISTANCES",
@@ -25,6 +25,7 @@ __all__ = [
     "distance_matrix",
     "fingerprint",
     "heat_trace_invariants",
+    "normalized_rows",
     "solid_heat_trace_invariants",
     "weyl_area",
     "zero_mode_count",

@@ -33,9 +33,68 @@ import numpy as np
 from ..solve import Spectrum
 from .model import Fingerprint
 
-__all__ = ["NORMALIZATIONS", "fingerprint", "zero_mode_count"]
+__all__ = ["NORMALIZATIONS", "ZERO_TOLERANCE", "fingerprint", "normalized_rows", "zero_mode_count"]
 
 NORMALIZATIONS = ("first", "slope", "area", "spectral-area", "none")
+
+#: Zero modes must be below this fraction of the first non-zero eigenvalue.
+ZERO_TOLERANCE = 1e-6
+
+
+def normalized_rows(
+    eigenvalues: np.ndarray,
+    zeros: np.ndarray,
+    n: int,
+    *,
+    normalization: str = "slope",
+    reweight: bool = False,
+    measure: np.ndarray | None = None,
+    dim: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Fingerprint values of many spectra at once (every normalization but ``"spectral-area"``).
+
+    Parameters
+    ----------
+    eigenvalues : (m, k) array
+        One ascending spectrum per row.
+    zeros : (m,) int array
+        Zero modes to drop in each row (``k ≥ zeros + n``).
+    n : int
+        Values kept per row.
+    normalization, reweight
+        As for :func:`fingerprint`.
+    measure, dim : (m,) arrays
+        Area/volume and dimension of each shape (``"area"`` normalization only).
+
+    Returns
+    -------
+    values : (m, n) array
+    scales : (m,) array
+        The factor each row was multiplied by.
+    """
+    lam = np.asarray(eigenvalues, dtype=np.float64)
+    zeros = np.asarray(zeros, dtype=np.intp)
+    if len(zeros) and np.all(zeros == zeros[0]):  # the usual case: a slice, no gather
+        kept = lam[:, zeros[0] : zeros[0] + n]
+    else:
+        kept = np.take_along_axis(lam, zeros[:, None] + np.arange(n), axis=1)
+    if normalization == "first":
+        scales = 1.0 / kept[:, 0]
+    elif normalization == "slope":
+        i = np.arange(1, n + 1, dtype=np.float64)
+        scales = (i @ i) / (kept @ i)
+    elif normalization == "area":
+        if measure is None or dim is None:
+            raise ValueError("area normalization needs the measure and dimension of every shape")
+        scales = np.asarray(measure, dtype=np.float64) ** (2.0 / np.asarray(dim, dtype=np.float64))
+    elif normalization == "none":
+        scales = np.ones(len(lam))
+    else:
+        raise ValueError(f"normalization {normalization!r} is not available for many spectra at once")
+    values = kept * scales[:, None]
+    if reweight:
+        values = values / np.arange(1, n + 1)
+    return values, scales
 
 
 def zero_mode_count(spectrum: Spectrum) -> int:
@@ -72,34 +131,34 @@ def fingerprint(
     z = zero_mode_count(spectrum)
     if len(lam) <= z:
         raise ValueError(f"the spectrum has {len(lam)} eigenvalues, all of them among its {z} zero modes")
-    kept = lam[z:]
-    if z and np.max(np.abs(lam[:z])) > 1e-6 * kept[0]:
+    if z and np.max(np.abs(lam[:z])) > ZERO_TOLERANCE * lam[z]:
         raise ValueError(
             f"expected {z} zero eigenvalue(s) ({spectrum.n_components} component(s), {spectrum.boundary}), "
             f"but the smallest are {lam[: z + 1].tolist()}; is the component count or boundary condition right?"
         )
-    if n is not None:
-        if n < 1 or n > len(kept):
-            raise ValueError(f"cannot keep {n} values: the spectrum has {len(kept)} non-zero eigenvalues")
-        kept = kept[:n]
-    if normalization == "first":
-        scale = 1.0 / kept[0]
-    elif normalization == "slope":
-        i = np.arange(1, len(kept) + 1, dtype=np.float64)
-        scale = float(i @ i / (i @ kept))
-    elif normalization == "area":
-        if not np.isfinite(spectrum.measure) or spectrum.measure <= 0:
-            raise ValueError("area normalization needs the spectrum's measure (area or volume)")
-        scale = float(spectrum.measure) ** (2.0 / spectrum.dim)
-    elif normalization == "spectral-area":
+    n = len(lam) - z if n is None else n
+    if n < 1 or n > len(lam) - z:
+        raise ValueError(f"cannot keep {n} values: the spectrum has {len(lam) - z} non-zero eigenvalues")
+    if normalization == "spectral-area":
         from .invariants import heat_trace_invariants
 
         scale = heat_trace_invariants(spectrum).area.value
+        values = lam[z : z + n] * scale
+        if reweight:
+            values = values / np.arange(1, n + 1)
     else:
-        scale = 1.0
-    values = kept * scale
-    if reweight:
-        values = values / np.arange(1, len(values) + 1)
+        if normalization == "area" and (not np.isfinite(spectrum.measure) or spectrum.measure <= 0):
+            raise ValueError("area normalization needs the spectrum's measure (area or volume)")
+        rows, scales = normalized_rows(
+            lam[None],
+            np.array([z]),
+            n,
+            normalization=normalization,
+            reweight=reweight,
+            measure=np.array([spectrum.measure]),
+            dim=np.array([spectrum.dim]),
+        )
+        values, scale = rows[0], float(scales[0])
     return Fingerprint(
         values=values,
         normalization=normalization,

@@ -65,6 +65,13 @@ class Spectrum:
         Seconds per phase (``load``, ``assemble``, ``factorize``, ``lanczos``, ``check``).
     version : str
         shapedna version that computed it.
+    errors : (k,) array or None
+        Estimated discretization error of each eigenvalue (≥ 0), when asked
+        for: ``λ(P_p) − λ(P_{p+1})`` on the same cells.  The spaces are nested,
+        so by the min–max principle both are upper bounds of the exact
+        eigenvalue of the discretized geometry and the degree-(p+1) one is
+        much closer; the difference is the error of ``λ(P_p)`` up to a factor
+        ``1 + O(h²)``.
     """
 
     eigenvalues: np.ndarray
@@ -83,9 +90,13 @@ class Spectrum:
     notes: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
     version: str = ""
+    errors: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eigenvalues", _readonly(self.eigenvalues))
+        object.__setattr__(self, "errors", _readonly(self.errors))
+        if self.errors is not None and self.errors.shape != self.eigenvalues.shape:
+            raise ValueError(f"{len(self.errors)} error estimates for {len(self.eigenvalues)} eigenvalues")
         object.__setattr__(self, "eigenvectors", _readonly(self.eigenvectors))
         if self.vertex_dofs is not None:
             vd = np.array(self.vertex_dofs, dtype=np.intp, copy=True)
@@ -122,6 +133,8 @@ class Spectrum:
             "version": self.version,
             "solver": dataclasses.asdict(self.solver) if self.solver else None,
         }
+        if self.errors is not None:
+            out["errors"] = self.errors.tolist()
         if eigenvectors and self.eigenvectors is not None:
             out["eigenvectors"] = self.eigenvectors.tolist()
         return out
@@ -149,4 +162,5 @@ class Spectrum:
             notes=tuple(data.get("notes", ())),
             timings=dict(data.get("timings", {})),
             version=str(data.get("version", "")),
+            errors=data.get("errors"),
         )

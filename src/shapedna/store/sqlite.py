@@ -16,6 +16,7 @@ import contextlib
 import json
 import sqlite3
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +26,7 @@ from ..solve import Spectrum
 
 __all__ = ["SCHEMA_VERSION", "Store", "StoredShape"]
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -49,6 +50,7 @@ CREATE TABLE IF NOT EXISTS spectra (
     tags TEXT NOT NULL,
     version TEXT NOT NULL,
     created REAL NOT NULL,
+    errors BLOB,
     UNIQUE (content_hash, degree, boundary, k)
 );
 CREATE TABLE IF NOT EXISTS failures (
@@ -84,6 +86,9 @@ class Store:
             row = self._db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
                 self._db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            elif int(row[0]) == 1:  # version 2 added the eigenvalue error estimates
+                self._db.execute("ALTER TABLE spectra ADD COLUMN errors BLOB")
+                self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
             elif int(row[0]) != SCHEMA_VERSION:
                 raise ValueError(
                     f"{self.path} has store schema {row[0]}, this shapedna reads {SCHEMA_VERSION}; "
@@ -113,40 +118,55 @@ class Store:
 
     # -- writing -------------------------------------------------------------
     def add(self, spectrum: Spectrum, *, name: str | None = None, tags: tuple[str, ...] = ()) -> int:
-        """Store ``spectrum``; returns its id (the existing one if the same computation is stored)."""
+        """Store ``spectrum``; returns its id (the existing one if the same computation is stored).
+
+        Error estimates of a spectrum already stored without them are added to it.
+        """
+        with self._transaction():
+            return self._insert(spectrum, name, tags)
+
+    def add_many(self, spectra: Iterable[Spectrum], *, tags: tuple[str, ...] = ()) -> list[int]:
+        """Store many spectra in one transaction (named by their source); returns their ids."""
+        with self._transaction():
+            return [self._insert(s, None, tags) for s in spectra]
+
+    def _insert(self, spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> int:
         key = (spectrum.source_hash or spectrum.source, spectrum.degree, spectrum.boundary, len(spectrum))
+        errors = None if spectrum.errors is None else np.ascontiguousarray(spectrum.errors, dtype="<f8").tobytes()
         existing = self.find(*key)
         if existing is not None:
+            if errors is not None:
+                self._db.execute("UPDATE spectra SET errors = ? WHERE id = ? AND errors IS NULL", (errors, existing))
             return existing
         lam = np.ascontiguousarray(spectrum.eigenvalues, dtype="<f8")
         solver = json.dumps(spectrum.to_dict()["solver"])
-        with self._transaction():
-            cur = self._db.execute(
-                "INSERT OR IGNORE INTO spectra (name, source, content_hash, degree, boundary, k, dim, n_dofs, measure,"
-                " n_components, has_boundary, eigenvalues, solver, timings, notes, tags, version, created)"
-                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    name or spectrum.source,
-                    spectrum.source,
-                    key[0],
-                    spectrum.degree,
-                    spectrum.boundary,
-                    len(spectrum),
-                    spectrum.dim,
-                    spectrum.n_dofs,
-                    float(spectrum.measure),
-                    spectrum.n_components,
-                    int(spectrum.has_boundary),
-                    lam.tobytes(),
-                    solver,
-                    json.dumps(spectrum.timings),
-                    json.dumps(list(spectrum.notes)),
-                    json.dumps(list(tags)),
-                    spectrum.version,
-                    time.time(),
-                ),
-            )
-        return int(cur.lastrowid) if cur.rowcount else int(self.find(*key))
+        cur = self._db.execute(
+            "INSERT INTO spectra (name, source, content_hash, degree, boundary, k, dim, n_dofs, measure,"
+            " n_components, has_boundary, eigenvalues, solver, timings, notes, tags, version, created, errors)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (
+                name or spectrum.source,
+                spectrum.source,
+                key[0],
+                spectrum.degree,
+                spectrum.boundary,
+                len(spectrum),
+                spectrum.dim,
+                spectrum.n_dofs,
+                float(spectrum.measure),
+                spectrum.n_components,
+                int(spectrum.has_boundary),
+                lam.tobytes(),
+                solver,
+                json.dumps(spectrum.timings),
+                json.dumps(list(spectrum.notes)),
+                json.dumps(list(tags)),
+                spectrum.version,
+                time.time(),
+                errors,
+            ),
+        )
+        return int(cur.lastrowid)
 
     def record_failure(self, source: str, error: str) -> None:
         """Remember that ``source`` could not be computed, and why."""
@@ -169,11 +189,16 @@ class Store:
         ).fetchone()
         return None if row is None else int(row[0])
 
-    def has_source(self, source: str, degree: int, boundary: str, k: int) -> bool:
-        """Whether a spectrum of ``source`` with these settings is stored (to resume without recomputing)."""
+    def has_source(self, source: str, degree: int, boundary: str, k: int, *, with_errors: bool = False) -> bool:
+        """Whether ``source`` (a stored source or name) is stored with these settings (and error estimates).
+
+        ``shapedna db add`` resumes with it: what is stored is not computed again.
+        """
         row = self._db.execute(
-            "SELECT 1 FROM spectra WHERE source = ? AND degree = ? AND boundary = ? AND k = ? LIMIT 1",
-            (source, degree, boundary, k),
+            "SELECT 1 FROM spectra WHERE (source = ? OR name = ?) AND degree = ? AND boundary = ? AND k = ?"
+            + (" AND errors IS NOT NULL" if with_errors else "")
+            + " LIMIT 1",
+            (source, source, degree, boundary, k),
         ).fetchone()
         return row is not None
 
@@ -230,6 +255,73 @@ class Store:
         """``(source, error)`` of every recorded failure."""
         return [(s, e) for s, e in self._db.execute("SELECT source, error FROM failures ORDER BY id")]
 
+    def fingerprint_matrix(
+        self, n: int, *, normalization: str = "slope", reweight: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Ids and fingerprints ``(m, n)`` of every stored spectrum with at least ``n`` non-zero eigenvalues.
+
+        Read straight from the eigenvalue blobs and normalized in one
+        vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
+        same arithmetic as :func:`shapedna.fingerprint.fingerprint`.
+        ``"spectral-area"`` goes through the heat trace of each spectrum (slow
+        for large stores).
+        """
+        from ..fingerprint import fingerprint, normalized_rows
+
+        if normalization == "spectral-area":
+            rows = [r for r in self.all() if len(r.spectrum) - _zeros(r.spectrum) >= n]
+            ids = np.array([r.id for r in rows], dtype=np.int64)
+            mat = np.array(
+                [fingerprint(r.spectrum, normalization=normalization, n=n, reweight=reweight).values for r in rows]
+            ).reshape(len(rows), n)
+            return ids, mat
+        cur = self._db.execute(
+            "SELECT id, k, eigenvalues, n_components * (1 - (boundary = 'dirichlet' AND has_boundary)),"
+            " measure, dim FROM spectra"
+        )
+        ids_out, mats = [], []
+        data = cur.fetchall()
+        if not data:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, n))
+        ids, ks, blobs, zeros, measure, dim = zip(*data, strict=True)
+        ks = np.asarray(ks)
+        by_k = np.argsort(ks, kind="stable")  # group equal k
+        if np.any(np.diff(ks) < 0):
+            blobs = [blobs[i] for i in by_k]
+        ks, zeros = ks[by_k], np.asarray(zeros, dtype=np.intp)[by_k]
+        measure, dim = np.asarray(measure, dtype=np.float64)[by_k], np.asarray(dim)[by_k]
+        ids = np.asarray(ids, dtype=np.int64)[by_k]
+        starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+        for lo, hi in zip(starts, np.r_[starts[1:], len(ks)], strict=True):
+            lam = np.frombuffer(b"".join(blobs[lo:hi]), dtype="<f8").reshape(hi - lo, ks[lo])
+            ok = zeros[lo:hi] + n <= ks[lo]
+            if not ok.any():
+                continue
+            sel = slice(lo, hi)
+            vals, _ = normalized_rows(
+                lam[ok],
+                zeros[sel][ok],
+                n,
+                normalization=normalization,
+                reweight=reweight,
+                measure=measure[sel][ok],
+                dim=dim[sel][ok],
+            )
+            ids_out.append(ids[sel][ok])
+            mats.append(vals)
+        if not mats:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, n))
+        ids_all, mat = np.concatenate(ids_out), np.vstack(mats)
+        order = np.argsort(ids_all, kind="stable")
+        return ids_all[order], mat[order]
+
+    def min_nonzero_count(self) -> int:
+        """The fewest non-zero eigenvalues any stored spectrum has (0 for an empty store)."""
+        row = self._db.execute(
+            "SELECT MIN(k - n_components * (1 - (boundary = 'dirichlet' AND has_boundary))) FROM spectra"
+        ).fetchone()
+        return int(row[0] or 0)
+
     def query(
         self,
         spectrum: Spectrum,
@@ -238,26 +330,40 @@ class Store:
         normalization: str = "slope",
         n: int | None = None,
         method: str = "euclidean",
+        reweight: bool = False,
     ) -> list[tuple[float, StoredShape]]:
-        """The ``top`` stored shapes nearest to ``spectrum`` (fingerprints made alike, one vectorized distance)."""
+        """The ``top`` stored shapes nearest to ``spectrum``, nearest first.
+
+        Every stored spectrum and the query are fingerprinted alike (``n``
+        values; default: as many as the query and the shortest stored
+        spectrum have) and the distances computed in one vectorized step; only
+        the ``top`` hits are read back as :class:`StoredShape`.
+        """
         from ..fingerprint import distance_matrix, fingerprint
 
-        rows = self.all()
-        if not rows:
+        if len(self) == 0:
             return []
-        n = n or min(
-            [len(spectrum) - spectrum.n_components] + [len(r.spectrum) - r.spectrum.n_components for r in rows]
-        )
-        q = fingerprint(spectrum, normalization=normalization, n=n).values
-        mat = np.array([fingerprint(r.spectrum, normalization=normalization, n=n).values for r in rows])
+        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count())
+        q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
+        ids, mat = self.fingerprint_matrix(n, normalization=normalization, reweight=reweight)
+        if len(ids) == 0:
+            return []
         d = distance_matrix(q[None], mat, method=method)[0]
-        order = np.argsort(d, kind="stable")[:top]
-        return [(float(d[i]), rows[i]) for i in order]
+        top = min(top, len(d))
+        part = np.argpartition(d, top - 1)[:top] if top < len(d) else np.arange(len(d))
+        best = part[np.lexsort((ids[part], d[part]))]
+        return [(float(d[i]), self.get(int(ids[i]))) for i in best]
+
+
+def _zeros(spectrum: Spectrum) -> int:
+    from ..fingerprint.normalize import zero_mode_count
+
+    return zero_mode_count(spectrum)
 
 
 _COLUMNS = (
     "id, name, source, content_hash, degree, boundary, dim, n_dofs, measure, n_components, has_boundary, "
-    "eigenvalues, solver, timings, notes, tags, version"
+    "eigenvalues, solver, timings, notes, tags, version, errors"
 )
 
 
@@ -280,5 +386,6 @@ def _row(r: tuple) -> StoredShape:
         notes=tuple(json.loads(r[14])),
         timings=json.loads(r[13]),
         version=r[16],
+        errors=None if r[17] is None else np.frombuffer(r[17], dtype="<f8").astype(np.float64),
     )
     return StoredShape(int(r[0]), r[1], tuple(json.loads(r[15])), spec)

@@ -1,0 +1,120 @@
+"""Error estimates, verification of conversions and identification of copies."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from shapedna import compute_spectrum
+from shapedna.geometry.exact import sphere_eigenvalues
+from shapedna.identification import fingerprint_budget, identify, verify
+from shapedna.pipeline import load_shape
+from shapedna.store import Store
+
+ROTATION = Rotation.from_euler("xyz", [0.3, 1.1, -0.4]).as_matrix()
+
+
+def test_error_estimate_is_the_error_of_p1_on_the_exact_sphere():
+    # λ(P1) − λ(P2) on the same cells: P2's own error is O(h⁴), so the estimate is the true error to O(h²).
+    spec = compute_spectrum("sphere", k=16, degree=1, resolution=8, estimate_errors=True)
+    true = spec.eigenvalues[1:] - sphere_eigenvalues(16)[1:]
+    est = spec.errors[1:]
+    assert np.all(true > 0) and np.all(est > 0)  # conforming elements on exact geometry: upper bounds
+    assert np.max(np.abs(est / true - 1)) < 0.05
+    assert spec.errors[0] < 1e-10  # the zero mode is exact for both degrees
+
+
+def test_errors_survive_json_and_the_store(tmp_path):
+    from shapedna.solve import Spectrum
+
+    spec = compute_spectrum("torus", k=8, degree=1, resolution=6, estimate_errors=True)
+    assert np.array_equal(Spectrum.from_dict(json.loads(json.dumps(spec.to_dict()))).errors, spec.errors)
+    plain = compute_spectrum("torus", k=8, degree=1, resolution=6)
+    with Store(tmp_path / "s.sqlite") as db:
+        sid = db.add(plain)
+        assert db.get(sid).spectrum.errors is None
+        assert db.add(spec) == sid  # same computation: the estimates are added to the stored row
+        assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
+
+
+def test_budget_bounds_the_true_fingerprint_error():
+    spec = compute_spectrum("sphere", k=16, degree=1, resolution=6, estimate_errors=True)
+    values, budget = fingerprint_budget(spec, normalization="first")
+    exact = sphere_eigenvalues(16)[1:] / 2.0
+    assert np.all(np.abs(values - exact) <= budget)
+
+
+def test_verify_accepts_a_remeshed_moved_copy_and_rejects_a_1_percent_change():
+    original = compute_spectrum("sphere", k=16, degree=2, resolution=5, estimate_errors=True)
+    moved = load_shape("sphere", resolution=7).transformed(ROTATION, [3.0, -1.0, 2.0])
+    copy = compute_spectrum(moved, k=16, degree=2, estimate_errors=True)
+    assert verify(original, copy).preserved
+    stretched = compute_spectrum("ellipsoid:a=1,b=1,c=1.01", k=16, degree=2, resolution=7, estimate_errors=True)
+    result = verify(original, stretched)
+    assert not result.preserved and len(result.failing) > 0
+    # a change of size is a change with the default normalization, not with "first"
+    bigger = compute_spectrum("sphere:radius=1.001", k=16, degree=2, resolution=7, estimate_errors=True)
+    assert not verify(original, bigger).preserved
+    assert verify(original, bigger, normalization="first").preserved
+    # stretching by 1 % moves λ1 by 1.2 %: a tolerance of 2 % accepts it, 0.5 % does not
+    assert verify(original, stretched, tolerance=0.02).preserved
+    assert not verify(original, stretched, tolerance=0.005).preserved
+
+
+def test_verify_needs_error_estimates():
+    spec = compute_spectrum("sphere", k=6, degree=1, resolution=3)
+    with pytest.raises(ValueError, match="estimate_errors"):
+        verify(spec, spec)
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    path = tmp_path_factory.mktemp("id") / "store.sqlite"
+    with Store(path) as db:
+        for spec in ("sphere", "ellipsoid:a=1,b=1,c=1.1", "torus:R=2,r=1", "torus:R=2,r=0.9", "cylinder"):
+            db.add(compute_spectrum(spec, k=20, degree=2, estimate_errors=True), name=spec)
+    return path
+
+
+def test_identify_finds_a_moved_scaled_remeshed_copy(store):
+    moved = load_shape("torus:R=2,r=1", resolution=9).transformed(2.7 * ROTATION, [0.0, 1.0, 0.0])
+    suspect = compute_spectrum(moved, k=20, degree=2, estimate_errors=True)
+    with Store(store) as db:
+        result = identify(suspect, db)
+    assert result.verdict == "copy" and result.match.name == "torus:R=2,r=1"
+    assert result.runner_up.distance > result.runner_up.threshold  # the evidence: the runner-up is outside
+
+
+def test_identify_across_representations_mesh_against_exact_surface(store):
+    mesh = load_shape("icosphere", resolution=4).transformed(0.4 * ROTATION, [1.0, 2.0, 3.0])
+    suspect = compute_spectrum(mesh, k=20, degree=1, estimate_errors=True)
+    with Store(store) as db:
+        result = identify(suspect, db)
+    assert result.verdict == "copy" and result.match.name == "sphere"
+
+
+def test_identify_rejects_a_different_shape_and_reports_ambiguity(store):
+    with Store(store) as db:
+        other = compute_spectrum("ellipsoid:a=1,b=1,c=1.05", k=20, degree=2, estimate_errors=True)
+        assert identify(other, db).verdict == "no copy"
+        coarse = compute_spectrum("icosphere", k=20, degree=1, resolution=3, estimate_errors=True)
+        result = identify(coarse, db)  # its P1 error (4 %) exceeds the sphere–ellipsoid difference
+        assert result.verdict == "ambiguous" and result.match is None
+
+
+def test_cli_identify_and_verify(store, capsys):
+    from shapedna.cli.main import NEGATIVE_VERDICT, main
+
+    argv = ["identify", "ellipsoid:a=1.1,b=1,c=1", "-p", "3", "-k", "20", "--resolution", "4", "--db", str(store)]
+    assert main([*argv, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "copy" and out["match"]["name"] == "ellipsoid:a=1,b=1,c=1.1"
+    assert out["runner_up"]["distance"] > out["match"]["threshold"]
+    assert main(["identify", "torus:R=2,r=0.95", "-p", "2", "-k", "20", "--db", str(store)]) == NEGATIVE_VERDICT
+    assert "verdict: no copy" in capsys.readouterr().out
+    verify_argv = ["verify", "sphere", "ellipsoid:a=1,b=1,c=1.01", "-p", "2", "-k", "10", "--resolution", "5"]
+    assert main(verify_argv) == NEGATIVE_VERDICT
+    assert "verdict: changed" in capsys.readouterr().out
+    assert main([*verify_argv, "--tolerance", "0.02", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == "preserved"
