@@ -182,6 +182,10 @@ def build_parser() -> argparse.ArgumentParser:
     vf.add_argument("--json", action="store_true", help="print the per-eigenvalue table and verdict as JSON")
     vf.set_defaults(func=cmd_verify, estimate_errors=True, k=30)
 
+    from .demo import add_demo_parser
+
+    add_demo_parser(sub)
+
     pl = sub.add_parser("plot", help="figures: spectrum or eigenfunction")
     what = pl.add_subparsers(dest="what", metavar="WHAT")
     what.required = True

@@ -91,9 +91,13 @@ def plot_mds(
     coords = np.asarray(coords, dtype=float)
     fig, ax = plt.subplots(figsize=(6.4, 5.0))
     groups = list(groups) if groups is not None else ["shapes"] * len(coords)
-    for g in dict.fromkeys(groups):
+    names = list(dict.fromkeys(groups))
+    colours = plt.get_cmap("tab10" if len(names) <= 10 else "tab20")
+    for j, g in enumerate(names):  # colour and marker both vary, so that 20+ groups stay distinct
         sel = np.array([x == g for x in groups])
-        ax.scatter(coords[sel, 0], coords[sel, 1], s=30, label=g)
+        ax.scatter(
+            coords[sel, 0], coords[sel, 1], s=30, label=g, color=colours(j % colours.N), marker="os^Dv<>p"[j % 8]
+        )
     for (x, y), lab in zip(coords, labels, strict=True):
         ax.annotate(lab, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xlabel("MDS axis 1")

@@ -169,7 +169,10 @@ def _residuals(a: sp.sparray, b: sp.sparray, lam: np.ndarray, vecs: np.ndarray) 
 def _dense(a, b, k: int, vectors: bool, t0: float) -> EigenResult:
     import scipy.linalg as sla
 
-    lam, vec = sla.eigh(a.toarray(), b.toarray(), subset_by_index=[0, k - 1])
+    # divide and conquer for all eigenpairs: the subset driver (?sygvx) is several times slower on the
+    # clustered spectra of symmetric shapes (its inverse iteration re-orthogonalizes every cluster)
+    lam, vec = sla.eigh(a.toarray(), b.toarray(), driver="gvd")
+    lam, vec = lam[:k], vec[:, :k]
     res = _residuals(a, b, lam, vec)
     info = SolverInfo(
         "dense",
