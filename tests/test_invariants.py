@@ -1,10 +1,11 @@
-"""Heat-trace invariants from exact spectra (1000 eigenvalues)."""
+"""Heat-trace invariants from exact spectra (1000 eigenvalues) and from shapedna's own P3 spectra."""
 
 import numpy as np
 import pytest
 
 from shapedna.fingerprint import heat_trace_invariants, weyl_area
 from shapedna.geometry.exact import disk_eigenvalues, flat_torus_eigenvalues, rectangle_eigenvalues, sphere_eigenvalues
+from shapedna.pipeline import compute_spectrum, load_shape
 from shapedna.solve import Spectrum
 
 K = 1000
@@ -24,16 +25,18 @@ CASES = {
 def test_invariants_from_exact_spectra(name):
     lam, bc, closed, area, length, chi, c0 = CASES[name]
     inv = heat_trace_invariants(lam, boundary=bc, closed=closed)
-    assert abs(inv.area.value / area - 1) < 1e-5
+    # the windows start at t = 8/λ_k (tail weight e^-8): c₀ to a few 1e-3, the boundary length to a few 1e-4
+    assert abs(inv.area.value / area - 1) < 3e-5
     if length is None:
         assert inv.boundary_length is None
     else:
-        assert abs(inv.boundary_length.value / length - 1) < 1e-4
-    assert inv.constant_term.value == pytest.approx(c0, abs=2e-3)
+        assert abs(inv.boundary_length.value / length - 1) < 5e-4
+    assert inv.constant_term.value == pytest.approx(c0, abs=3e-3)
     if chi is not None:
         assert inv.chi == chi and inv.chi_confident
     # the reported uncertainty covers the actual error
     assert abs(inv.area.value - area) <= inv.area.uncertainty + 1e-12 * area
+    assert abs(inv.constant_term.value - c0) <= inv.constant_term.uncertainty
     # the plain Weyl slope is the rough estimate the paper mentions (boundary terms bias it by a few %)
     assert abs(weyl_area(lam, 0 if bc == "dirichlet" and not closed else 1) / area - 1) < 0.06
 
@@ -70,3 +73,53 @@ def test_solid_invariants_of_the_ball(bc):
     if bc == "dirichlet":  # in three dimensions 1000 eigenvalues reach only λ ≈ 590: 0.1 % on the volume
         assert abs(inv.volume.value / volume - 1) < 1e-3
     assert set(inv.to_dict()) == {"volume", "surface_area"}
+
+
+# shapedna's own P3 spectra (exact geometry), about 20-30 DOFs per eigenvalue:
+# name: (shape, resolution, k, boundary condition, area, boundary length, χ)
+FEM_CASES = {
+    "sphere": ("sphere", 8, 200, "neumann", 4 * np.pi, None, 2),
+    "torus": ("torus:R=2,r=1", 20, 300, "neumann", 8 * np.pi**2, None, 0),
+    "disk-dirichlet": ("disk", 14, 300, "dirichlet", np.pi, 2 * np.pi, 1),
+}
+
+
+@pytest.mark.parametrize("name", FEM_CASES)
+def test_invariants_from_p3_spectra(name):
+    shape, res, k, bc, area, length, chi = FEM_CASES[name]
+    spec = compute_spectrum(shape, k=k, degree=3, bc=bc, resolution=res)
+    inv = heat_trace_invariants(spec)
+    assert inv.fem_degree == 3
+    # the issue's bar: area within 1e-3, χ right and confidently so, error bars that cover the error
+    assert abs(inv.area.value / area - 1) < 1e-3
+    assert abs(inv.area.value - area) <= inv.area.uncertainty
+    assert inv.chi == chi and inv.chi_confident
+    assert abs(inv.euler_characteristic.value - chi) <= inv.euler_characteristic.uncertainty
+    if length is not None:
+        assert abs(inv.boundary_length.value / length - 1) < 1e-2
+        assert abs(inv.boundary_length.value - length) <= inv.boundary_length.uncertainty
+
+
+def test_genus_two_surface_from_p3_spectrum(shared_meshes):
+    """The shared double torus (χ = −2), Loop-subdivided once: area 127.6, so 500 eigenvalues reach only λ ≈ 49."""
+    from shapedna.geometry.subdivision import cone_constant_term, loop_subdivision
+
+    mesh = loop_subdivision(load_shape(shared_meshes / "double-torus-example.off"))
+    assert mesh.euler_characteristic == -2
+    c0_mesh = cone_constant_term(mesh)  # the polyhedron's own constant term: −0.3230, i.e. 6c₀ = −1.938
+    assert 6 * c0_mesh == pytest.approx(-2, abs=0.1)
+    spec = compute_spectrum(mesh, k=500, degree=3)
+    inv = heat_trace_invariants(spec)
+    assert abs(inv.area.value / spec.measure - 1) < 1e-3
+    assert abs(inv.area.value - spec.measure) <= inv.area.uncertainty
+    assert inv.chi == -2  # rounded right; at this k the interval is still wider than ±0.5 (not confident)
+    assert abs(inv.euler_characteristic.value - 6 * c0_mesh) <= inv.euler_characteristic.uncertainty
+    assert abs(inv.euler_characteristic.value + 2) <= inv.euler_characteristic.uncertainty
+    assert inv.chi_confident == (inv.euler_characteristic.uncertainty + abs(inv.euler_characteristic.value + 2) < 0.5)
+
+
+def test_too_coarse_fem_spectrum_is_flagged():
+    """300 eigenvalues from 1025 P2 DOFs: the upper ones are far too high, and the estimate must say so."""
+    spec = compute_spectrum("disk", k=300, degree=2, bc="dirichlet", resolution=8)
+    inv = heat_trace_invariants(spec)
+    assert not inv.chi_confident and inv.euler_characteristic.uncertainty > 0.5

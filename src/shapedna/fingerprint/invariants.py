@@ -4,31 +4,57 @@ For a surface, the heat trace ``Z(t) = Σ e^(−λ_i t)`` has the small-t expans
 
     Z(t) = A/(4πt) ∓ L/(8√(πt)) + c₀ + c₁√t + c₂t + …     (− Dirichlet, + Neumann)
 
-with ``c₀ = χ/6`` for closed surfaces and domains with smooth boundary, and
-``c₀ = Σ (π² − α²)/(24πα)`` over the corners α of a polygon.  Only the lowest
-k eigenvalues are known, so the tail ``Σ_{i>k} e^(−λ_i t)`` is replaced by its
-two-term Weyl approximation ``∫_Λ^∞ e^(−λt) dN(λ)`` with
-``N(λ) ≈ Aλ/4π ∓ L√λ/4π`` and ``Λ = λ_k``; the unknowns then enter linearly:
+with only integer powers ``c₀ + c₂t + c₄t² + …`` on a closed surface.  The
+constant term is ``c₀ = χ/6`` for closed smooth surfaces and smooth
+boundaries; for a polygon it is the corner term ``Σ (π² − α²)/(24πα)``; for a
+polyhedral mesh it is ``Σ_v (4π² − α_v²)/(24πα_v)`` over the cone angles α_v
+(:func:`shapedna.geometry.subdivision.cone_constant_term`), which tends to
+``χ/6`` as a mesh of a smooth surface is refined (a cube: 7/18, not 1/3).
 
-    Σ_{i≤k} e^(−λ_i t) ≈ A (1 − e^(−Λt))/(4πt) ∓ L erf(√(Λt))/(8√(πt)) + c₀ + Σ_j c_j t^(j/2).
+Only the lowest k eigenvalues are known, so the tail ``Σ_{i>k} e^(−λ_i t)`` is
+replaced by its two-term Weyl approximation ``∫_Λ^∞ e^(−λt) dN(λ)`` with
+``N(λ) ≈ Aλ/4π ∓ L√λ/4π`` and ``Λ = λ_k``; the unknowns enter linearly:
 
-This is fitted by least squares (relative residuals) on windows
-``t ∈ [a/Λ, 10a/Λ]`` for ``a ∈ {12, 15, 18}`` with one to three correction terms;
-each invariant is the median of the nine fits and its uncertainty three times
-their robust (MAD-based) standard deviation.  Measured on 1000 exact eigenvalues
-(disk, square, rectangle, sphere, flat torus): area within 4e-6, boundary
-length within 4e-5, χ within 0.006.  The window starts at 12/λ_k, so the
-expansion must already hold there: with a few hundred eigenvalues of a
-curved or thin surface it does not, and the reported uncertainty says so.
+    Σ_{i≤k} e^(−λ_i t) ≈ A (1 − e^(−Λt))/(4πt) ∓ L erf(√(Λt))/(8√(πt)) + c₀ + Σ_j c_j t^(j/2)  [+ e·F_p(t)].
+
+Finite-element eigenvalues of degree p err by a relative ``≈ C λ^p`` (smooth
+eigenfunctions, exact geometry), which changes the heat trace by
+``−C t Σ λ_i^(p+1) e^(−λ_i t)``; for a spectrum known to come from degree-p
+elements this column ``F_p`` is fitted too (its coefficient absorbs C), so
+the slightly-too-high upper eigenvalues do not bias the fit.
+
+The fits (least squares on relative residuals) run over windows
+``t ∈ [a/Λ, r·a/Λ]`` for ``a ∈ {8, 10, 12, 15, 18}``, ``r ∈ {3, 5}`` with one or
+two correction terms: the lower end keeps the heat kernel ``e^(−λt) ≤ e^(−8)``
+at the cut, so the tail's fluctuations do not matter; the narrow windows keep
+``t`` small, where the expansion holds (a torus of tube radius 1 leaves it
+near t ≈ 1).  Each invariant is the median of the twenty fits and its
+uncertainty three times their robust (MAD-based) standard deviation; χ is
+"confident" when the whole interval ``6c₀ ± uncertainty`` rounds to the same
+integer.
+
+Measured (see ``tests/test_invariants.py``): from 1000 exact eigenvalues of
+disks, squares, spheres and flat tori, area within 1e-5 and χ within 0.01;
+from shapedna's own P3 spectra of about 300 eigenvalues with 24–30 DOFs per
+eigenvalue (exact sphere, torus R=2 r=1, disk), area within 5e-4 and χ within
+0.1; a genus-2 surface of area 128 needs about 500 eigenvalues for χ within
+0.2 (rounded right, not yet confident).  The number of eigenvalues needed
+grows with area × curvature²: the window must reach t ≪ (radius of curvature)²
+with ``t ≥ 8/λ_k``.  Too few DOFs per eigenvalue (P3 with fewer than ~15)
+make the upper eigenvalues so wrong that no fit recovers χ; the uncertainty
+then says so.
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..solve import Spectrum
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "Estimate",
@@ -39,8 +65,11 @@ __all__ = [
     "weyl_area",
 ]
 
-WINDOWS = (12.0, 15.0, 18.0)
-EXTRA_TERMS = (1, 2, 3)
+WINDOW_STARTS = (8.0, 10.0, 12.0, 15.0, 18.0)  # a: the window starts at t = a / λ_k
+WINDOW_RATIOS = (3.0, 5.0)  # r: and ends at t = r·a / λ_k
+EXTRA_TERMS = (1, 2)  # correction terms after c₀
+WINDOWS = (12.0, 15.0, 18.0)  # solids: windows [a, 10a] / λ_k ...
+SOLID_EXTRA_TERMS = (1, 2, 3)  # ... with these numbers of terms
 
 
 @dataclass(frozen=True)
@@ -65,20 +94,25 @@ class SurfaceInvariants:
     boundary_length : Estimate or None
         None for closed surfaces.
     constant_term : Estimate
-        c₀ of the heat trace.
+        c₀ of the heat trace: χ/6 for smooth closed surfaces and smooth
+        boundaries, the corner term ``Σ (π² − α²)/(24πα)`` for a polygon, the
+        cone sum for a coarse polyhedron (see the module docstring).
     euler_characteristic : Estimate
-        ``6 c₀`` — the Euler characteristic for closed surfaces and smooth
-        boundaries; for polygons ``6 c₀`` is the corner term instead.
+        ``6 c₀`` — the Euler characteristic when c₀ = χ/6.
     chi : int
         ``6 c₀`` rounded.
     chi_confident : bool
-        Whether the rounding is unambiguous (``6 c₀`` within 0.2 of an integer
-        with an uncertainty below 0.2).
+        Whether the rounding is unambiguous: the whole interval
+        ``6 c₀ ± uncertainty`` rounds to ``chi``.
     weyl_area : float
         The plain Weyl-slope estimate ``4π / slope`` (the paper's "slope of the
         fitting line ≈ 4π/A"), for comparison.
     window : tuple of float
         The range of t over all fits.
+    n_eigenvalues : int
+        Eigenvalues used (including zero modes).
+    fem_degree : int or None
+        Degree p whose error column was fitted (None: the eigenvalues were taken as exact).
     """
 
     area: Estimate
@@ -89,6 +123,8 @@ class SurfaceInvariants:
     chi_confident: bool
     weyl_area: float
     window: tuple[float, float]
+    n_eigenvalues: int = 0
+    fem_degree: int | None = None
 
     def to_dict(self) -> dict:
         """The JSON form written by ``shapedna invariants --output``."""
@@ -99,6 +135,9 @@ class SurfaceInvariants:
         out["chi_confident"] = self.chi_confident
         out["constant_term"] = self.constant_term.to_dict()
         out["weyl_area"] = self.weyl_area
+        out["window"] = list(self.window)
+        out["n_eigenvalues"] = self.n_eigenvalues
+        out["fem_degree"] = self.fem_degree
         return out
 
 
@@ -115,16 +154,24 @@ def weyl_area(eigenvalues: np.ndarray, n_zero: int = 0) -> float:
     return float(4 * np.pi * (i @ i) / (i @ lam))
 
 
-def _fit(lam: np.ndarray, t: np.ndarray, sign: float, closed: bool, extra: int) -> np.ndarray:
+def _fit(
+    lam: np.ndarray, t: np.ndarray, *, sign: float, closed: bool, extra: int, fem_degree: int | None
+) -> np.ndarray:
+    """Least-squares coefficients (area, [length], c₀, corrections..., [FEM error]) on the sample times ``t``."""
     from scipy.special import erf
 
     big = lam[-1]
-    z = np.exp(-np.outer(t, lam)).sum(axis=1)
+    heat = np.exp(-np.outer(t, lam))
+    z = heat.sum(axis=1)
     cols = [(1 - np.exp(-big * t)) / (4 * np.pi * t)]
     if not closed:
         cols.append(sign * erf(np.sqrt(big * t)) / (8 * np.sqrt(np.pi * t)))
     cols.append(np.ones_like(t))
-    cols += [t ** (j / 2) for j in range(1, extra + 1)]
+    # closed surfaces have only integer powers of t in the expansion, boundaries also half-integer ones
+    cols += [t**j if closed else t ** (j / 2) for j in range(1, extra + 1)]
+    if fem_degree is not None:
+        x = lam / big
+        cols.append(-t * big * (heat @ x ** (fem_degree + 1)))
     m = np.column_stack(cols) / z[:, None]
     norms = np.linalg.norm(m, axis=0)
     coef, *_ = np.linalg.lstsq(m / norms, np.ones_like(t), rcond=None)
@@ -132,25 +179,43 @@ def _fit(lam: np.ndarray, t: np.ndarray, sign: float, closed: bool, extra: int) 
 
 
 def heat_trace_invariants(
-    spectrum: Spectrum | np.ndarray, *, boundary: str | None = None, closed: bool | None = None
+    spectrum: Spectrum | np.ndarray,
+    *,
+    boundary: str | None = None,
+    closed: bool | None = None,
+    fem_degree: int | None = None,
 ) -> SurfaceInvariants:
     """Area, boundary length and Euler characteristic of a surface from its lowest eigenvalues.
 
     Parameters
     ----------
     spectrum : Spectrum or array
-        At least ~200 eigenvalues for useful accuracy (1000 give area to 1e-6).
+        Enough eigenvalues that ``t = 8/λ_k`` is small against the squared
+        radius of curvature: 200 for a unit sphere or disk, 300–400 for a
+        torus with R=2, r=1, 500 and more for larger surfaces (area × curvature²
+        decides).  A finite-element spectrum needs ~20 DOFs per eigenvalue
+        with P3, or the upper eigenvalues are too high.
     boundary, closed : optional
         Needed only for a bare array: ``"dirichlet"``/``"neumann"`` and whether
         the surface has no boundary.
+    fem_degree : int, optional
+        For a bare array of finite-element eigenvalues: the element degree p,
+        whose error column is then fitted.  A :class:`Spectrum` brings its own
+        degree; a bare array without it is taken as exact.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 20 eigenvalues, a solid's spectrum, or a bare array without ``boundary``/``closed``.
     """
     if isinstance(spectrum, Spectrum):
         if spectrum.dim != 2:
-            raise ValueError("heat_trace_invariants handles surfaces (dim 2)")
+            raise ValueError("heat_trace_invariants handles surfaces (dim 2); use solid_heat_trace_invariants")
         lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)
         boundary = spectrum.boundary
         closed = not spectrum.has_boundary
         n_zero = 0 if (boundary == "dirichlet" and not closed) else spectrum.n_components
+        fem_degree = spectrum.degree
     else:
         if boundary is None or closed is None:
             raise ValueError("for a bare eigenvalue array give boundary= and closed=")
@@ -158,13 +223,16 @@ def heat_trace_invariants(
         n_zero = int(np.sum(lam < 1e-9 * lam[-1])) if (closed or boundary == "neumann") else 0
     if len(lam) < 20:
         raise ValueError(f"{len(lam)} eigenvalues are too few to read the heat trace; compute at least 100")
+    if fem_degree is not None and not (isinstance(fem_degree, int | np.integer) and fem_degree >= 1):
+        raise ValueError(f"fem_degree must be a positive integer (the element degree), got {fem_degree!r}")
     lam = np.maximum(lam, 0.0)  # round-off negatives of the zero modes
     sign = -1.0 if boundary == "dirichlet" else 1.0
     fits = []
-    for a in WINDOWS:
-        t = np.geomspace(a / lam[-1], 10 * a / lam[-1], 80)
-        for extra in EXTRA_TERMS:
-            fits.append(_fit(lam, t, sign, bool(closed), extra))
+    for a in WINDOW_STARTS:
+        for r in WINDOW_RATIOS:
+            t = np.geomspace(a / lam[-1], r * a / lam[-1], 60)
+            for extra in EXTRA_TERMS:
+                fits.append(_fit(lam, t, sign=sign, closed=bool(closed), extra=extra, fem_degree=fem_degree))
     fits_arr = np.array([f[: (2 if closed else 3)] for f in fits])  # area, [length], c0
 
     area = _robust(fits_arr[:, 0])
@@ -172,7 +240,8 @@ def heat_trace_invariants(
     c0 = _robust(fits_arr[:, 1 if closed else 2])
     chi = Estimate(6 * c0.value, 6 * c0.uncertainty)
     rounded = round(chi.value)
-    confident = abs(chi.value - rounded) < 0.2 and chi.uncertainty < 0.2
+    confident = abs(chi.value - rounded) + chi.uncertainty < 0.5
+    logger.debug("heat trace: %d fits, 6c0 = %.4g ± %.2g", len(fits), chi.value, chi.uncertainty)
     return SurfaceInvariants(
         area=area,
         boundary_length=length,
@@ -181,7 +250,9 @@ def heat_trace_invariants(
         chi=rounded,
         chi_confident=confident,
         weyl_area=weyl_area(lam, n_zero),
-        window=(WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]),
+        window=(WINDOW_STARTS[0] / lam[-1], WINDOW_RATIOS[-1] * WINDOW_STARTS[-1] / lam[-1]),
+        n_eigenvalues=len(lam),
+        fem_degree=None if fem_degree is None else int(fem_degree),
     )
 
 
@@ -228,6 +299,6 @@ def solid_heat_trace_invariants(eigenvalues: np.ndarray, *, boundary: str) -> So
     fits = []
     for a in WINDOWS:
         t = np.geomspace(a / lam[-1], 10 * a / lam[-1], 80)
-        fits += [_fit_solid(lam, t, sign, extra)[:2] for extra in EXTRA_TERMS]
+        fits += [_fit_solid(lam, t, sign, extra)[:2] for extra in SOLID_EXTRA_TERMS]
     arr = np.array(fits)
     return SolidInvariants(_robust(arr[:, 0]), _robust(arr[:, 1]), (WINDOWS[0] / lam[-1], 10 * WINDOWS[-1] / lam[-1]))

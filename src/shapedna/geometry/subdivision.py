@@ -1,0 +1,102 @@
+"""Uniform refinement of closed or open triangle meshes: midpoint (same surface) and Loop (smoothing).
+
+``midpoint_subdivision`` splits every triangle into four at its edge midpoints:
+the polyhedral surface, its area and its cone angles are unchanged, only the
+mesh gets finer (more degrees of freedom for the same geometry).
+``loop_subdivision`` moves the points by Loop's weights (Loop 1987), so the
+surface converges to a smooth limit surface and the cone-angle defects
+spread out: after a few steps a coarse control mesh of genus g becomes a
+smooth-looking surface of the same genus.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import MeshError
+from .mesh import TriangleMesh
+from .topology import edge_face_incidence
+
+__all__ = ["cone_angles", "cone_constant_term", "loop_subdivision", "midpoint_subdivision"]
+
+
+def _split(cells: np.ndarray, tri_edges: np.ndarray, n_points: int) -> np.ndarray:
+    e = tri_edges + n_points  # local edges (0,1), (0,2), (1,2)
+    a, b, c = cells[:, 0], cells[:, 1], cells[:, 2]
+    ab, ac, bc = e[:, 0], e[:, 1], e[:, 2]
+    return np.vstack([np.column_stack(t) for t in ((a, ab, ac), (ab, b, bc), (ac, bc, c), (ab, bc, ac))])
+
+
+def midpoint_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
+    """Each triangle split into four at its edge midpoints, ``levels`` times (orientation kept)."""
+    points, cells = mesh.points, mesh.cells
+    for _ in range(levels):
+        edges, tri_edges, _ = edge_face_incidence(cells)
+        cells = _split(cells, tri_edges, len(points))
+        points = np.vstack([points, points[edges].mean(axis=1)])
+    return TriangleMesh(points, cells, source=f"{mesh.source} (midpoint subdivision ×{levels})")
+
+
+def loop_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
+    """Loop subdivision of a closed manifold triangle mesh, ``levels`` times.
+
+    Raises
+    ------
+    MeshError
+        If the mesh has boundary or non-manifold edges (only the closed rules are implemented).
+    """
+    points, cells = np.asarray(mesh.points, dtype=np.float64), mesh.cells
+    for _ in range(levels):
+        edges, tri_edges, counts = edge_face_incidence(cells)
+        if np.any(counts != 2):
+            raise MeshError(
+                f"Loop subdivision needs a closed manifold mesh; {int(np.sum(counts != 2))} edges have "
+                "one or more than two triangles (use midpoint_subdivision instead)"
+            )
+        n = len(points)
+        # the vertex opposite each local edge (0,1), (0,2), (1,2) is local vertex 2, 1, 0
+        opposite = cells[:, [2, 1, 0]].reshape(-1)
+        opp_sum = np.zeros((len(edges), 3))
+        np.add.at(opp_sum, tri_edges.ravel(), points[opposite])
+        edge_points = 0.375 * points[edges].sum(axis=1) + 0.125 * opp_sum
+        adj = sp.coo_array((np.ones(2 * len(edges)), (edges.ravel(), edges[:, ::-1].ravel())), shape=(n, n)).tocsr()
+        valence = np.asarray(adj.sum(axis=1)).ravel()
+        beta = (0.625 - (0.375 + 0.25 * np.cos(2 * np.pi / valence)) ** 2) / valence
+        new_vertices = (1 - valence * beta)[:, None] * points + beta[:, None] * (adj @ points)
+        cells = _split(cells, tri_edges, n)
+        points = np.vstack([new_vertices, edge_points])
+    return TriangleMesh(points, cells, source=f"{mesh.source} (Loop subdivision ×{levels})")
+
+
+def cone_angles(mesh: TriangleMesh) -> np.ndarray:
+    """Total angle of the triangles at each vertex (2π at flat interior points, π at straight boundary points)."""
+    p = np.asarray(mesh.points, dtype=np.float64)[mesh.cells]  # (m, 3, 3 or 2)
+    angles = np.empty(mesh.cells.shape)
+    for i in range(3):  # the three corners of every triangle at once
+        u = p[:, (i + 1) % 3] - p[:, i]
+        w = p[:, (i + 2) % 3] - p[:, i]
+        cos = np.einsum("ij,ij->i", u, w) / (np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1))
+        angles[:, i] = np.arccos(np.clip(cos, -1.0, 1.0))
+    return np.bincount(mesh.cells.ravel(), weights=angles.ravel(), minlength=mesh.n_points)
+
+
+def cone_constant_term(mesh: TriangleMesh) -> float:
+    """The constant term c₀ of the heat trace of the polyhedral surface itself.
+
+    A polyhedral surface is flat away from its vertices; an interior vertex of
+    total angle α is a cone contributing ``(4π² − α²)/(24πα)`` and a boundary
+    vertex a corner contributing ``(π² − α²)/(24πα)``.  For meshes of a smooth
+    surface the defects are small and the sum tends to ``χ/6`` (Gauss–Bonnet:
+    the first-order part of each term is the defect over 12π); for a coarse
+    polyhedron it can differ from ``χ/6`` by much more than rounding tolerates
+    (a cube: 7/18 instead of 1/3).
+    """
+    alpha = cone_angles(mesh)
+    used = np.zeros(mesh.n_points, dtype=bool)
+    used[mesh.cells.ravel()] = True
+    on_boundary = np.zeros(mesh.n_points, dtype=bool)
+    on_boundary[np.asarray(mesh.boundary_edges, dtype=np.int64).ravel()] = True
+    full = np.where(on_boundary, np.pi, 2 * np.pi)
+    terms = (full**2 - alpha**2) / (24 * np.pi * alpha)
+    return float(terms[used].sum())
