@@ -130,7 +130,8 @@ def test_invariants_from_a_spectrum_json(tmp_path, capsys):
     assert main(["invariants", str(path), "-o", str(out)]) == 0
     data = json.loads(out.read_text())
     assert set(data) >= {"area", "boundary_length", "euler_characteristic"}
-    assert data["area"]["value"] == pytest.approx(np.pi, rel=1e-5)
-    assert data["boundary_length"]["value"] == pytest.approx(2 * np.pi, rel=1e-4)
+    # labelled P3, so the P3 error column is fitted too (it costs a little accuracy on exact eigenvalues)
+    assert data["area"]["value"] == pytest.approx(np.pi, rel=5e-5)
+    assert data["boundary_length"]["value"] == pytest.approx(2 * np.pi, rel=1e-3)
     assert data["chi_rounded"] == 1
     assert "boundary length" in capsys.readouterr().out

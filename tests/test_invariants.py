@@ -123,3 +123,18 @@ def test_too_coarse_fem_spectrum_is_flagged():
     spec = compute_spectrum("disk", k=300, degree=2, bc="dirichlet", resolution=8)
     inv = heat_trace_invariants(spec)
     assert not inv.chi_confident and inv.euler_characteristic.uncertainty > 0.5
+
+
+def test_cone_constant_term_and_subdivision():
+    from shapedna.geometry.shapes import icosphere, square_mesh
+    from shapedna.geometry.subdivision import cone_constant_term, loop_subdivision, midpoint_subdivision
+
+    ico = icosphere(resolution=0)  # 12 cones of angle 5π/3: 12 · (4 − 25/9)/40 = 11/30, i.e. 6c₀ = 2.2, not χ = 2
+    assert cone_constant_term(ico) == pytest.approx(11 / 30, rel=1e-12)
+    fine = midpoint_subdivision(ico, 2)  # same polyhedron: same area, same cones, flat new vertices
+    assert fine.area == pytest.approx(ico.area, rel=1e-12)
+    assert cone_constant_term(fine) == pytest.approx(11 / 30, rel=1e-10)
+    smooth = loop_subdivision(ico, 3)  # the defects spread out: the cone sum tends to χ/6
+    assert smooth.euler_characteristic == 2 and abs(6 * cone_constant_term(smooth) - 2) < 0.01
+    # the square's four right-angle corners: 4 · (π² − π²/4)/(24π · π/2) = 1/4 (the corner term, not χ/6)
+    assert cone_constant_term(square_mesh(resolution=4)) == pytest.approx(0.25, rel=1e-12)

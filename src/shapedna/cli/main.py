@@ -85,13 +85,17 @@ def build_parser() -> argparse.ArgumentParser:
     iv = sub.add_parser(
         "invariants",
         help="area, boundary length and Euler characteristic read off the spectrum",
-        description="Estimate geometry from the heat trace of the spectrum (needs many eigenvalues: -k 500 or "
-        "more). INPUT may be a spectrum JSON. The true values are shown when the shape knows them.",
+        description="Estimate geometry from the heat trace of the spectrum (needs many accurate eigenvalues: the "
+        "defaults are -k 500 and P3). Without --h/--resolution the mesh is refined until it has about 20 P-degree "
+        "DOFs per eigenvalue (built-in shapes: smaller h; mesh files: midpoint subdivision, which keeps the "
+        "polyhedral surface). The constant term c0 is chi/6 for smooth surfaces, the corner term "
+        "sum (pi^2 - a^2)/(24 pi a) for polygons, and the cone sum for a mesh (shown as the discrete value). "
+        "INPUT may be a spectrum JSON. The true values are shown when the shape knows them.",
     )
     iv.add_argument("input", metavar="INPUT")
     _spectrum_options(iv)
     iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
-    iv.set_defaults(func=cmd_invariants, k=500)
+    iv.set_defaults(func=cmd_invariants, k=500, degree=3)
 
     md = sub.add_parser(
         "mds",
@@ -326,13 +330,97 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+DOFS_PER_EIGENVALUE = 20  # `shapedna invariants` refines to this many DOFs per requested eigenvalue
+
+
+def _lagrange_dofs(cells, degree: int) -> int:
+    """Number of degree-p Lagrange DOFs on triangles ``cells`` (vertices, edges, faces)."""
+    import numpy as np
+
+    from ..geometry.topology import unique_edges
+
+    edges, _ = unique_edges(cells)
+    return len(np.unique(cells)) + (degree - 1) * len(edges) + (degree - 1) * (degree - 2) // 2 * len(cells)
+
+
+def _invariants_shape(args: argparse.Namespace):
+    """The shape for ``invariants``, refined to ~20 DOFs per eigenvalue unless --h/--resolution is given."""
+    import math
+
+    from ..geometry.mesh import TriangleMesh
+    from ..geometry.parametric import ParametricSurface
+    from ..geometry.subdivision import midpoint_subdivision
+    from ..pipeline import load_shape
+
+    kw = {"repair": args.repair, "height_scale": args.height_scale}
+    shape = load_shape(args.input, h=args.h, resolution=args.resolution, **kw)
+    if args.h is not None or args.resolution is not None or not isinstance(shape, TriangleMesh | ParametricSurface):
+        return shape, None
+    target = DOFS_PER_EIGENVALUE * args.k
+
+    def dofs(s) -> int:
+        if isinstance(s, TriangleMesh):
+            return _lagrange_dofs(s.cells, args.degree)
+        return sum(_lagrange_dofs(p.cells, args.degree) for p in s.patches)
+
+    n = dofs(shape)
+    if n >= target:
+        return shape, None
+    if Path(args.input).is_file():  # a mesh file: same polyhedral surface, finer cells
+        if not isinstance(shape, TriangleMesh):
+            return shape, None
+        levels = 0
+        while dofs(shape) < target and levels < 4:
+            shape, levels = midpoint_subdivision(shape), levels + 1
+        return shape, f"midpoint subdivision ×{levels} ({dofs(shape)} P{args.degree} DOFs for k = {args.k})"
+    # a built-in shape: DOFs grow like 1/h²; start from the default mesh's mean edge
+    if isinstance(shape, TriangleMesh):
+        h = shape.mean_edge_length
+    else:
+        h = math.sqrt((shape.exact_area or 1.0) / max(1, sum(len(p.cells) for p in shape.patches)))
+    h *= math.sqrt(n / target)
+    for _ in range(12):
+        shape = load_shape(args.input, h=h, **kw)
+        if dofs(shape) >= target:
+            break
+        h /= 1.2
+    return shape, f"h = {h:.3g} ({dofs(shape)} P{args.degree} DOFs for k = {args.k})"
+
+
 def cmd_invariants(args: argparse.Namespace) -> int:
     """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
     import json
 
     from ..fingerprint import heat_trace_invariants, solid_heat_trace_invariants
+    from ..geometry.mesh import TriangleMesh
+    from ..geometry.subdivision import cone_constant_term
 
-    spec = _spectrum_of(args.input, args)
+    path = Path(args.input)
+    refined, true_c0 = None, None
+    data = None
+    if path.suffix.lower() == ".json" and path.is_file():
+        try:
+            data = json.loads(path.read_text())
+        except json.JSONDecodeError:
+            data = None
+    if isinstance(data, dict) and "eigenvalues" in data:  # a spectrum; NURBS JSON is a shape
+        spec = _spectrum_of(args.input, args)
+    else:
+        from ..pipeline import compute_spectrum
+
+        shape, refined = _invariants_shape(args)
+        if isinstance(shape, TriangleMesh):
+            true_c0 = cone_constant_term(shape)
+        spec = compute_spectrum(
+            shape,
+            k=args.k,
+            degree=args.degree,
+            bc=args.bc,
+            allow_nonmanifold=args.allow_nonmanifold,
+            backend=args.backend,
+            check=args.check,
+            method=args.method,
+        )
     if spec.dim == 3:
         solid = solid_heat_trace_invariants(spec.eigenvalues, boundary=spec.boundary)
         print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
@@ -345,22 +433,37 @@ def cmd_invariants(args: argparse.Namespace) -> int:
             print(f"# wrote {args.output}")
         return 0
     inv = heat_trace_invariants(spec)
+    polygon = str(args.input).lower().startswith("polygon:")
     lo, hi = inv.window
-    print(f"# {spec.source}: {len(spec)} eigenvalues, {spec.boundary}, window t ∈ [{lo:.3g}, {hi:.3g}]")
+    print(
+        f"# {spec.source}: {len(spec)} eigenvalues, P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, "
+        f"window t ∈ [{lo:.3g}, {hi:.3g}]"
+    )
+    if refined:
+        print(f"# refined for the heat trace: {refined}")
     rows = [("area", inv.area, spec.measure)]
     if inv.boundary_length is not None:
         rows.append(("boundary length", inv.boundary_length, None))
-    rows.append(("euler characteristic", inv.euler_characteristic, None))
+    rows.append(("corner term c0" if polygon else "constant term c0", inv.constant_term, true_c0))
+    if not polygon:
+        rows.append(("euler characteristic", inv.euler_characteristic, None if true_c0 is None else 6 * true_c0))
     print(f"{'invariant':<22} {'estimate':>14} {'± uncertainty':>14} {'discrete shape':>16}")
     for name, e, true in rows:
         shown = f"{true:>16.8g}" if true is not None else f"{'':>16}"
         print(f"{name:<22} {e.value:>14.8g} {e.uncertainty:>14.2g} {shown}")
-    print(
-        f"χ rounded: {inv.chi} ({'confident' if inv.chi_confident else 'not confident'}); "
-        f"Weyl-slope area {inv.weyl_area:.6g}"
-    )
+    if polygon:
+        print("# a polygon's c0 is its corner term Σ (π² − α²)/(24πα), not χ/6")
+    else:
+        print(
+            f"χ rounded: {inv.chi} ({'confident' if inv.chi_confident else 'not confident'}); "
+            f"Weyl-slope area {inv.weyl_area:.6g}"
+        )
     if args.output:
-        Path(args.output).write_text(json.dumps(inv.to_dict(), indent=1) + "\n")
+        out = inv.to_dict()
+        out["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"
+        if true_c0 is not None:
+            out["mesh_constant_term"] = true_c0
+        Path(args.output).write_text(json.dumps(out, indent=1) + "\n")
         print(f"# wrote {args.output}")
     return 0
 
