@@ -25,13 +25,13 @@ CASES = {
 def test_invariants_from_exact_spectra(name):
     lam, bc, closed, area, length, chi, c0 = CASES[name]
     inv = heat_trace_invariants(lam, boundary=bc, closed=closed)
-    # the windows start at t = 8/λ_k (tail weight e^-8): c₀ to a few 1e-3, the boundary length to a few 1e-4
-    assert abs(inv.area.value / area - 1) < 3e-5
+    # the bar: area within 1e-5, boundary length within 1e-4, χ right after rounding
+    assert abs(inv.area.value / area - 1) < 1e-5
     if length is None:
         assert inv.boundary_length is None
     else:
-        assert abs(inv.boundary_length.value / length - 1) < 5e-4
-    assert inv.constant_term.value == pytest.approx(c0, abs=3e-3)
+        assert abs(inv.boundary_length.value / length - 1) < 1e-4
+    assert inv.constant_term.value == pytest.approx(c0, abs=2e-3)
     if chi is not None:
         assert inv.chi == chi and inv.chi_confident
     # the reported uncertainty covers the actual error

@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
         "invariants",
         help="area, boundary length and Euler characteristic read off the spectrum",
         description="Estimate geometry from the heat trace of the spectrum (needs many accurate eigenvalues: the "
-        "defaults are -k 500 and P3). Without --h/--resolution the mesh is refined until it has about 20 P-degree "
+        "defaults are -k 300 and P3). Without --h/--resolution the mesh is refined until it has about 20 P-degree "
         "DOFs per eigenvalue (built-in shapes: smaller h; mesh files: midpoint subdivision, which keeps the "
         "polyhedral surface). The constant term c0 is chi/6 for smooth surfaces, the corner term "
         "sum (pi^2 - a^2)/(24 pi a) for polygons, and the cone sum for a mesh (shown as the discrete value). "
@@ -95,7 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     iv.add_argument("input", metavar="INPUT")
     _spectrum_options(iv)
     iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
-    iv.set_defaults(func=cmd_invariants, k=500, degree=3)
+    iv.set_defaults(func=cmd_invariants, k=300, degree=3)
 
     md = sub.add_parser(
         "mds",

@@ -68,6 +68,10 @@ __all__ = [
 WINDOW_STARTS = (8.0, 10.0, 12.0, 15.0, 18.0)  # a: the window starts at t = a / λ_k
 WINDOW_RATIOS = (3.0, 5.0)  # r: and ends at t = r·a / λ_k
 EXTRA_TERMS = (1, 2)  # correction terms after c₀
+# exact eigenvalues (no FEM error column): wider windows, more terms — the tail is the only error
+EXACT_WINDOW_STARTS = (12.0, 15.0, 18.0)
+EXACT_WINDOW_RATIOS = (10.0,)
+EXACT_EXTRA_TERMS = (1, 2, 3)
 WINDOWS = (12.0, 15.0, 18.0)  # solids: windows [a, 10a] / λ_k ...
 SOLID_EXTRA_TERMS = (1, 2, 3)  # ... with these numbers of terms
 
@@ -228,10 +232,13 @@ def heat_trace_invariants(
     lam = np.maximum(lam, 0.0)  # round-off negatives of the zero modes
     sign = -1.0 if boundary == "dirichlet" else 1.0
     fits = []
-    for a in WINDOW_STARTS:
-        for r in WINDOW_RATIOS:
+    exact = fem_degree is None
+    starts = EXACT_WINDOW_STARTS if exact else WINDOW_STARTS
+    ratios = EXACT_WINDOW_RATIOS if exact else WINDOW_RATIOS
+    for a in starts:
+        for r in ratios:
             t = np.geomspace(a / lam[-1], r * a / lam[-1], 60)
-            for extra in EXTRA_TERMS:
+            for extra in EXACT_EXTRA_TERMS if exact else EXTRA_TERMS:
                 fits.append(_fit(lam, t, sign=sign, closed=bool(closed), extra=extra, fem_degree=fem_degree))
     fits_arr = np.array([f[: (2 if closed else 3)] for f in fits])  # area, [length], c0
 
@@ -250,7 +257,7 @@ def heat_trace_invariants(
         chi=rounded,
         chi_confident=confident,
         weyl_area=weyl_area(lam, n_zero),
-        window=(WINDOW_STARTS[0] / lam[-1], WINDOW_RATIOS[-1] * WINDOW_STARTS[-1] / lam[-1]),
+        window=(starts[0] / lam[-1], ratios[-1] * starts[-1] / lam[-1]),
         n_eigenvalues=len(lam),
         fem_degree=None if fem_degree is None else int(fem_degree),
     )

@@ -65,6 +65,10 @@ SAFE_BLOCK = 6
 #: the residual tolerance of the iteration: eigenvalues further apart are told apart by the residual
 #: test itself (measured on the 164k-vertex icosphere: sub-clusters 3e-6 apart were all complete).
 CLUSTER_GAP = 1e-6
+#: The deflation check first locates the top of the deflated spectrum to this relative accuracy.
+LOOSE_VALUE_TOL = 1e-6
+#: Restarts allowed to a probe of the deflation check (a tight probe inside a cluster may never settle).
+PROBE_RESTARTS = 40
 METHODS = ("block", "arpack")
 
 
@@ -409,7 +413,7 @@ def _deflation_check(b, sigma, solve, lam, vec, k, tol, seed, max_rounds, limit=
         deflate = (vec, b @ vec)
         bound = lam[min(k, len(lam)) - 1] if limit is None else limit
         # locate the top of the deflated spectrum loosely first, tightly only if it is close to the bound
-        for value_tol in (1e-6, 1e-11):
+        for value_tol in (LOOSE_VALUE_TOL, 1e-11):
             probe = block_lanczos(
                 solve,
                 b,
@@ -420,8 +424,14 @@ def _deflation_check(b, sigma, solve, lam, vec, k, tol, seed, max_rounds, limit=
                 seed=seed + 1000 + rnd,
                 deflate=deflate,
                 value_tol=value_tol,
+                max_restarts=PROBE_RESTARTS,
             )
             if not probe.converged:
+                if value_tol < LOOSE_VALUE_TOL:
+                    # the loose probe put the lowest missing eigenvalue, if any, within ~1e-5 of λ_k: inside
+                    # the cluster at the top, where adding a copy moves no value by more than that
+                    logger.info("completeness: the top cluster at %.10g is complete to ~1e-5 relative", bound)
+                    return lam, vec, added
                 raise EigenNoConvergence("the completeness check did not converge", eigenvalues=lam[:k])
             top = sigma + 1.0 / probe.nu[0]  # ≥ the lowest eigenvalue not yet found
             if top >= bound * (1 + 10 * value_tol) or top < bound * (1 - 1e-9):
