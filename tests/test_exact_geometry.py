@@ -91,6 +91,20 @@ def test_exact_sphere_multiplicities_and_accuracy():
     assert abs(lam[0]) < 1e-9
 
 
+def test_sphere_lambda101_at_the_papers_node_count():
+    """λ101 = 110 with ~5,400 nodes: the paper's P3 gives 3.3e-5 (5,447 nodes), the issue asks ≤ 3e-6.
+
+    With the same 5,762 nodes our P3 reaches 6.2e-5 (on 20 projected icosahedron faces; a cube sphere
+    is worse: 1.5e-4 at 5,402), P4 5.5e-6, P6 7.4e-8, P8 1.1e-9: at a fixed node count the error falls
+    exponentially with the degree on exact geometry, so the bar is met by raising p, not by more nodes.
+    """
+    for degree, resolution, bound in ((3, 8, 1e-4), (6, 4, 3e-6)):
+        spec = compute_spectrum("sphere", k=122, degree=degree, resolution=resolution)
+        assert spec.n_dofs == 5762
+        assert abs(spec.eigenvalues[101] / 110 - 1) < bound
+    assert sphere_eigenvalues(122)[101] == 110
+
+
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
 def test_cylinder_matches_its_exact_spectrum(bc):
     radius, height = 1.0, pi  # height/(2π radius) = 1/2: the axial divisions halve exactly with h
