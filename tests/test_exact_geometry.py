@@ -15,7 +15,7 @@ from shapedna.geometry.surfaces import (
     sphere_surface,
     torus_surface,
 )
-from shapedna.pipeline import discretize
+from shapedna.pipeline import discretize, load_shape
 
 SURFACES = {
     "sphere": lambda: sphere_surface(radius=1.3, resolution=3),
@@ -201,3 +201,39 @@ def test_exact_disk_list_obeys_weyl_with_its_boundary_term(bc):
     for j in (250, 500, 999):
         mid = 0.5 * (lam[j] + lam[j + 1]) if j + 1 < len(lam) else lam[j]
         assert abs((j + 1) - (mid / 4 + sign * np.sqrt(mid) / 2)) < 3 * mid ** (1 / 3)
+
+
+def _flat(dx: float):
+    from shapedna.geometry import SurfaceMap
+
+    jac = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+    return SurfaceMap(
+        lambda q: np.column_stack([q[:, 0] + dx, q[:, 1], 0 * q[:, 0]]),
+        lambda q: np.broadcast_to(jac, (len(q), 3, 2)).copy(),
+        name=f"flat+{dx}",
+    )
+
+
+def test_patches_meeting_without_shared_vertices_are_an_error_not_a_slit():
+    from shapedna.geometry import ParametricSurface
+    from shapedna.geometry.conformity import NonConformingError, find_cracks
+    from shapedna.geometry.parametric import ParametricPatch
+    from shapedna.geometry.surfaces import grid_triangulation
+
+    def two_squares(n1: int, n2: int) -> ParametricSurface:
+        patches = []
+        for n, dx in ((n1, 0.0), (n2, 1.0)):
+            uv, cells = grid_triangulation(np.linspace(0, 1, n + 1), np.linspace(0, 1, n + 1))
+            patches.append(ParametricPatch(uv, cells, _flat(dx)))
+        return ParametricSurface(tuple(patches), source="two unit squares")
+
+    glued = compute_spectrum(two_squares(6, 6), k=4, degree=2, bc="dirichlet")
+    assert abs(glued.eigenvalues[0] / (np.pi**2 * 1.25) - 1) < 1e-3  # the 2×1 rectangle: π²(1 + 1/4)
+    cracked = two_squares(6, 7)  # 6 and 7 divisions on the shared edge x = 1: only its end points meet
+    cracks = find_cracks(cracked)
+    # the 6 + 7 edges along x = 1, except the two pairs at the ends that share a corner vertex
+    assert len(cracks) == 6 + 7 - 2 and np.allclose(cracks[:, 0], 1.0)
+    with pytest.raises(NonConformingError, match="crack"):
+        compute_spectrum(cracked, k=4, degree=2, bc="dirichlet")
+    for name in ("sphere", "torus", "cylinder", "disk", "annulus", "cap"):  # glued seams and poles: no cracks
+        assert len(find_cracks(load_shape(name))) == 0

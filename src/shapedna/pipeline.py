@@ -16,6 +16,7 @@ from .fem.dofmap import build_dofmap_by_position
 from .fem.lagrange import MAX_DEGREE
 from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
+from .geometry.conformity import check_conforming
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
 from .geometry.io import SHAPE_FILE_SUFFIXES
 from .geometry.parametric import ParametricSurface
@@ -193,6 +194,8 @@ def compute_spectrum(
     t0 = time.perf_counter()
     shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
     notes = list(shape.notes)
+    if isinstance(shape, ParametricSurface):
+        check_conforming(shape)  # patches meeting without shared vertices would leave a slit
     if isinstance(shape, TriangleMesh):
         if not allow_nonmanifold:
             shape.check_manifold_edges()
