@@ -25,11 +25,14 @@ from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.spectrum import BOUNDARY_CONDITIONS
 
-__all__ = ["REPAIRS", "compute_spectrum", "discretize", "load_shape"]
+__all__ = ["DOFS_PER_EIGENVALUE", "REPAIRS", "compute_spectrum", "discretize", "load_shape"]
 
 logger = logging.getLogger(__name__)
 
 REPAIRS = ("drop-degenerate",)
+#: :func:`refine_for_eigenvalues` aims at this many DOFs per requested eigenvalue (P3: the upper
+#: eigenvalues of a heat-trace fit are then accurate to ~1e-3).
+DOFS_PER_EIGENVALUE = 20
 
 
 def _version() -> str:
@@ -87,6 +90,69 @@ def load_shape(
         return shape_from_spec(text, h=h, resolution=resolution)
     except ShapeSpecError as err:
         raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
+
+
+def lagrange_dof_count(cells: np.ndarray, degree: int) -> int:
+    """Number of degree-p Lagrange DOFs on the triangles ``cells`` (vertices, edges, faces)."""
+    from .geometry.topology import unique_edges
+
+    edges, _ = unique_edges(cells)
+    return len(np.unique(cells)) + (degree - 1) * len(edges) + (degree - 1) * (degree - 2) // 2 * len(cells)
+
+
+def refine_for_eigenvalues(
+    source: str | Path,
+    k: int,
+    degree: int,
+    *,
+    dofs_per_eigenvalue: int = DOFS_PER_EIGENVALUE,
+    repair: str | None = None,
+    height_scale: float = 0.1,
+) -> tuple[TriangleMesh | TetMesh | ParametricSurface, str | None]:
+    """The shape ``source`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
+
+    A mesh file is refined by midpoint subdivision (the same polyhedral
+    surface, finer cells; at most 4 times); a built-in shape is rebuilt with a
+    smaller ``h``.  A shape that is fine enough already, a solid or a
+    non-triangle input comes back as loaded, with ``None``.
+    """
+    import math
+
+    from .geometry.subdivision import midpoint_subdivision
+
+    kw = {"repair": repair, "height_scale": height_scale}
+    shape = load_shape(source, **kw)
+    if not isinstance(shape, TriangleMesh | ParametricSurface):
+        return shape, None
+    target = dofs_per_eigenvalue * k
+
+    def dofs(s) -> int:
+        if isinstance(s, TriangleMesh):
+            return lagrange_dof_count(s.cells, degree)
+        return sum(lagrange_dof_count(p.cells, degree) for p in s.patches)
+
+    n = dofs(shape)
+    if n >= target:
+        return shape, None
+    if Path(source).is_file():  # a mesh file: same polyhedral surface, finer cells
+        if not isinstance(shape, TriangleMesh):
+            return shape, None
+        levels = 0
+        while dofs(shape) < target and levels < 4:
+            shape, levels = midpoint_subdivision(shape), levels + 1
+        return shape, f"midpoint subdivision ×{levels} ({dofs(shape)} P{degree} DOFs for k = {k})"
+    # a built-in shape: DOFs grow like 1/h²; start from the default mesh's mean edge
+    if isinstance(shape, TriangleMesh):
+        h = shape.mean_edge_length
+    else:
+        h = math.sqrt((shape.exact_area or 1.0) / max(1, sum(len(p.cells) for p in shape.patches)))
+    h *= math.sqrt(n / target)
+    for _ in range(12):
+        shape = load_shape(source, h=h, **kw)
+        if dofs(shape) >= target:
+            break
+        h /= 1.2
+    return shape, f"h = {h:.3g} ({dofs(shape)} P{degree} DOFs for k = {k})"
 
 
 def _repaired(mesh: TriangleMesh | TetMesh, repair: str | None) -> TriangleMesh | TetMesh:

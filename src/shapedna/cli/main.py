@@ -384,61 +384,14 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
-DOFS_PER_EIGENVALUE = 20  # `shapedna invariants` refines to this many DOFs per requested eigenvalue
-
-
-def _lagrange_dofs(cells, degree: int) -> int:
-    """Number of degree-p Lagrange DOFs on triangles ``cells`` (vertices, edges, faces)."""
-    import numpy as np
-
-    from ..geometry.topology import unique_edges
-
-    edges, _ = unique_edges(cells)
-    return len(np.unique(cells)) + (degree - 1) * len(edges) + (degree - 1) * (degree - 2) // 2 * len(cells)
-
-
 def _invariants_shape(args: argparse.Namespace):
-    """The shape for ``invariants``, refined to ~20 DOFs per eigenvalue unless --h/--resolution is given."""
-    import math
-
-    from ..geometry.mesh import TriangleMesh
-    from ..geometry.parametric import ParametricSurface
-    from ..geometry.subdivision import midpoint_subdivision
-    from ..pipeline import load_shape
+    """The shape for ``invariants``: refined for k accurate eigenvalues unless --h/--resolution is given."""
+    from ..pipeline import load_shape, refine_for_eigenvalues
 
     kw = {"repair": args.repair, "height_scale": args.height_scale}
-    shape = load_shape(args.input, h=args.h, resolution=args.resolution, **kw)
-    if args.h is not None or args.resolution is not None or not isinstance(shape, TriangleMesh | ParametricSurface):
-        return shape, None
-    target = DOFS_PER_EIGENVALUE * args.k
-
-    def dofs(s) -> int:
-        if isinstance(s, TriangleMesh):
-            return _lagrange_dofs(s.cells, args.degree)
-        return sum(_lagrange_dofs(p.cells, args.degree) for p in s.patches)
-
-    n = dofs(shape)
-    if n >= target:
-        return shape, None
-    if Path(args.input).is_file():  # a mesh file: same polyhedral surface, finer cells
-        if not isinstance(shape, TriangleMesh):
-            return shape, None
-        levels = 0
-        while dofs(shape) < target and levels < 4:
-            shape, levels = midpoint_subdivision(shape), levels + 1
-        return shape, f"midpoint subdivision ×{levels} ({dofs(shape)} P{args.degree} DOFs for k = {args.k})"
-    # a built-in shape: DOFs grow like 1/h²; start from the default mesh's mean edge
-    if isinstance(shape, TriangleMesh):
-        h = shape.mean_edge_length
-    else:
-        h = math.sqrt((shape.exact_area or 1.0) / max(1, sum(len(p.cells) for p in shape.patches)))
-    h *= math.sqrt(n / target)
-    for _ in range(12):
-        shape = load_shape(args.input, h=h, **kw)
-        if dofs(shape) >= target:
-            break
-        h /= 1.2
-    return shape, f"h = {h:.3g} ({dofs(shape)} P{args.degree} DOFs for k = {args.k})"
+    if args.h is not None or args.resolution is not None:
+        return load_shape(args.input, h=args.h, resolution=args.resolution, **kw), None
+    return refine_for_eigenvalues(args.input, args.k, args.degree, **kw)
 
 
 def cmd_invariants(args: argparse.Namespace) -> int:
