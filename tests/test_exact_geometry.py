@@ -237,3 +237,27 @@ def test_patches_meeting_without_shared_vertices_are_an_error_not_a_slit():
         compute_spectrum(cracked, k=4, degree=2, bc="dirichlet")
     for name in ("sphere", "torus", "cylinder", "disk", "annulus", "cap"):  # glued seams and poles: no cracks
         assert len(find_cracks(load_shape(name))) == 0
+
+
+@pytest.mark.parametrize("p", [1, 2, 3])
+def test_ogrid_disk_converges_at_rate_2p_without_a_singular_centre(p):
+    exact = disk_eigenvalues(10, bc="dirichlet")
+    sizes, errs = (4, 8, 16) if p < 3 else (3, 6, 12), []
+    for n in sizes:
+        lam = compute_spectrum("disk-ogrid", k=10, degree=p, bc="dirichlet", resolution=n).eigenvalues
+        errs.append(np.sum(np.abs(lam / exact - 1)))
+    slope = loglog_slope(1.0 / np.array(sizes), errs)
+    assert abs(slope - 2 * p) <= 0.35, (slope, errs)
+
+
+def test_two_parametrizations_of_the_disk_and_the_cap_agree():
+    from shapedna.geometry.exact import hemisphere_eigenvalues
+
+    polar = compute_spectrum("disk", k=30, degree=3, bc="neumann", resolution=16).eigenvalues
+    ogrid = compute_spectrum("disk-ogrid", k=30, degree=3, bc="neumann", resolution=12).eigenvalues
+    exact = disk_eigenvalues(30, bc="neumann")
+    # P3 at ~4,800 and ~6,000 DOFs: both within 3e-5 of the Bessel values up to λ29
+    assert np.max(np.abs(ogrid[1:] / exact[1:] - 1)) < 3e-5 and np.max(np.abs(polar[1:] / exact[1:] - 1)) < 3e-5
+    cap = compute_spectrum("cap-ogrid:radius=2", k=16, degree=3, bc="dirichlet", resolution=12)
+    assert cap.measure == pytest.approx(8 * pi, rel=1e-12)  # hemisphere of radius 2: the exact area
+    np.testing.assert_allclose(cap.eigenvalues, hemisphere_eigenvalues(16, bc="dirichlet") / 4, rtol=1e-5)

@@ -193,6 +193,20 @@ def torus_mesh(
     return TriangleMesh(pts, tris, source=f"torus-mesh:R={R},r={r},resolution={nv}")
 
 
+def _ogrid_disk(radius: float = 1.0, *, h: float | None = None, resolution: int | None = None):
+    from .ogrid import ogrid_disk
+
+    return ogrid_disk(radius, h=h, resolution=resolution)
+
+
+def _ogrid_cap(
+    radius: float = 1.0, angle: float = math.pi / 2, *, h: float | None = None, resolution: int | None = None
+):
+    from .ogrid import ogrid_cap
+
+    return ogrid_cap(radius, angle, h=h, resolution=resolution)
+
+
 @dataclass(frozen=True)
 class ShapeInfo:
     """A built-in shape: how to build it and what it is."""
@@ -242,6 +256,8 @@ def _shapes() -> dict[str, ShapeInfo]:
         ShapeInfo("disk", surfaces.disk_surface, "exact disk in polar parameters (radius=1); resolution = rings"),
         ShapeInfo("hemisphere", surfaces.hemisphere_surface, "exact hemisphere (radius=1), boundary at the equator"),
         ShapeInfo("cap", surfaces.spherical_cap_surface, "exact spherical cap (radius=1, angle=π/2 polar angle)"),
+        ShapeInfo("disk-ogrid", _ogrid_disk, "exact disk on 5 smooth patches (radius=1), no singular centre"),
+        ShapeInfo("cap-ogrid", _ogrid_cap, "exact spherical cap (radius=1, angle=π/2) on the O-grid, no singular pole"),
         ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
         ShapeInfo("square", square_mesh, "square [0,a]² (a=1), structured triangles"),
         ShapeInfo("rectangle", rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
