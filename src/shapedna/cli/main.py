@@ -263,21 +263,29 @@ def _spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
 
 
-def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False):
-    """A spectrum JSON file is read; anything else is computed with the command's options."""
-    from ..pipeline import compute_spectrum
+def _spectrum_file(source) -> object | None:
+    """The spectrum in ``source`` if it is a spectrum JSON file (a NURBS JSON is a shape: ``None``)."""
     from ..solve import Spectrum
 
-    path = Path(source)
-    if path.suffix.lower() == ".json" and path.is_file():
-        import json
+    path = Path(str(source))
+    if path.suffix.lower() != ".json" or not path.is_file():
+        return None
+    import json
 
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            data = None
-        if isinstance(data, dict) and "eigenvalues" in data:  # a spectrum; NURBS JSON goes to compute_spectrum
-            return Spectrum.from_dict(data)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None
+    return Spectrum.from_dict(data) if isinstance(data, dict) and "eigenvalues" in data else None
+
+
+def _spectrum_of(source, args: argparse.Namespace, *, vectors: bool = False):
+    """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed."""
+    from ..pipeline import compute_spectrum
+
+    spec = _spectrum_file(source)
+    if spec is not None:
+        return spec
     return compute_spectrum(
         source,
         k=args.k,
@@ -402,32 +410,13 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     from ..geometry.mesh import TriangleMesh
     from ..geometry.subdivision import cone_constant_term
 
-    path = Path(args.input)
     refined, true_c0 = None, None
-    data = None
-    if path.suffix.lower() == ".json" and path.is_file():
-        try:
-            data = json.loads(path.read_text())
-        except json.JSONDecodeError:
-            data = None
-    if isinstance(data, dict) and "eigenvalues" in data:  # a spectrum; NURBS JSON is a shape
-        spec = _spectrum_of(args.input, args)
-    else:
-        from ..pipeline import compute_spectrum
-
+    spec = _spectrum_file(args.input)
+    if spec is None:
         shape, refined = _invariants_shape(args)
         if isinstance(shape, TriangleMesh):
             true_c0 = cone_constant_term(shape)
-        spec = compute_spectrum(
-            shape,
-            k=args.k,
-            degree=args.degree,
-            bc=args.bc,
-            allow_nonmanifold=args.allow_nonmanifold,
-            backend=args.backend,
-            check=args.check,
-            method=args.method,
-        )
+        spec = _spectrum_of(shape, args)
     if spec.dim == 3:
         solid = solid_heat_trace_invariants(spec.eigenvalues, boundary=spec.boundary)
         print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
