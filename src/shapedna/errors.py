@@ -18,8 +18,10 @@ __all__ = [
     "NonManifoldError",
     "NurbsError",
     "ShapeDNAError",
+    "SelfIntersectionError",
     "ShapeSpecError",
     "SpectrumFormatError",
+    "SurfaceNotClosedError",
 ]
 
 
@@ -65,6 +67,34 @@ class NonManifoldError(MeshError):
     def __init__(self, message: str, edges: Any = None) -> None:
         super().__init__(message)
         self.edges = edges
+
+
+class SurfaceNotClosedError(MeshError):
+    """A surface that should enclose a solid has boundary edges (holes).
+
+    Attributes
+    ----------
+    edges : numpy.ndarray
+        The boundary edges as vertex pairs, shape ``(n, 2)``.
+    """
+
+    def __init__(self, message: str, edges: Any = None) -> None:
+        super().__init__(message)
+        self.edges = edges
+
+
+class SelfIntersectionError(MeshError):
+    """A surface that should enclose a solid intersects itself.
+
+    Attributes
+    ----------
+    triangles : numpy.ndarray
+        Pairs of intersecting triangles, shape ``(n, 2)``.
+    """
+
+    def __init__(self, message: str, triangles: Any = None) -> None:
+        super().__init__(message)
+        self.triangles = triangles
 
 
 class ShapeSpecError(ShapeDNAError, ValueError):

@@ -17,7 +17,7 @@ from .fem.mapping import ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
 from .geometry.io import SHAPE_FILE_SUFFIXES
-from .geometry.parametric import ParametricSurface
+from .geometry.parametric import ParametricSolid, ParametricSurface
 from .geometry.tetmesh import TetMesh
 from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
@@ -54,7 +54,7 @@ def load_shape(
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
-    if isinstance(shape, ParametricSurface | TetMesh):
+    if isinstance(shape, ParametricSurface | ParametricSolid | TetMesh):
         return shape
     if isinstance(shape, TriangleMesh):
         return _repaired(shape, repair)
@@ -99,12 +99,12 @@ def discretize(
 ) -> tuple[sp.csr_array, sp.csr_array, object]:
     """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``shape``.
 
-    A triangle mesh is used as the polyhedral surface it is (affine cells,
-    topological DOF map); a parametric surface through its maps (curved
-    cells, DOFs glued by position).
+    A triangle or tetrahedral mesh is used as the polyhedron it is (affine
+    cells, topological DOF map); a parametric surface or solid through its
+    maps (curved cells, DOFs glued by position).
     """
-    element = lagrange_element(3 if isinstance(shape, TetMesh) else 2, degree)
-    if isinstance(shape, ParametricSurface):
+    element = lagrange_element(3 if isinstance(shape, TetMesh | ParametricSolid) else 2, degree)
+    if isinstance(shape, ParametricSurface | ParametricSolid):
         offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
         cell_map = ParametricCellMap([(p.uv, p.cells, p.surface) for p in shape.patches])
         nodes, _ = cell_map.evaluate(element.nodes)
@@ -219,7 +219,7 @@ def compute_spectrum(
         n_dofs=dofmap.n_dofs,
         boundary=bc,
         measure=measure,
-        dim=3 if isinstance(shape, TetMesh) else 2,
+        dim=3 if isinstance(shape, TetMesh | ParametricSolid) else 2,
         has_boundary=has_boundary,
         n_components=n_components,
         eigenvectors=vecs,

@@ -134,11 +134,11 @@ def build_dofmap_by_position(
 ) -> DofMap:
     """DOF map that glues nodes at the same point of space.
 
-    This is how parametrized surfaces are glued: the two sides of a periodic
-    seam, all the nodes of an edge collapsed to a pole, and the shared edges
-    of neighbouring patches map to the same points and hence share DOFs — for
-    every degree, with no orientation bookkeeping.  (Distinct parts of a
-    surface that touch would be glued too; parametrizations must not
+    This is how parametrized surfaces and solids are glued: the two sides of a
+    periodic seam, all the nodes of an edge collapsed to a pole, and the
+    shared edges (faces) of neighbouring patches map to the same points and
+    hence share DOFs — for every degree, with no orientation bookkeeping.
+    (Distinct parts that touch would be glued too; parametrizations must not
     self-intersect.)
 
     Parameters
@@ -147,7 +147,7 @@ def build_dofmap_by_position(
         Position of every local node of every cell (the cell map applied to
         ``element.nodes``).
     element : LagrangeElement
-    vertex_ids : (m, 3) int array, optional
+    vertex_ids : (m, dim + 1) int array, optional
         Numbers of the cells' vertices (e.g. parameter vertices of all
         patches, numbered consecutively); ``vertex_dofs`` is then indexed by
         them, otherwise it is empty.
@@ -158,7 +158,8 @@ def build_dofmap_by_position(
     -------
     DofMap
         ``cells`` holds the vertex DOFs of each cell; boundary facets are the
-        cell edges whose nodes no other cell edge shares.
+        cell facets (edges of triangles, faces of tetrahedra) whose nodes no
+        other cell facet shares, less the collapsed ones.
     """
     import scipy.sparse as sp
     from scipy.spatial import cKDTree
@@ -184,18 +185,19 @@ def build_dofmap_by_position(
     cell_dofs = numbering[labels].reshape(m, nb)
     n_dofs = len(first)
 
-    # boundary: cell edges (all their p + 1 nodes) that occur once; collapsed edges are not boundary
-    edge_nodes = []
-    for j, (a, b) in enumerate(((0, 1), (0, 2), (1, 2))):
-        nodes = [element.entity_dofs[0][a][0], *element.entity_dofs[1][j], element.entity_dofs[0][b][0]]
-        edge_nodes.append(np.sort(cell_dofs[:, nodes], axis=1))
-    all_edges = np.vstack(edge_nodes)  # (3m, p + 1)
-    collapsed = np.all(all_edges == all_edges[:, :1], axis=1)
-    _, inv = entity_ids(all_edges)
+    # boundary: facets (edges of triangles, faces of tetrahedra; all their nodes) that occur once.
+    # Facets whose nodes are not all distinct are collapsed (a pole, an axis) and are not boundary.
+    dim = element.dim
+    bary = np.column_stack([1.0 - element.nodes.sum(axis=1), element.nodes])  # (nb, dim + 1)
+    all_facets = np.vstack(
+        [np.sort(cell_dofs[:, np.flatnonzero(np.abs(bary[:, j]) < 1e-12)], axis=1) for j in range(dim + 1)]
+    )  # ((dim + 1) m, nodes per facet)
+    collapsed = np.any(all_facets[:, 1:] == all_facets[:, :-1], axis=1)
+    _, inv = entity_ids(all_facets)
     counts = np.bincount(inv)
     on_boundary = (counts[inv] == 1) & ~collapsed
-    bdofs = np.unique(all_edges[on_boundary]) if on_boundary.any() else np.zeros(0, dtype=np.intp)
-    vertex_local = [element.entity_dofs[0][i][0] for i in range(3)]
+    bdofs = np.unique(all_facets[on_boundary]) if on_boundary.any() else np.zeros(0, dtype=np.intp)
+    vertex_local = [element.entity_dofs[0][i][0] for i in range(dim + 1)]
     cells = np.ascontiguousarray(cell_dofs[:, vertex_local])
     vertex_dofs = np.zeros(0, dtype=np.intp)
     if vertex_ids is not None:

@@ -13,7 +13,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["AffineSimplexMap", "CellMap"]
+__all__ = ["AffineSimplexMap", "CellMap", "NodalCellMap", "ParametricCellMap"]
 
 
 @runtime_checkable
@@ -65,40 +65,79 @@ class AffineSimplexMap:
 
 
 class ParametricCellMap:
-    """Cells of parametrized patches: ``ξ ↦ φ(uv₀ + Jₚ ξ)`` with ``J = ∂φ/∂(u,v) · Jₚ``.
+    """Cells of parametrized patches: ``ξ ↦ φ(uv₀ + Jₚ ξ)`` with ``J = ∂φ/∂u · Jₚ``.
+
+    Works for surfaces (parameter triangles, ``J`` 3×2) and solids
+    (parameter tetrahedra, ``J`` 3×3) alike: ``ref_dim`` is the dimension of
+    the parameter domain.
 
     Parameters
     ----------
-    patches : sequence of (uv, cells, surface_map)
-        Parameter points ``(n, 2)``, parameter triangles ``(m, 3)`` (vertex
+    patches : sequence of (uv, cells, map)
+        Parameter points ``(n, d)``, parameter simplices ``(m, d + 1)`` (vertex
         order defines the map) and an object with ``evaluate(uv) -> (x, J)``.
-        Cells of all patches are numbered consecutively.
+        Cells of all patches are numbered consecutively; all patches must
+        have the same ``d``.
     """
 
     is_affine = False
-    ref_dim = 2
     space_dim = 3
 
     def __init__(self, patches) -> None:
         self._patches = []
+        dims = set()
         for uv, cells, surface in patches:
-            v = np.asarray(uv, dtype=np.float64)[np.asarray(cells)]  # (m, 3, 2)
+            v = np.asarray(uv, dtype=np.float64)[np.asarray(cells)]  # (m, d + 1, d)
             origin = v[:, 0]
-            jp = (v[:, 1:] - v[:, :1]).transpose(0, 2, 1)  # (m, 2, 2): columns uv1 - uv0, uv2 - uv0
+            jp = (v[:, 1:] - v[:, :1]).transpose(0, 2, 1)  # (m, d, d): columns uv_i - uv_0
             self._patches.append((origin, jp, surface))
+            dims.add(v.shape[2])
+        if len(dims) != 1:
+            raise ValueError(f"all patches of a cell map need the same parameter dimension, got {sorted(dims)}")
+        self.ref_dim = dims.pop()
         self.n_cells = sum(len(o) for o, _, _ in self._patches)
 
     def parameter_points(self, ref_points: np.ndarray) -> list[np.ndarray]:
-        """Parameter coordinates ``(m, q, 2)`` of the reference points, per patch."""
+        """Parameter coordinates ``(m, q, d)`` of the reference points, per patch."""
         ref = np.asarray(ref_points, dtype=np.float64)
         return [o[:, None, :] + np.einsum("mab,qb->mqa", jp, ref) for o, jp, _ in self._patches]
 
     def evaluate(self, ref_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Points and Jacobians at ``ref_points``; see :class:`CellMap`."""
         xs, js = [], []
+        d = self.ref_dim
         for uvq, (_, jp, surface) in zip(self.parameter_points(ref_points), self._patches, strict=True):
             m, q, _ = uvq.shape
-            x, jphi = surface.evaluate(uvq.reshape(-1, 2))
+            x, jphi = surface.evaluate(uvq.reshape(-1, d))
             xs.append(x.reshape(m, q, 3))
-            js.append(np.einsum("mqsa,mab->mqsb", jphi.reshape(m, q, 3, 2), jp))
+            js.append(np.einsum("mqsa,mab->mqsb", jphi.reshape(m, q, 3, d), jp))
         return np.concatenate(xs), np.concatenate(js)
+
+
+class NodalCellMap:
+    """Curved (isoparametric) cells: ``x(ξ) = Σᵢ Nᵢ(ξ) Xᵢ`` with the element's own basis ``Nᵢ``.
+
+    Parameters
+    ----------
+    node_points : (m, n_basis, space_dim) array
+        Position of every local node of every cell (in the element's node order).
+    element : LagrangeElement
+        The geometry element (degree p: degree-p geometry).
+    """
+
+    is_affine = False
+
+    def __init__(self, node_points: np.ndarray, element) -> None:
+        self.node_points = np.asarray(node_points, dtype=np.float64)
+        self.element = element
+        self.n_cells, nb, self.space_dim = self.node_points.shape
+        if nb != element.n_basis:
+            raise ValueError(f"{nb} nodes per cell for an element with {element.n_basis} basis functions")
+        self.ref_dim = element.dim
+
+    def evaluate(self, ref_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points and Jacobians at ``ref_points``; see :class:`CellMap`."""
+        phi, dphi = self.element.tabulate(ref_points)
+        x = np.einsum("qi,mis->mqs", phi, self.node_points, optimize=True)
+        jac = np.einsum("qid,mis->mqsd", dphi, self.node_points, optimize=True)
+        return x, jac

@@ -12,6 +12,8 @@ __all__ = [
     "flat_torus_eigenvalues",
     "hemisphere_eigenvalues",
     "rectangle_eigenvalues",
+    "shell_eigenvalues",
+    "solid_cylinder_eigenvalues",
     "sphere_eigenvalues",
 ]
 
@@ -157,3 +159,50 @@ def box_eigenvalues(a: float, b: float, c: float, k: int, bc: str = "dirichlet")
     ll, mm, nn = np.meshgrid(*(np.arange(lo, lo + n),) * 3, indexing="ij")
     vals = np.sort((np.pi**2 * ((ll / a) ** 2 + (mm / b) ** 2 + (nn / c) ** 2)).ravel())
     return vals[:k]
+
+
+def solid_cylinder_eigenvalues(k: int, radius: float = 1.0, height: float = 2.0, bc: str = "dirichlet") -> np.ndarray:
+    """The ``k`` lowest eigenvalues of the solid cylinder: disk eigenvalues plus ``(nπ/height)²``.
+
+    Dirichlet: the disk's Dirichlet values with n ≥ 1; Neumann: its Neumann values with n ≥ 0.
+    """
+    bc = _check_bc(bc)
+    disk = disk_eigenvalues(k, radius, bc)
+    lo = 1 if bc == "dirichlet" else 0
+    axial = (np.pi * np.arange(lo, lo + k) / height) ** 2
+    return np.sort((disk[:, None] + axial[None, :]).ravel())[:k]
+
+
+def shell_eigenvalues(k: int, a: float = 0.5, b: float = 1.0, bc: str = "dirichlet") -> np.ndarray:
+    """The ``k`` lowest eigenvalues of the spherical shell ``a ≤ |x| ≤ b``, each with multiplicity ``2l + 1``.
+
+    Roots κ of ``j_l(κa) y_l(κb) − j_l(κb) y_l(κa)`` (Dirichlet) or of the same
+    cross product of derivatives (Neumann, plus λ = 0), bracketed on a fine
+    grid and refined by Brent's method; λ = κ².
+    """
+    from scipy.optimize import brentq
+    from scipy.special import spherical_jn, spherical_yn
+
+    bc = _check_bc(bc)
+    der = bc == "neumann"
+    # Weyl: N(λ) ≈ V λ^(3/2) / (6π²); scan to twice κ_k plus a few radial spacings
+    vol = 4 / 3 * np.pi * (b**3 - a**3)
+    kmax = 2.0 * (6 * np.pi**2 * k / vol) ** (1 / 3) + 3 * np.pi / (b - a)
+    grid = np.linspace(1e-6, kmax, 20000)
+    vals: list[float] = [0.0] if der else []
+    for ll in range(0, 10 * int(kmax * b) + 10):
+
+        def f(x, ll=ll):
+            return spherical_jn(ll, x * a, der) * spherical_yn(ll, x * b, der) - spherical_jn(
+                ll, x * b, der
+            ) * spherical_yn(ll, x * a, der)
+
+        with np.errstate(all="ignore"):  # y_l overflows near 0 for large l; no sign change there
+            fx = f(grid)
+        good = np.isfinite(fx)
+        idx = np.flatnonzero(good[:-1] & good[1:] & (np.sign(fx[:-1]) * np.sign(fx[1:]) < 0))
+        roots = [brentq(f, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15) for i in idx]
+        if not roots or (len(vals) >= k and roots[0] ** 2 > np.sort(vals)[k - 1]):
+            break
+        vals.extend(np.repeat(np.square(roots), 2 * ll + 1))
+    return np.sort(np.asarray(vals))[:k]

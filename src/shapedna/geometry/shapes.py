@@ -1,7 +1,8 @@
 """Built-in shapes, meshed on demand, and the ``NAME:key=value,...`` spec syntax.
 
-Two kinds: exact surfaces (``sphere``, ``ellipsoid``, ``torus``, ``cylinder``,
-``disk``; parametrized, see :mod:`shapedna.geometry.surfaces`) and
+Three kinds: exact surfaces (``sphere``, ``ellipsoid``, ``torus``, ``cylinder``,
+``disk``; parametrized, see :mod:`shapedna.geometry.surfaces`), exact solids
+(``ball``, ``solid-cylinder``, ``shell``; see :mod:`shapedna.geometry.solids`) and
 straight-sided meshes (``icosphere``, ``torus-mesh``, ``polygon-disk``, and the
 flat ``square`` and ``rectangle``, whose meshes are exact too).  The spectra
 of the polyhedral ones converge to those of the smooth shapes only as the
@@ -19,9 +20,10 @@ import numpy as np
 
 from ..errors import ShapeSpecError
 from .mesh import TriangleMesh
-from .parametric import ParametricSurface
+from .parametric import ParametricSolid, ParametricSurface
 from .sizing import divisions
 from .surfaces import grid_triangulation
+from .tetmesh import TetMesh
 from .topology import unique_edges
 
 __all__ = [
@@ -198,7 +200,7 @@ class ShapeInfo:
     """A built-in shape: how to build it and what it is."""
 
     name: str
-    builder: Callable[..., TriangleMesh | ParametricSurface]
+    builder: Callable[..., TriangleMesh | ParametricSurface | ParametricSolid | TetMesh]
     description: str
 
     @property
@@ -228,7 +230,7 @@ def _cube(a: float = 1.0, *, h: float | None = None, resolution: int | None = No
 
 
 def _shapes() -> dict[str, ShapeInfo]:
-    from . import surfaces
+    from . import solids, surfaces
 
     infos = (
         ShapeInfo(
@@ -247,6 +249,13 @@ def _shapes() -> dict[str, ShapeInfo]:
         ShapeInfo("rectangle", rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
         ShapeInfo("cube", _cube, "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),
         ShapeInfo("box", _box, "solid box [0,a]×[0,b]×[0,c] (a=1, b=1, c=1)"),
+        ShapeInfo(
+            "ball", solids.ball_solid, "exact solid ball (radius=1), cubed-sphere blocks; resolution = centre→surface"
+        ),
+        ShapeInfo(
+            "solid-cylinder", solids.solid_cylinder, "exact solid cylinder (radius=1, height=2); resolution = axis→side"
+        ),
+        ShapeInfo("shell", solids.shell_solid, "exact spherical shell a ≤ |x| ≤ b (a=0.5, b=1); resolution = layers"),
         ShapeInfo("icosphere", icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),
         ShapeInfo("torus-mesh", torus_mesh, "polyhedral torus of revolution (R=2, r=1)"),
         ShapeInfo("polygon-disk", disk_mesh, "polygonal disk (radius=1); resolution = rings"),
@@ -287,7 +296,7 @@ def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
 
 def shape_from_spec(
     spec: str, *, h: float | None = None, resolution: int | None = None
-) -> TriangleMesh | ParametricSurface:
+) -> TriangleMesh | ParametricSurface | ParametricSolid | TetMesh:
     """Build a built-in shape from its spec; ``h``/``resolution`` apply unless the spec sets them."""
     name, params = parse_shape_spec(spec)
     params.setdefault("h", h)

@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import DegenerateMeshError, EmptyMeshError, MeshError
 from . import topology
 
-__all__ = ["TetMesh", "box_tet_mesh"]
+__all__ = ["TetMesh", "box_tet_mesh", "kuhn_grid"]
 
 
 class TetMesh:
@@ -120,6 +120,50 @@ class TetMesh:
         return TetMesh(pts, self.cells, source=self.source, notes=self.notes)
 
 
+def kuhn_grid(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tetrahedra of the tensor grid ``x × y × z``: 6 per grid cell (Kuhn/Freudenthal).
+
+    Every cell is split along its diagonal from the corner nearest the
+    origin, coordinate by coordinate (so, in the positive octant, the main
+    diagonal).  Neighbouring cells agree on their shared faces, also across
+    the coordinate planes, and the tetrahedra respect the planes
+    ``|x_i| = |x_j|`` wherever all axes share the same sorted coordinates
+    (the structure the mapped ball and cylinder need).  Each axis must
+    contain 0 or lie on one side of it, so that no cell straddles a
+    coordinate plane.
+
+    Returns
+    -------
+    points : ((len(x)·len(y)·len(z)), 3) array
+    cells : (6 · cells, 4) int array
+    """
+    axes = [np.asarray(a, dtype=np.float64) for a in (x, y, z)]
+    for a in axes:
+        if np.any(a[:-1] < 0) and np.any(a[1:] > 0) and not np.any(a == 0):
+            raise MeshError("each grid axis must contain 0 or lie on one side of it")
+    n = [len(a) for a in axes]
+    g = np.meshgrid(*axes, indexing="ij")
+    pts = np.column_stack([c.ravel() for c in g])
+    lo = np.meshgrid(*(np.arange(k - 1) for k in n), indexing="ij")
+    lo = [c.ravel() for c in lo]
+    # per axis: start at the lower grid line unless the cell lies on the negative side
+    start = [np.where(axes[d][lo[d] + 1] <= 0, lo[d] + 1, lo[d]) for d in range(3)]
+    step = [np.where(axes[d][lo[d] + 1] <= 0, -1, 1) for d in range(3)]
+
+    def vid(idx):
+        return (idx[0] * n[1] + idx[1]) * n[2] + idx[2]
+
+    tets = []
+    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
+        cur = [c.copy() for c in start]
+        path = [vid(cur)]
+        for d in perm:
+            cur[d] = cur[d] + step[d]
+            path.append(vid(cur))
+        tets.append(np.column_stack(path))
+    return pts, np.vstack(tets)
+
+
 def box_tet_mesh(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, n: int = 4, source: str = "") -> TetMesh:
     """Structured mesh of ``[0,a]×[0,b]×[0,c]``: ``n`` divisions along the shortest side, 6 tets per cell.
 
@@ -128,22 +172,5 @@ def box_tet_mesh(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, n: int = 4, 
     """
     short = min(a, b, c)
     nx, ny, nz = (max(1, round(n * s / short)) for s in (a, b, c))
-    x, y, z = np.meshgrid(
-        np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), np.linspace(0, c, nz + 1), indexing="ij"
-    )
-    pts = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-
-    def vid(i, j, k):
-        return (i * (ny + 1) + j) * (nz + 1) + k
-
-    i, j, k = (g.ravel() for g in np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"))
-    corner = {(di, dj, dk): vid(i + di, j + dj, k + dk) for di in (0, 1) for dj in (0, 1) for dk in (0, 1)}
-    tets = []
-    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
-        path = [(0, 0, 0)]
-        for axis in perm:
-            step = list(path[-1])
-            step[axis] = 1
-            path.append(tuple(step))
-        tets.append(np.column_stack([corner[p] for p in path]))
-    return TetMesh(pts, np.vstack(tets), source=source or f"box:a={a},b={b},c={c},resolution={n}")
+    pts, tets = kuhn_grid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), np.linspace(0, c, nz + 1))
+    return TetMesh(pts, tets, source=source or f"box:a={a},b={b},c={c},resolution={n}")
