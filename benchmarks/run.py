@@ -12,6 +12,10 @@ Run ``python benchmarks/run.py`` (after ``pip install -e '.[bench]'``).  Section
    the time of each solve (in process).
 
 Results are printed and written to ``benchmarks/results/`` (Markdown and JSON).
+
+``--section solids`` runs only the solids section (written to ``results/solids.md``/``.json``):
+P1 on the same tetrahedral meshes (unit cube, straight-sided ball) against LaPy's
+``Solver(TetMesh)``, and P2/P3 time to accuracy of λ1 on the exact (mapped) unit ball.
 """
 
 from __future__ import annotations
@@ -322,6 +326,89 @@ def write_report(p1: list[dict], sphere: list[dict], args, path: Path, tta: dict
     path.with_suffix(".json").write_text(json.dumps({"p1": p1, "sphere": sphere, "time_to_accuracy": tta}, indent=1))
 
 
+def section_solids(args) -> dict:
+    """P1 against LaPy's TetMesh solver on the same tet meshes; P1–P3 time to accuracy on the mapped ball."""
+    from lapy import Solver
+    from lapy import TetMesh as LapyTet
+
+    from shapedna import compute_spectrum
+    from shapedna.geometry.exact import ball_eigenvalues, box_eigenvalues
+    from shapedna.geometry.solids import ball_solid, straight_tet_mesh
+    from shapedna.geometry.tetmesh import box_tet_mesh
+
+    k = 20
+    rows: list[dict] = []
+    meshes = [(f"cube n={n}", box_tet_mesh(n=n)) for n in args.cube_sizes]
+    meshes += [(f"ball (straight) res={n}", straight_tet_mesh(ball_solid(resolution=n))) for n in args.ball_sizes]
+    for name, mesh in meshes:
+        t = time.perf_counter()
+        ours = compute_spectrum(mesh, k=k, degree=1).eigenvalues
+        t_ours = time.perf_counter() - t
+        t = time.perf_counter()
+        ev, _ = Solver(LapyTet(np.array(mesh.points), np.array(mesh.cells)), use_cholmod=True).eigs(k=k)
+        t_lapy = time.perf_counter() - t
+        row = {
+            "mesh": name,
+            "vertices": mesh.n_points,
+            "tets": mesh.n_cells,
+            "shapedna_s": t_ours,
+            "lapy_s": t_lapy,
+            "agreement": agreement(ours.tolist(), np.sort(ev).tolist()),
+        }
+        rows.append(row)
+        print(
+            f"{name:<24} {mesh.n_points:>7} vertices  shapedna {t_ours:6.2f} s  lapy {t_lapy:6.2f} s  "
+            f"agree {row['agreement']:.1e}",
+            flush=True,
+        )
+    cube_exact = box_eigenvalues(1, 1, 1, 2, "neumann")[1]
+    print(f"(cube λ2 exact {cube_exact:.6f})")
+    lam1 = ball_eigenvalues(1)[0]
+    tta: list[dict] = []
+    for degree, resolutions in ((1, (1, 2, 4)), (2, (1, 2, 3)), (3, (1, 2))):
+        for n in resolutions:
+            t = time.perf_counter()
+            spec = compute_spectrum(f"ball:resolution={n}", k=1, degree=degree, bc="dirichlet")
+            dt = time.perf_counter() - t
+            err = float(spec.eigenvalues[0] / lam1 - 1)
+            tta.append({"degree": degree, "resolution": n, "n_dofs": spec.n_dofs, "time_s": dt, "lambda1_error": err})
+            print(
+                f"mapped ball P{degree} res {n}: {spec.n_dofs:>7} DOFs  {dt:6.2f} s  λ1 rel. error {err:.2e}",
+                flush=True,
+            )
+    return {"p1_vs_lapy": rows, "ball_time_to_accuracy": tta}
+
+
+def write_solids_report(res: dict, path: Path) -> None:
+    lines = [
+        f"# Solids — {time.strftime('%Y-%m-%d %H:%M')} (indicative: shared 2-core machine)",
+        "",
+        "## P1 on the same tetrahedral mesh: shapedna vs LaPy `Solver(TetMesh)`, k = 20, Neumann, in process",
+        "",
+        "| mesh | vertices | tets | shapedna s | LaPy s | max rel. diff |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in res["p1_vs_lapy"]:
+        lines.append(
+            f"| {r['mesh']} | {r['vertices']} | {r['tets']} | {r['shapedna_s']:.2f} | {r['lapy_s']:.2f} "
+            f"| {r['agreement']:.1e} |"
+        )
+    lines += [
+        "",
+        "## Exact (mapped) unit ball, Dirichlet: error of λ1 = π²",
+        "",
+        "| degree | resolution | DOFs | time s | λ1 rel. error |",
+        "| ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in res["ball_time_to_accuracy"]:
+        lines.append(
+            f"| {r['degree']} | {r['resolution']} | {r['n_dofs']} | {r['time_s']:.2f} | {r['lambda1_error']:.2e} |"
+        )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    path.with_suffix(".json").write_text(json.dumps(res, indent=1))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-k", type=int, default=50)
@@ -332,6 +419,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--skip-sphere", action="store_true")
     parser.add_argument("--skip-accuracy", action="store_true", help="skip the time-to-accuracy section")
     parser.add_argument("--out", type=Path, default=HERE / "results" / "latest.md")
+    parser.add_argument("--section", choices=("all", "solids"), default="all", help="solids: only the solids section")
+    parser.add_argument("--cube-sizes", type=int, nargs="+", default=[8, 16, 24], help="solids: cube divisions")
+    parser.add_argument("--ball-sizes", type=int, nargs="+", default=[2, 4], help="solids: ball resolutions")
     args = parser.parse_args(argv)
     if args.quick:
         args.levels, args.repeat = [5], 1
@@ -340,6 +430,11 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("the benchmark needs LaPy: pip install -e '.[bench]'", file=sys.stderr)
         return 2
+    if args.section == "solids":
+        out = HERE / "results" / "solids.md"
+        write_solids_report(section_solids(args), out)
+        print(f"wrote {out}")
+        return 0
     with tempfile.TemporaryDirectory() as tmp:
         p1 = [] if args.skip_p1 else section_p1(args, Path(tmp))
     sphere = [] if args.skip_sphere else section_sphere(args)

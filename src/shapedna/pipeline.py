@@ -13,17 +13,19 @@ import scipy.sparse as sp
 from .errors import ShapeSpecError
 from .fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_element
 from .fem.dofmap import build_dofmap_by_position
-from .fem.mapping import ParametricCellMap
+from .fem.mapping import NodalCellMap, ParametricCellMap
 from .geometry import TriangleMesh, read_mesh, remove_degenerate_triangles, shape_from_spec
+from .geometry.curved import CurvedTetMesh
 from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_image
 from .geometry.io import SHAPE_FILE_SUFFIXES
 from .geometry.parametric import ParametricSolid, ParametricSurface
 from .geometry.tetmesh import TetMesh
 from .geometry.topology import connected_components
 from .solve import Spectrum, smallest_eigenpairs
+from .solve.backends import estimate_factor_bytes
 from .solve.spectrum import BOUNDARY_CONDITIONS
 
-__all__ = ["REPAIRS", "compute_spectrum", "discretize", "load_shape"]
+__all__ = ["REPAIRS", "compute_spectrum", "discretize", "enclosed_solid", "load_shape"]
 
 logger = logging.getLogger(__name__)
 
@@ -54,7 +56,7 @@ def load_shape(
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
-    if isinstance(shape, ParametricSurface | ParametricSolid | TetMesh):
+    if isinstance(shape, ParametricSurface | ParametricSolid | TetMesh | CurvedTetMesh):
         return shape
     if isinstance(shape, TriangleMesh):
         return _repaired(shape, repair)
@@ -94,8 +96,45 @@ def _repaired(mesh: TriangleMesh | TetMesh, repair: str | None) -> TriangleMesh 
     return mesh
 
 
+def enclosed_solid(shape: TriangleMesh | ParametricSurface, *, h: float | None = None) -> TetMesh:
+    """The solid enclosed by a closed surface, tetrahedralized by TetGen (extra ``solid``).
+
+    A parametric surface is first turned into the triangle mesh of its
+    vertex images (glued where patches meet).  ``h`` is the target edge
+    length inside (default: the surface's mean edge length); see
+    :func:`shapedna.geometry.tetrahedralize.tetrahedralize`.
+    """
+    from .geometry.tetrahedralize import tetrahedralize
+
+    if isinstance(shape, ParametricSurface):
+        shape = _vertex_mesh(shape)
+    if not isinstance(shape, TriangleMesh):
+        raise ShapeSpecError(f"a solid can only be made from a closed surface, not from a {type(shape).__name__}")
+    return tetrahedralize(shape, h=h)
+
+
+def _vertex_mesh(surface: ParametricSurface) -> TriangleMesh:
+    """Triangle mesh through the images of the parameter vertices, glued by position."""
+    from scipy.spatial import cKDTree
+
+    pts = np.vstack(surface.vertex_points())
+    offsets = np.cumsum([0] + [len(p.uv) for p in surface.patches])
+    tris = np.vstack([p.cells + o for p, o in zip(surface.patches, offsets, strict=False)])
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
+    pairs = cKDTree(pts).query_pairs(1e-9 * diag, output_type="ndarray")
+    graph = sp.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
+    _, labels = connected_components(graph, directed=False)
+    _, first = np.unique(labels, return_index=True)
+    tris = labels[tris]
+    keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])  # collapsed at poles
+    return TriangleMesh(pts[first], tris[keep], source=surface.source)
+
+
 def discretize(
-    shape: TriangleMesh | TetMesh | ParametricSurface, degree: int, *, quadrature_degree: int | None = None
+    shape: TriangleMesh | TetMesh | CurvedTetMesh | ParametricSurface | ParametricSolid,
+    degree: int,
+    *,
+    quadrature_degree: int | None = None,
 ) -> tuple[sp.csr_array, sp.csr_array, object]:
     """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``shape``.
 
@@ -103,8 +142,16 @@ def discretize(
     cells, topological DOF map); a parametric surface or solid through its
     maps (curved cells, DOFs glued by position).
     """
-    element = lagrange_element(3 if isinstance(shape, TetMesh | ParametricSolid) else 2, degree)
-    if isinstance(shape, ParametricSurface | ParametricSolid):
+    element = lagrange_element(3 if isinstance(shape, TetMesh | CurvedTetMesh | ParametricSolid) else 2, degree)
+    if isinstance(shape, CurvedTetMesh):
+        # isoparametric: nodes of boundary faces moved onto the true surface, degree-p cells
+        dofmap = build_dofmap(shape.mesh.n_points, shape.mesh.cells, element)
+        straight, _ = AffineSimplexMap(shape.mesh.points, dofmap.cells).evaluate(element.nodes)
+        nodes = np.empty((dofmap.n_dofs, 3))
+        nodes[dofmap.cell_dofs] = straight
+        nodes[dofmap.boundary_dofs] = shape.project(nodes[dofmap.boundary_dofs])
+        cell_map = NodalCellMap(nodes[dofmap.cell_dofs], element)
+    elif isinstance(shape, ParametricSurface | ParametricSolid):
         offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
         cell_map = ParametricCellMap([(p.uv, p.cells, p.surface) for p in shape.patches])
         nodes, _ = cell_map.evaluate(element.nodes)
@@ -143,10 +190,11 @@ def compute_spectrum(
     allow_nonmanifold: bool = False,
     backend: str = "auto",
     check: str = "auto",
-    method: str = "block",
+    method: str = "auto",
     seed: int = 0,
     quadrature_degree: int | None = None,
     height_scale: float = 0.1,
+    solid: bool = False,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface by FEM of degree ``degree``.
 
@@ -171,17 +219,25 @@ def compute_spectrum(
     allow_nonmanifold : bool
         Accept edges with more than two triangles.
     backend, check, method, seed
-        Passed to :func:`shapedna.solve.smallest_eigenpairs`.
+        Passed to :func:`shapedna.solve.smallest_eigenpairs`; ``method="auto"`` (default) factorizes
+        unless the estimated Cholesky factor of a solid exceeds 12 GB (about 450k DOFs), then uses LOBPCG
+        with AMG (extra ``amg``).
     quadrature_degree : int, optional
         Raise it for strongly curved maps (default 2p + 4 there; exact 2p on flat cells).
     height_scale : float
         Height of an image's brightest pixel when ``shape`` is an image file.
+    solid : bool
+        Fingerprint the solid enclosed by the (closed) surface instead of the
+        surface: it is tetrahedralized by TetGen with target edge length ``h``
+        (see :func:`enclosed_solid`; extra ``solid``).
     """
     bc = bc.lower()
     if bc not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
     t0 = time.perf_counter()
     shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
+    if solid and not isinstance(shape, TetMesh | CurvedTetMesh | ParametricSolid):
+        shape = enclosed_solid(shape, h=h)
     notes = list(shape.notes)
     if isinstance(shape, TriangleMesh):
         if not allow_nonmanifold:
@@ -194,6 +250,9 @@ def compute_spectrum(
     measure = float(b.sum())
     if isinstance(shape, TriangleMesh | TetMesh):
         n_components, source_hash = shape.n_components, _geometry_hash(shape)
+    elif isinstance(shape, CurvedTetMesh):
+        n_components = shape.n_components
+        source_hash = hashlib.sha256((_geometry_hash(shape.mesh) + shape.name).encode()).hexdigest()
     else:
         n_components, source_hash = _dof_components(dofmap.cell_dofs, dofmap.n_dofs), shape.content_hash()
     t2 = time.perf_counter()
@@ -206,7 +265,18 @@ def compute_spectrum(
         else:
             notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
             logger.info(notes[-1])
-    result = smallest_eigenpairs(a, b, k, method=method, vectors=vectors, backend=backend, check=check, seed=seed)
+    dim = 3 if isinstance(shape, TetMesh | CurvedTetMesh | ParametricSolid) else 2
+    result = smallest_eigenpairs(
+        a,
+        b,
+        k,
+        method=method,
+        vectors=vectors,
+        backend=backend,
+        check=check,
+        seed=seed,
+        factor_bytes=estimate_factor_bytes(a.shape[0], dim),
+    )
     vecs = result.eigenvectors
     if vecs is not None and free is not None:
         full = np.zeros((dofmap.n_dofs, vecs.shape[1]))
@@ -219,7 +289,7 @@ def compute_spectrum(
         n_dofs=dofmap.n_dofs,
         boundary=bc,
         measure=measure,
-        dim=3 if isinstance(shape, TetMesh | ParametricSolid) else 2,
+        dim=dim,
         has_boundary=has_boundary,
         n_components=n_components,
         eigenvectors=vecs,

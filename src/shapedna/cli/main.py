@@ -48,6 +48,11 @@ def build_parser() -> argparse.ArgumentParser:
     _spectrum_options(sp)
     sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
     sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
+    sp.add_argument(
+        "--solid",
+        action="store_true",
+        help="fingerprint the solid enclosed by the closed surface INPUT (TetGen mesh, target edge --h; extra 'solid')",
+    )
     sp.set_defaults(func=cmd_spectrum)
 
     fp = sub.add_parser(
@@ -205,9 +210,10 @@ def _spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
     sp.add_argument(
         "--method",
-        default="block",
-        choices=("block", "arpack"),
-        help="eigensolver: block shift-invert Lanczos (default) or ARPACK",
+        default="auto",
+        choices=("auto", "block", "arpack", "lobpcg"),
+        help="eigensolver: auto (default: block shift-invert Lanczos, LOBPCG+AMG for solids whose Cholesky factor "
+        "would exceed 12 GB), block, ARPACK, or LOBPCG with AMG (extra 'amg')",
     )
 
 
@@ -240,6 +246,7 @@ def _spectrum_of(source: str, args: argparse.Namespace, *, vectors: bool = False
         check=args.check,
         method=args.method,
         height_scale=args.height_scale,
+        solid=getattr(args, "solid", False),
     )
 
 

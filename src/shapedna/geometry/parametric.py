@@ -193,9 +193,7 @@ def _patches_hash(patches: Sequence[ParametricPatch]) -> str:
     return h.hexdigest()
 
 
-def _moved_patches(
-    patches: Sequence[ParametricPatch], m: np.ndarray, t: np.ndarray
-) -> tuple[ParametricPatch, ...]:
+def _moved_patches(patches: Sequence[ParametricPatch], m: np.ndarray, t: np.ndarray) -> tuple[ParametricPatch, ...]:
     """The patches with every map followed by ``x ↦ M x + t``."""
 
     def wrap(s: SurfaceMap) -> SurfaceMap:
@@ -277,7 +275,9 @@ class ParametricSurface:
         t = np.zeros(3) if offset is None else np.asarray(offset, dtype=np.float64)
         s = _similarity_factor(m)
         area = self.exact_area * s * s if self.exact_area is not None and s is not None else None
-        return ParametricSurface(_moved_patches(self.patches, m, t), source=self.source, exact_area=area, notes=self.notes)
+        return ParametricSurface(
+            _moved_patches(self.patches, m, t), source=self.source, exact_area=area, notes=self.notes
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -330,4 +330,6 @@ class ParametricSolid:
         t = np.zeros(3) if offset is None else np.asarray(offset, dtype=np.float64)
         s = _similarity_factor(m)
         vol = self.exact_volume * s**3 if self.exact_volume is not None and s is not None else None
-        return ParametricSolid(_moved_patches(self.patches, m, t), source=self.source, exact_volume=vol, notes=self.notes)
+        return ParametricSolid(
+            _moved_patches(self.patches, m, t), source=self.source, exact_volume=vol, notes=self.notes
+        )

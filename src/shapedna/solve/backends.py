@@ -16,7 +16,14 @@ import scipy.sparse as sp
 
 from .._optional import available, require
 
-__all__ = ["BACKENDS", "Factorization", "available_backends", "count_eigenvalues_below", "factorize"]
+__all__ = [
+    "BACKENDS",
+    "Factorization",
+    "available_backends",
+    "count_eigenvalues_below",
+    "estimate_factor_bytes",
+    "factorize",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -116,3 +123,20 @@ def count_eigenvalues_below(a: sp.sparray, b: sp.sparray, mu: float) -> int | No
     if np.any(d == 0):
         return None
     return int(np.count_nonzero(d < 0))
+
+
+def estimate_factor_bytes(n_dofs: int, dim: int) -> float | None:
+    """Rough size in bytes of the sparse Cholesky factor of a ``dim``-D stiffness matrix with ``n_dofs`` DOFs.
+
+    Measured for P2 tetrahedra on the unit cube (SuperLU, symmetric mode, MMD
+    ordering): nnz(L) = 0.93 M, 6.2 M, 22.4 M for 4,913, 15,625 and 35,937
+    DOFs, i.e. growing like n^1.55 at these sizes (nested dissection's
+    asymptotic n^(4/3) from there on would be the optimistic bound).  The
+    model ``nnz(L) = 22.4e6 (n / 35937)^1.5`` at 12 bytes per entry (value
+    and row index) gives ~45 GB for 1M DOFs — beyond this machine's 24 GB —
+    and crosses 12 GB at about 450k DOFs.  Surfaces (``dim`` 2) fill like
+    n log n and stay far below any limit; None is returned for them.
+    """
+    if dim != 3:
+        return None
+    return 12.0 * 22.4e6 * (n_dofs / 35937) ** 1.5

@@ -65,7 +65,11 @@ SAFE_BLOCK = 6
 #: the residual tolerance of the iteration: eigenvalues further apart are told apart by the residual
 #: test itself (measured on the 164k-vertex icosphere: sub-clusters 3e-6 apart were all complete).
 CLUSTER_GAP = 1e-6
-METHODS = ("block", "arpack")
+METHODS = ("auto", "block", "arpack", "lobpcg")
+#: ``method="auto"`` switches from the factorization (block Lanczos) to LOBPCG with an algebraic
+#: multigrid preconditioner (extra ``amg``) when the estimated Cholesky factor would not fit in
+#: this many bytes (the machines here have 24 GB; half of it is left for everything else).
+FACTOR_MEMORY_LIMIT = 12e9
 
 
 @dataclass(frozen=True)
@@ -189,7 +193,7 @@ def smallest_eigenpairs(
     b: sp.sparray,
     k: int,
     *,
-    method: str = "block",
+    method: str = "auto",
     sigma: float | None = None,
     backend: str = "auto",
     check: str = "auto",
@@ -201,6 +205,7 @@ def smallest_eigenpairs(
     blas_threads: int | None = 1,
     max_rounds: int = 10,
     maxiter: int | None = None,
+    factor_bytes: float | None = None,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -209,8 +214,11 @@ def smallest_eigenpairs(
     a, b : sparse (n, n)
     k : int
         Number of eigenpairs, ``1 ≤ k ≤ n``.
-    method : {"block", "arpack"}
-        Block shift-invert Lanczos (default, faster) or ARPACK's.
+    method : {"auto", "block", "arpack", "lobpcg"}
+        Block shift-invert Lanczos (faster), ARPACK's, or LOBPCG preconditioned
+        by smoothed-aggregation AMG (pyamg, extra ``amg``; no factorization,
+        memory linear in n).  ``"auto"`` (default) is ``"block"`` unless
+        ``factor_bytes`` exceeds :data:`FACTOR_MEMORY_LIMIT`.
     sigma : float, optional
         Shift, below the smallest eigenvalue; default :func:`default_shift`.
     backend : str
@@ -240,7 +248,10 @@ def smallest_eigenpairs(
     max_rounds : int
         Deflation rounds before giving up.
     maxiter : int, optional
-        Restart limit (block: thick restarts, default 200; ARPACK: SciPy's default).
+        Restart limit (block: thick restarts, default 200; ARPACK: SciPy's default; LOBPCG: 500 iterations).
+    factor_bytes : float, optional
+        The caller's estimate of the Cholesky factor's size (see
+        :func:`shapedna.solve.memory.cholesky_bytes`), for ``method="auto"``.
 
     Raises
     ------
@@ -263,6 +274,12 @@ def smallest_eigenpairs(
     t0 = time.perf_counter()
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
         return _dense(a, b, k, vectors, t0)
+    if method == "auto":
+        method = "lobpcg" if factor_bytes is not None and factor_bytes > FACTOR_MEMORY_LIMIT else "block"
+        if method == "lobpcg":
+            logger.info("factor would need ~%.1f GB: LOBPCG with AMG instead of a factorization", factor_bytes / 1e9)
+    if method == "lobpcg":
+        return _lobpcg(a, b, k, tol=tol, seed=seed, vectors=vectors, maxiter=maxiter or 500, t0=t0)
     if k > n // 3:
         raise ValueError(
             f"{k} eigenvalues is more than a third of the {n} degrees of freedom; shift-invert Lanczos is "
@@ -329,6 +346,66 @@ def smallest_eigenpairs(
     if recovered:
         logger.warning("completeness check recovered %d eigenvalue(s) that Lanczos had missed", recovered)
     return EigenResult(lam, _fix_signs(vec) if vectors else None, info)
+
+
+def _lobpcg(a, b, k: int, *, tol: float, seed: int, vectors: bool, maxiter: int, t0: float) -> EigenResult:
+    """LOBPCG on ``A − σB`` (SPD) preconditioned by smoothed-aggregation AMG; memory linear in n.
+
+    The block holds ``k`` plus a margin (``max(8, k/2)``): LOBPCG converges
+    at the rate of the gap to the first eigenvalue *outside* the block, and
+    a block larger than the top cluster keeps that cluster complete.
+    """
+    from scipy.sparse.linalg import LinearOperator, lobpcg
+
+    from .._optional import require
+
+    pyamg = require("pyamg", extra="amg", purpose="the iterative eigensolver for very large problems")
+    n = a.shape[0]
+    sigma = default_shift(a, b)
+    shifted = (a - sigma * b).tocsr()
+    ml = pyamg.smoothed_aggregation_solver(shifted, symmetry="symmetric", max_coarse=500)
+    t_setup = time.perf_counter() - t0
+    prec = ml.aspreconditioner(cycle="V")
+    m_op = LinearOperator((n, n), matvec=prec.matvec, matmat=lambda x: np.column_stack([prec @ c for c in x.T]))
+    block = min(k + max(8, k // 2), n // 3)
+    x0 = np.random.default_rng(seed).uniform(-1.0, 1.0, (n, block))
+    t1 = time.perf_counter()
+    # LOBPCG's tolerance is on ‖r‖ / ‖x‖-ish scaled residuals; eigenvalue errors go like its square
+    import warnings
+
+    with warnings.catch_warnings():  # convergence is judged below by the backward errors, not by LOBPCG's warning
+        warnings.simplefilter("ignore", UserWarning)
+        lam, vec, hist = lobpcg(
+            shifted,
+            x0,
+            B=b,
+            M=m_op,
+            largest=False,
+            tol=tol * np.sqrt(abs(sigma)),
+            maxiter=maxiter,
+            retResidualNormsHistory=True,
+        )
+    order = np.argsort(lam)
+    lam, vec = lam[order] + sigma, vec[:, order]
+    res = _residuals(a, b, lam[:k], vec[:, :k])
+    info = SolverInfo(
+        "lobpcg-amg",
+        "pyamg",
+        sigma,
+        k,
+        block,
+        "none",
+        n_solves=len(hist),
+        max_residual=float(res.max()),
+        timings={"factorize": t_setup, "lanczos": time.perf_counter() - t1},
+    )
+    if not np.all(res < 1e-6):
+        raise EigenNoConvergence(
+            f"LOBPCG did not converge in {maxiter} iterations (largest backward error {res.max():.1e}); "
+            "raise maxiter or use the factorization (method='block')",
+            eigenvalues=lam[:k][res < 1e-6],
+        )
+    return EigenResult(lam[:k], _fix_signs(vec[:, :k]) if vectors else None, info)
 
 
 def _largest_cluster(lam: np.ndarray) -> int:
