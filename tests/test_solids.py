@@ -110,6 +110,13 @@ def test_unit_ball_dirichlet_exact_with_multiplicities():
     assert max(spread) < 3e-4
 
 
+def test_unit_ball_lambda1_below_1e6():
+    """λ1 = π² to better than 1e-6: P3 needs 50,653 DOFs (4.7e-7, too slow for a test); P5 on the
+    coarsest grid, 9,261 DOFs, gives 1.5e-7 in a few seconds (P4 there: 2.6e-6, P6: 1.5e-8)."""
+    lam = compute_spectrum("ball:resolution=1", k=1, degree=5, bc="dirichlet").eigenvalues
+    assert 0 <= lam[0] / np.pi**2 - 1 < 1e-6
+
+
 @pytest.mark.parametrize(("p", "ns"), [(1, (2, 4)), (2, (1, 2)), (3, (1, 2))])
 def test_ball_rate_is_2p(p, ns):
     errs = [_ball(p, n)[0] / np.pi**2 - 1 for n in ns]  # λ1 (higher ones are pre-asymptotic at n = 1)
