@@ -327,7 +327,7 @@ def write_report(p1: list[dict], sphere: list[dict], args, path: Path, tta: dict
 
 
 def section_solids(args) -> dict:
-    """P1 against LaPy's TetMesh solver on the same tet meshes; P1–P3 time to accuracy on the mapped ball."""
+    """P1 against LaPy's TetMesh solver on the same tet meshes; P1–P5 time to accuracy on the mapped ball."""
     from lapy import Solver
     from lapy import TetMesh as LapyTet
 
@@ -365,7 +365,7 @@ def section_solids(args) -> dict:
     print(f"(cube λ2 exact {cube_exact:.6f})")
     lam1 = ball_eigenvalues(1)[0]
     tta: list[dict] = []
-    for degree, resolutions in ((1, (1, 2, 4)), (2, (1, 2, 3)), (3, (1, 2))):
+    for degree, resolutions in ((1, (1, 2, 4)), (2, (1, 2, 3)), (3, (1, 2)), (4, (1, 2)), (5, (1,))):
         for n in resolutions:
             t = time.perf_counter()
             spec = compute_spectrum(f"ball:resolution={n}", k=1, degree=degree, bc="dirichlet")
