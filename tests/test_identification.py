@@ -118,3 +118,25 @@ def test_cli_identify_and_verify(store, capsys):
     assert "verdict: changed" in capsys.readouterr().out
     assert main([*verify_argv, "--tolerance", "0.02", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["verdict"] == "preserved"
+
+
+def test_identify_a_nurbs_patch_converted_to_a_triangle_mesh():
+    """The copyright case: a stored B-spline patch, the suspect an STL-like mesh of it, scaled ×2."""
+    from shapedna.geometry import TriangleMesh
+    from shapedna.geometry.nurbs import random_bspline_patch
+    from shapedna.geometry.surfaces import grid_triangulation
+
+    with Store(":memory:") as db:
+        for seed in range(6):
+            spec = compute_spectrum(random_bspline_patch(seed).to_surface(), k=20, degree=2, estimate_errors=True)
+            db.add(spec, name=f"patch {seed}")
+        patch = random_bspline_patch(3)
+        (u0, u1), (v0, v1) = patch.domain
+        verdicts = []
+        for n in (24, 48):
+            uv, cells = grid_triangulation(np.linspace(u0, u1, n + 1), np.linspace(v0, v1, n + 1))
+            mesh = TriangleMesh(2.0 * patch.evaluate(uv)[0], cells, source="patch 3 as a mesh")
+            verdicts.append(identify(compute_spectrum(mesh, k=20, degree=1, estimate_errors=True), db))
+    coarse, fine = verdicts
+    assert coarse.verdict == "ambiguous"  # 24 × 24 with P1: its error is larger than the patches' differences
+    assert fine.verdict == "copy" and fine.match.name == "patch 3"
