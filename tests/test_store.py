@@ -128,14 +128,11 @@ def test_vectorized_fingerprints_and_ranking_equal_brute_force(tmp_path):
             assert np.allclose(mat, want, rtol=1e-14, atol=0)  # the same arithmetic, up to BLAS summation order
         query = compute_spectrum("ellipsoid:a=1,b=1,c=1.3", k=14, degree=1, resolution=3)
         hits = db.query(query, top=5, normalization="first", n=10, method="wesd")
+        same = [i for i, s in enumerate(specs) if s.boundary == "neumann"]  # the Dirichlet disk is another problem
         q = fingerprint(query, normalization="first", n=10).values
-        brute = distance_matrix(
-            q[None],
-            want_first := np.array([fingerprint(s, normalization="first", n=10).values for s in specs]),
-            method="wesd",
-        )[0]
-        assert want_first.shape == (5, 10)
-        assert [h.id for _, h in hits] == [ids[i] for i in np.argsort(brute, kind="stable")]
+        rows = np.array([fingerprint(specs[i], normalization="first", n=10).values for i in same])
+        brute = distance_matrix(q[None], rows, method="wesd")[0]
+        assert [h.id for _, h in hits] == [ids[same[i]] for i in np.argsort(brute, kind="stable")]
         assert np.allclose([d for d, _ in hits], np.sort(brute), rtol=1e-12, atol=0)
 
 
@@ -202,3 +199,20 @@ def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):
     assert f"{len(shapes) - done} stored, 0 failed, {done} already there" in out
     with Store(db) as store:
         assert sorted(r.name for r in store.all()) == sorted(shapes)
+
+
+def test_query_ranks_only_spectra_of_the_same_problem(tmp_path):
+    from shapedna.identification import identify
+
+    with Store(tmp_path / "db.sqlite") as db:
+        db.add(compute_spectrum("disk", k=10, degree=1, bc="dirichlet", resolution=4), name="dirichlet disk")
+        db.add(compute_spectrum("disk", k=10, degree=1, bc="neumann", resolution=4), name="neumann disk")
+        db.add(compute_spectrum("sphere", k=10, degree=1, resolution=2), name="sphere")  # closed: Neumann kind
+        neumann = compute_spectrum("square", k=10, degree=1, resolution=4)
+        assert {h.name for _, h in db.query(neumann, top=10)} == {"neumann disk", "sphere"}
+        dirichlet = compute_spectrum("square", k=10, degree=1, bc="dirichlet", resolution=8, estimate_errors=True)
+        assert [h.name for _, h in db.query(dirichlet, top=10)] == ["dirichlet disk"]
+        solid = compute_spectrum("cube:resolution=2", k=6, degree=1, estimate_errors=True)
+        assert db.query(solid) == []
+        with pytest.raises(ValueError, match="no 3-D spectrum"):
+            identify(solid, db)

@@ -313,9 +313,13 @@ def identify(
             "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
             "(CLI: --estimate-errors is implied by `shapedna identify`)"
         )
-    n = n or min(_nonzero(suspect), store.min_nonzero_count())
+    n = n or min(_nonzero(suspect), store.min_nonzero_count(suspect))
     if n < 1:
-        raise ValueError("the store holds no spectrum with non-zero eigenvalues to compare with")
+        raise ValueError(
+            f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "
+            f"({'Dirichlet' if suspect.boundary == 'dirichlet' and suspect.has_boundary else 'Neumann/closed'}) "
+            "to compare with; add some with `shapedna db add`"
+        )
     hits = store.query(suspect, top=top, normalization=normalization, n=n)
     _, bq = fingerprint_budget(suspect, normalization=normalization, n=n)
     notes = _mesh_note(suspect, "the suspect")

@@ -256,7 +256,7 @@ class Store:
         return [(s, e) for s, e in self._db.execute("SELECT source, error FROM failures ORDER BY id")]
 
     def fingerprint_matrix(
-        self, n: int, *, normalization: str = "slope", reweight: bool = False
+        self, n: int, *, normalization: str = "slope", reweight: bool = False, like: Spectrum | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and fingerprints ``(m, n)`` of every stored spectrum with at least ``n`` non-zero eigenvalues.
 
@@ -264,12 +264,17 @@ class Store:
         vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
         same arithmetic as :func:`shapedna.fingerprint.fingerprint`.
         ``"spectral-area"`` goes through the heat trace of each spectrum (slow
-        for large stores).
+        for large stores).  With ``like``, only spectra of the same problem:
+        the same dimension, and Dirichlet-with-boundary or not (a closed
+        surface's spectrum is the Neumann kind, with a zero mode).
         """
         from ..fingerprint import fingerprint, normalized_rows
 
+        where, params = _problem_filter(like)
         if normalization == "spectral-area":
-            rows = [r for r in self.all() if len(r.spectrum) - _zeros(r.spectrum) >= n]
+            rows = [
+                r for r in self.all() if len(r.spectrum) - _zeros(r.spectrum) >= n and _same_problem(r.spectrum, like)
+            ]
             ids = np.array([r.id for r in rows], dtype=np.int64)
             mat = np.array(
                 [fingerprint(r.spectrum, normalization=normalization, n=n, reweight=reweight).values for r in rows]
@@ -277,7 +282,8 @@ class Store:
             return ids, mat
         cur = self._db.execute(
             "SELECT id, k, eigenvalues, n_components * (1 - (boundary = 'dirichlet' AND has_boundary)),"
-            " measure, dim FROM spectra"
+            " measure, dim FROM spectra" + where,
+            params,
         )
         ids_out, mats = [], []
         data = cur.fetchall()
@@ -315,10 +321,12 @@ class Store:
         order = np.argsort(ids_all, kind="stable")
         return ids_all[order], mat[order]
 
-    def min_nonzero_count(self) -> int:
-        """The fewest non-zero eigenvalues any stored spectrum has (0 for an empty store)."""
+    def min_nonzero_count(self, like: Spectrum | None = None) -> int:
+        """The fewest non-zero eigenvalues a stored spectrum (of the same problem as ``like``) has; 0 if none."""
+        where, params = _problem_filter(like)
         row = self._db.execute(
-            "SELECT MIN(k - n_components * (1 - (boundary = 'dirichlet' AND has_boundary))) FROM spectra"
+            "SELECT MIN(k - n_components * (1 - (boundary = 'dirichlet' AND has_boundary))) FROM spectra" + where,
+            params,
         ).fetchone()
         return int(row[0] or 0)
 
@@ -334,18 +342,21 @@ class Store:
     ) -> list[tuple[float, StoredShape]]:
         """The ``top`` stored shapes nearest to ``spectrum``, nearest first.
 
-        Every stored spectrum and the query are fingerprinted alike (``n``
-        values; default: as many as the query and the shortest stored
-        spectrum have) and the distances computed in one vectorized step; only
-        the ``top`` hits are read back as :class:`StoredShape`.
+        Only spectra of the same problem are ranked (dimension; Dirichlet with
+        a boundary or not).  They and the query are fingerprinted alike (``n``
+        values; default: as many as the query and the shortest of them have)
+        and the distances computed in one vectorized step; only the ``top``
+        hits are read back as :class:`StoredShape`.
         """
         from ..fingerprint import distance_matrix, fingerprint
 
         if len(self) == 0:
             return []
-        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count())
+        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count(spectrum))
+        if n < 1:  # nothing of the same problem stored
+            return []
         q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
-        ids, mat = self.fingerprint_matrix(n, normalization=normalization, reweight=reweight)
+        ids, mat = self.fingerprint_matrix(n, normalization=normalization, reweight=reweight, like=spectrum)
         if len(ids) == 0:
             return []
         d = distance_matrix(q[None], mat, method=method)[0]
@@ -353,6 +364,21 @@ class Store:
         part = np.argpartition(d, top - 1)[:top] if top < len(d) else np.arange(len(d))
         best = part[np.lexsort((ids[part], d[part]))]
         return [(float(d[i]), self.get(int(ids[i]))) for i in best]
+
+
+def _problem_filter(like: Spectrum | None) -> tuple[str, tuple]:
+    """SQL ``WHERE`` clause selecting the spectra of the same problem as ``like`` (all if None)."""
+    if like is None:
+        return "", ()
+    dirichlet = like.boundary == "dirichlet" and like.has_boundary
+    return " WHERE dim = ? AND (boundary = 'dirichlet' AND has_boundary) = ?", (like.dim, int(dirichlet))
+
+
+def _same_problem(s: Spectrum, like: Spectrum | None) -> bool:
+    if like is None:
+        return True
+    dirichlet = s.boundary == "dirichlet" and s.has_boundary
+    return s.dim == like.dim and dirichlet == (like.boundary == "dirichlet" and like.has_boundary)
 
 
 def _zeros(spectrum: Spectrum) -> int:
