@@ -150,3 +150,19 @@ def test_rhino_3dm_nurbs_sphere_has_the_sphere_spectrum(tmp_path):
     spec = compute_spectrum(path, k=9, degree=3, h=0.25)
     assert spec.measure == pytest.approx(16 * pi, rel=1e-12)  # no triangle straddles a knot line: exact area
     np.testing.assert_allclose(spec.eigenvalues[1:], sphere_eigenvalues(9, radius=2.0)[1:], rtol=1e-5)
+
+
+def test_surface_map_shares_one_evaluation_but_never_serves_stale_values():
+    patch = random_bspline_patch(5)
+    smap = patch.surface_map()
+    uv = UV.copy()
+    x, jac = smap.evaluate(uv)
+    ref_x, ref_jac = patch.evaluate(uv)
+    np.testing.assert_array_equal(x, ref_x)
+    np.testing.assert_array_equal(jac, ref_jac)
+    uv[:, 0] = 1.0 - uv[:, 0]  # the same array, changed in place: must be evaluated afresh
+    x2, jac2 = smap.evaluate(uv)
+    ref_x2, ref_jac2 = patch.evaluate(uv)
+    np.testing.assert_array_equal(x2, ref_x2)
+    np.testing.assert_array_equal(jac2, ref_jac2)
+    assert not np.allclose(x2, x)

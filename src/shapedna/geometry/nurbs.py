@@ -160,9 +160,11 @@ class BSplineSurface:
         bu, du = bspline_basis(self.knots_u, self.degree_u, uv[:, 0])
         bv, dv = bspline_basis(self.knots_v, self.degree_v, uv[:, 1])
         h = self._homogeneous()
-        s = np.einsum("ni,nj,ijc->nc", bu, bv, h)
-        su = np.einsum("ni,nj,ijc->nc", du, bv, h)
-        sv = np.einsum("ni,nj,ijc->nc", bu, dv, h)
+        # contract u first through BLAS (a three-operand einsum loops in C without it: ~10× slower)
+        hu = np.tensordot(bu, h, axes=(1, 0))  # (N, nv, 4)
+        s = np.einsum("nj,njc->nc", bv, hu)
+        su = np.einsum("nj,njc->nc", bv, np.tensordot(du, h, axes=(1, 0)))
+        sv = np.einsum("nj,njc->nc", dv, hu)
         w, wu, wv = s[:, 3:], su[:, 3:], sv[:, 3:]
         x = s[:, :3] / w
         ju = (su[:, :3] - x * wu) / w
@@ -170,8 +172,21 @@ class BSplineSurface:
         return x, np.stack([ju, jv], axis=2)
 
     def surface_map(self) -> SurfaceMap:
-        """The patch as a :class:`SurfaceMap`."""
-        return SurfaceMap(lambda uv: self.evaluate(uv)[0], lambda uv: self.evaluate(uv)[1], name=self.name)
+        """The patch as a :class:`SurfaceMap`.
+
+        :meth:`SurfaceMap.evaluate` asks for the points and then the Jacobians
+        at the same parameters; one evaluation gives both, so the last one is
+        kept (with a copy of its parameters, compared by value).
+        """
+        last: list = [None, None]
+
+        def both(uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            uv = np.asarray(uv, dtype=np.float64)
+            if last[0] is None or last[0].shape != uv.shape or not np.array_equal(last[0], uv):
+                last[0], last[1] = uv.copy(), self.evaluate(uv)
+            return last[1]
+
+        return SurfaceMap(lambda uv: both(uv)[0], lambda uv: both(uv)[1], name=self.name)
 
     def to_surface(self, resolution: int | None = None, *, h: float | None = None) -> ParametricSurface:
         """The patch as a :class:`ParametricSurface` for the FEM.

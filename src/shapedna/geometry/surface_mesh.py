@@ -166,14 +166,14 @@ def surface_lattice(
 
     spans = list(itertools.pairwise(ub))
     tt = [np.linspace(a, b, 2 * samples) for a, b in spans]
-    cums = []  # per row, per u-span: cumulative surface length
-    for v in rows_v:
-        per = []
-        for t in tt:
-            _, jac = smap.evaluate(np.column_stack([t, np.full_like(t, v)]))
-            speed = np.linalg.norm(jac[:, :, 0], axis=1)
-            per.append(np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))]))
-        cums.append(per)
+    # per row, per u-span: cumulative surface length, from one evaluation of the map at all sample points
+    t_all = np.concatenate(tt)
+    uu, vv = np.meshgrid(t_all, rows_v)
+    _, jac = smap.evaluate(np.column_stack([uu.ravel(), vv.ravel()]))
+    speeds = np.linalg.norm(jac[:, :, 0], axis=1).reshape(len(rows_v), len(spans), 2 * samples)
+    seg = 0.5 * (speeds[:, :, 1:] + speeds[:, :, :-1]) * np.diff(np.stack(tt), axis=1)
+    cum_all = np.concatenate([np.zeros((*seg.shape[:2], 1)), np.cumsum(seg, axis=2)], axis=2)
+    cums = [list(row) for row in cum_all]
     counts = np.array([[math.ceil(c[-1] / h) for c in per] for per in cums])  # (rows, spans)
     floors = np.maximum(1, np.ceil(counts.max(axis=0) / 4)).astype(int)
     rows: list[np.ndarray | None] = []
