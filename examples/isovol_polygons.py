@@ -110,9 +110,14 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"\ndeformation s = {S1} → {S2} in {steps - 1} steps of {grid[1] - grid[0]:.4f}: shape invariants fixed")
     print("largest change of λ1..λ10 between neighbouring steps: " + " ".join(f"{c:.3f}" for c in step_change))
     print("total change over the deformation:                    " + " ".join(f"{c:.3f}" for c in ev[-1] - ev[0]))
-    doubled = np.abs(np.diff(ev[::2], axis=0)).max()
-    lipschitz = doubled / step_change.max()
-    print(f"largest change over double steps / over single steps: {lipschitz:.2f} (2 for a Lipschitz-continuous path)")
+    ds = grid[1] - grid[0]
+    slope1 = step_change.max() / ds
+    slope2 = np.abs(np.diff(ev[::2], axis=0)).max() / (2 * ds)
+    lipschitz = slope1 / slope2
+    print(
+        f"largest |Δλ|/Δs: {slope1:.2f} at Δs = {ds:.4g}, {slope2:.2f} at Δs = {2 * ds:.4g}; ratio {lipschitz:.2f} "
+        "(≈ 1: bounded slope, continuous; a jump would give 2)"
+    )
     fig = plot_deformation(grid, ev, args.out / "isovol_polygons.png")
     seconds = time.perf_counter() - t0
     print(f"\nfigure: {fig}\ntotal {seconds:.1f} s")

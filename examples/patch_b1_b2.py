@@ -29,7 +29,7 @@ from shapedna.geometry.nurbs import BSplineSurface
 FIGURES = Path(__file__).resolve().parent / "figures"
 
 
-def _clamped(n: int, p: int) -> np.ndarray:
+def clamped_knots(n: int, p: int) -> np.ndarray:
     return np.concatenate([np.zeros(p), np.linspace(0, 1, n - p + 1), np.ones(p)])
 
 
@@ -49,7 +49,7 @@ def back(*, lean: float = 0.0, name: str = "B1") -> BSplineSurface:
     y = along[v] + 0.1 * u**2  # the sides of the shoulders rise slightly
     z = spine[v] - curl[v] * u**2
     cp = np.stack([x, y, z], axis=2)
-    return BSplineSurface(cp, _clamped(5, 3), _clamped(6, 3), 3, 3, name=name)
+    return BSplineSurface(cp, clamped_knots(5, 3), clamped_knots(6, 3), 3, 3, name=name)
 
 
 def rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -47,3 +47,12 @@ def test_cli_mds_and_eigenfunction(tmp_path, capsys):
     assert is_png(ef)
     assert main(["plot", "spectrum", "square", "disk", "-k", "10", "-o", str(tmp_path / "sp.pdf")]) == 0
     assert (tmp_path / "sp.pdf").read_bytes()[:4] == b"%PDF"
+
+
+def test_mds_figure_gives_coincident_points_one_label(tmp_path):
+    coords = np.array([[0.0, 0.0], [1e-4, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    path, drawn = plot_mds(coords, ["S1", "SR", "D1", "I1"], tmp_path / "m.svg")
+    svg = path.read_text()
+    assert "S1 / SR" in svg and "D1" in svg and "I1" in svg
+    assert svg.count("SR") == 1  # not a second label on top of the first
+    assert len(drawn) == 4

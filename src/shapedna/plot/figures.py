@@ -78,6 +78,19 @@ def plot_distance_matrix(d: np.ndarray, labels: Sequence[str], path: str | Path,
     return _save(fig, path)
 
 
+def _coincident(coords: np.ndarray, rel: float = 0.01) -> np.ndarray:
+    """For each point, the index of the first point within ``rel`` × the plot extent (itself if none)."""
+    tol = rel * (float(np.ptp(coords, axis=0).max()) if len(coords) > 1 else 0.0)
+    near = np.linalg.norm(coords[:, None, :] - coords[None, :, :], axis=2) <= tol
+    return np.argmax(near, axis=1)
+
+
+def _merged_labels(coords: np.ndarray, labels: Sequence[str], first: np.ndarray) -> list[str]:
+    """One label per point, written as "a / b" for the points that coincide on the plot (empty for the others)."""
+    merged = [" / ".join(str(labels[j]) for j in np.flatnonzero(first == i)) for i in range(len(coords))]
+    return [m if first[i] == i else "" for i, m in enumerate(merged)]
+
+
 def plot_mds(
     coords: np.ndarray,
     labels: Sequence[str],
@@ -86,16 +99,21 @@ def plot_mds(
     explained: float | None = None,
     groups: Sequence[str] | None = None,
 ) -> tuple[Path, np.ndarray]:
-    """Scatter of 2-D MDS coordinates with labels, coloured by group; returns the plotted points."""
+    """Scatter of 2-D MDS coordinates with labels, coloured by group; returns the plotted points.
+
+    Points that fall on one spot (within 1 % of the plot's extent) share one label, "a / b".
+    """
     plt = _pyplot()
     coords = np.asarray(coords, dtype=float)
     fig, ax = plt.subplots(figsize=(6.4, 5.0))
     groups = list(groups) if groups is not None else ["shapes"] * len(coords)
+    first = _coincident(coords)
     for g in dict.fromkeys(groups):
         sel = np.array([x == g for x in groups])
         ax.scatter(coords[sel, 0], coords[sel, 1], s=30, label=g)
-    for (x, y), lab in zip(coords, labels, strict=True):
-        ax.annotate(lab, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    for (x, y), lab in zip(coords, _merged_labels(coords, labels, first), strict=True):
+        if lab:
+            ax.annotate(lab, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
     ax.set_xlabel("MDS axis 1")
     ax.set_ylabel("MDS axis 2")
     frac = f" ({100 * explained:.1f} % of the variance shown)" if explained is not None else ""
