@@ -83,9 +83,12 @@ def patch_and_query(seed: int, i: int) -> tuple[BSplineSurface, BSplineSurface]:
 
 
 def _init_worker() -> None:
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)  # two processes on two cores: no BLAS threads on top
+    """Two processes on two cores: no BLAS threads on top (if threadpoolctl, extra ``fast``, is there)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(1)
 
 
 def spectra_of(task: tuple[int, int, str, int]) -> tuple[Spectrum, Spectrum]:

@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--out", type=Path, default=FIGURES, help="directory for the figure")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    degree, h, steps = (2, 0.4, 9) if args.quick else (3, 0.25, 41)
+    degree, h, steps = (3, 0.4, 9) if args.quick else (3, 0.25, 41)
     t0 = time.perf_counter()
 
     print("invariants        " + "".join(f"{k:>15}" for k in invariants(bay_polygon(S1))))

@@ -55,8 +55,8 @@ def hood(*, bulge: float = 0.0, name: str = "H1") -> BSplineSurface:
 
 def collection(quick: bool) -> dict[str, Spectrum]:
     """Spectra of the collection (Dirichlet, 50 eigenvalues each)."""
-    degree = 2 if quick else 3
-    divisions = 8 if quick else 14
+    degree = 3
+    divisions = 10 if quick else 14
 
     def patch(p: BSplineSurface, coarser: int = 0) -> Spectrum:
         surface = p.to_surface(h=max(p.side_lengths()) / (divisions - coarser))
@@ -76,11 +76,11 @@ def collection(quick: bool) -> dict[str, Spectrum]:
     )
     b1 = back()
     return {
-        "S1": spec("square", resolution=8 if quick else 16),
+        "S1": spec("square", resolution=10 if quick else 16),
         "SR": exact_square,
-        "D1": spec("disk", resolution=12 if quick else 24),
-        "D2": spec("disk", resolution=6 if quick else 10),
-        "D3": spec("polygon-disk", resolution=6 if quick else 10),
+        "D1": spec("disk", resolution=16 if quick else 24),
+        "D2": spec("disk", resolution=8 if quick else 10),
+        "D3": spec("polygon-disk", resolution=8 if quick else 10),
         "I1": spec(polygon_mesh(bay_polygon(S1), h=0.4 if quick else 0.3)),
         "I2": spec(polygon_mesh(bay_polygon(S2), h=0.4 if quick else 0.3)),
         "B1": patch(b1),
@@ -96,7 +96,7 @@ GROUPS = {"S": "square", "D": "disk", "I": "isovol", "B": "backs", "H": "hoods"}
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="P2 and coarser meshes")
+    parser.add_argument("--quick", action="store_true", help="coarser meshes")
     parser.add_argument("--out", type=Path, default=FIGURES, help="directory for the figure")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -107,12 +107,12 @@ def plot_fingerprints(fps: dict, path: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="coarser meshes (P2)")
+    parser.add_argument("--quick", action="store_true", help="coarser meshes")
     parser.add_argument("--bc", default="dirichlet", choices=("dirichlet", "neumann"))
     parser.add_argument("--out", type=Path, default=FIGURES, help="directory for the figure")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
-    degree, divisions, grid = (2, 10, 16) if args.quick else (3, 16, 24)
+    degree, divisions, grid = (3, 12, 16) if args.quick else (3, 16, 24)
     k = 51 if args.bc == "neumann" else 50  # 50 non-zero eigenvalues either way
 
     b1 = back()
