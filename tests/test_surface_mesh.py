@@ -63,3 +63,17 @@ def test_lattice_closes_periodic_directions_conformingly():
     _, b, dm = discretize(surf, 2)
     assert dm.n_boundary_facets == 0  # both seams glued: no cracks
     assert b.sum() == pytest.approx(4 * np.pi**2 * 2.0, rel=1e-8)
+
+
+def test_nearly_coincident_knots_do_not_cut_slivers():
+    from shapedna.geometry.nurbs import random_bspline_patch
+
+    patch = random_bspline_patch(3, 5, 5)  # interior knot 0.5 in both directions
+    crowded = patch.insert_knot(0.5 + 1e-4, 0).insert_knot(0.5 - 1e-3, 1)  # the same surface
+    surface = crowded.to_surface(h=0.15)
+    assert surface_mesh_quality(surface)["min_angle_deg"] > 15  # a strip between the twin knots: < 0.1°
+    exact = compute_spectrum(patch.to_surface(24), k=10, degree=4, bc="dirichlet").eigenvalues
+    lam = compute_spectrum(surface, k=10, degree=3, bc="dirichlet").eigenvalues
+    # as accurate as the lattice of the patch without the extra knots
+    plain = compute_spectrum(patch.to_surface(h=0.15), k=10, degree=3, bc="dirichlet").eigenvalues
+    assert np.max(np.abs(lam / exact - 1)) < 2 * np.max(np.abs(plain / exact - 1))

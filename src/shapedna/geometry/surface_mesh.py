@@ -35,6 +35,22 @@ def _arc_length_lines(smap: SurfaceMap, lo: float, hi: float, other: np.ndarray,
     return t, cum  # (n,), (n, lines)
 
 
+def _significant_breaks(breaks: np.ndarray, t: np.ndarray, cum: np.ndarray, h: float) -> np.ndarray:
+    """The ends, and the interior breaks at least ``h/2`` of surface length from the last kept one and the end.
+
+    ``t``, ``cum``: cumulative surface lengths along the lines of :func:`_arc_length_lines`.
+    A break closer than that to its neighbour would cut a strip of sliver triangles; it is
+    dropped, and the triangles there straddle its knot line.
+    """
+    pos = np.stack([np.interp(breaks, t, c) for c in cum.T], axis=1)  # (breaks, lines)
+    keep = [0]
+    for i in range(1, len(breaks) - 1):
+        if np.max(pos[i] - pos[keep[-1]]) >= h / 2 and np.max(pos[-1] - pos[i]) >= h / 2:
+            keep.append(i)
+    keep.append(len(breaks) - 1)
+    return breaks[keep]
+
+
 def _place(t: np.ndarray, cum: np.ndarray, h: float, *, even: bool = False) -> np.ndarray:
     """Parameter values splitting every line into pieces of surface length ≤ h (driven by the longest line).
 
@@ -145,13 +161,20 @@ def surface_lattice(
     ``u_breaks`` / ``v_breaks`` are parameter values where the map is less
     smooth (the knots of a spline): every break is a row, and a point of
     every row, so that no triangle straddles a knot line and the integrals
-    on each triangle are of a smooth function.
+    on each triangle are of a smooth function — except a break closer than
+    ``h/2`` (surface length) to another or to the domain's edge, which would
+    cut a strip of slivers (two nearly equal knots, a knot inserted next to
+    another) and is not honoured.
     """
     (u0, u1), (v0, v1) = u_range, v_range
     ub = np.unique(np.concatenate([[u0, u1], [] if u_breaks is None else np.asarray(u_breaks, float)]))
     vb = np.unique(np.concatenate([[v0, v1], [] if v_breaks is None else np.asarray(v_breaks, float)]))
     ub, vb = ub[(ub >= u0) & (ub <= u1)], vb[(vb >= v0) & (vb <= v1)]
     probe_u = np.linspace(u0, u1, samples)
+    if len(ub) > 2:
+        ub = _significant_breaks(ub, *_arc_length_lines(smap, u0, u1, np.linspace(v0, v1, samples), 0, 4 * samples), h)
+    if len(vb) > 2:
+        vb = _significant_breaks(vb, *_arc_length_lines(smap, v0, v1, probe_u, 1, 4 * samples), h)
     first = smap.evaluate(np.column_stack([probe_u, np.full(samples, v0)]))[0]
     last = smap.evaluate(np.column_stack([probe_u, np.full(samples, v1)]))[0]
     scale = float(np.ptp(first, axis=0).max()) or 1.0
