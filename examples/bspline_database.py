@@ -1,10 +1,10 @@
 """The paper's database experiment: 1000 random B-spline patches, each identified by its re-meshed copy.
 
 Every patch (3×3 to 6×6 control points, :func:`shapedna.geometry.nurbs.random_bspline_patch`)
-enters the database with its spectrum on a uniform parameter grid.  The query is the same
-surface in another representation and on another mesh: two knots inserted (a different
-control net), a random rotation and scaling of the control net, and the surface-sensitive
-lattice of the knot-refined patch instead of the grid.  A query is identified when the nearest
+enters the database with its spectrum on the surface-sensitive lattice of edge length
+h = side/6.  The query is the same surface in another representation and on another, coarser
+mesh: two knots inserted (a different control net, and lattice rows along the new knot lines),
+a random rotation and scaling of the control net, and h = side/5.  A query is identified when the nearest
 database entry is its own patch.  The script reports the distances of the copies and the
 distribution of distances between different patches (the paper: copies closer than 0.02; of the
 ~500,000 pairs only 300 closer than 0.3, none closer than 0.15) for the paper's fingerprint
@@ -33,11 +33,10 @@ from shapedna.solve import Spectrum
 
 FIGURES = Path(__file__).resolve().parent / "figures"
 
-#: element degree and meshes: the database on a uniform grid (12 divisions: aligned with the knots
-#: of every 3..6-point cubic patch), the query on the surface lattice of the knot-refined patch
+#: element degree and meshes: surface lattices of edge h = longest side / divisions
 DEGREE = 3
-GRID = 12
-LATTICE_DIVISIONS = 6  # h = longest side / 6
+DB_DIVISIONS = 6
+QUERY_DIVISIONS = 5
 K = 50
 
 
@@ -95,8 +94,8 @@ def spectra_of(task: tuple[int, int, str, int]) -> tuple[Spectrum, Spectrum]:
     """Database and query spectra of patch ``i`` with elements of degree ``degree``."""
     seed, i, bc, degree = task
     patch, copy = patch_and_query(seed, i)
-    db = compute_spectrum(patch.to_surface(GRID), k=K, degree=degree, bc=bc)
-    h = max(copy.side_lengths()) / LATTICE_DIVISIONS
+    db = compute_spectrum(patch.to_surface(h=max(patch.side_lengths()) / DB_DIVISIONS), k=K, degree=degree, bc=bc)
+    h = max(copy.side_lengths()) / QUERY_DIVISIONS
     query = compute_spectrum(copy.to_surface(h=h), k=K, degree=degree, bc=bc)
     return db, query
 
@@ -185,10 +184,10 @@ def main(argv: list[str] | None = None) -> dict:
     sizes = [p.control_points.shape[:2] for p, _ in (patch_and_query(args.seed, i) for i in range(n))]
     print(f"{n} random B-spline patches ({min(sizes)} to {max(sizes)} control points), {args.bc} boundary")
     dofs_db, dofs_q = np.mean([s.n_dofs for s in db]), np.mean([s.n_dofs for s in queries])
-    print(f"database: P{args.degree} on a {GRID}×{GRID} parameter grid, {dofs_db:.0f} DOFs on average")
+    print(f"database: P{args.degree} on the surface lattice h = side/{DB_DIVISIONS}, {dofs_db:.0f} DOFs on average")
     print(
         f"query: 2 knots inserted, rotated, scaled, P{args.degree} on the surface lattice "
-        f"h = side/{LATTICE_DIVISIONS}, {dofs_q:.0f} DOFs on average"
+        f"h = side/{QUERY_DIVISIONS}, {dofs_q:.0f} DOFs on average"
     )
     print(
         f"{2 * n} spectra (k = {K}) in {t_spectra:.1f} s with {workers} worker(s), "
