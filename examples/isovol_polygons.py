@@ -8,7 +8,7 @@ the bay always fits) or circumcircle radius √10 (the outer rectangle's corners
 deformation keeps all of them exactly, as the paper's does.  The Dirichlet eigenvalues (fixed
 membrane) move continuously with s; the mirror image (s → 5 − s) has the same spectrum.
 
-    python examples/isovol_polygons.py           # ~20-60 s
+    python examples/isovol_polygons.py           # ~20 s
     python examples/isovol_polygons.py --quick   # coarser mesh, fewer steps
 """
 

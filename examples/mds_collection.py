@@ -7,7 +7,7 @@ two car-hood patches H1 and H2 that are deformations of each other.  Fingerprint
 eigenvalues normalized by the slope of the fitted line, first 50 values, Euclidean distances.
 Identical shapes (S1/SR, D1/D2, B1/B1′) should land on one spot and similar ones group.
 
-    python examples/mds_collection.py           # ~20-60 s
+    python examples/mds_collection.py           # ~5 s
     python examples/mds_collection.py --quick   # coarser meshes
 """
 

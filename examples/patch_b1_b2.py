@@ -9,7 +9,7 @@ instead of the surface-sensitive lattice, and B1 with its control points moved b
 its size.  The paper reports distance 0.079 for B1–B1′ and 45.6 for B2 (fitted-line ("slope")
 normalization, n = 50).
 
-    python examples/patch_b1_b2.py           # ~10-30 s
+    python examples/patch_b1_b2.py           # a few seconds
     python examples/patch_b1_b2.py --quick   # coarser meshes
 """
 
