@@ -81,13 +81,19 @@ def patch_and_query(seed: int, i: int) -> tuple[BSplineSurface, BSplineSurface]:
     return patch, copy
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def _init_worker() -> None:
-    """Two processes on two cores: no BLAS threads on top (if threadpoolctl, extra ``fast``, is there)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return
-    threadpool_limits(1)
+    """Two processes on two cores: one BLAS thread each.
+
+    The environment variables (set before the workers start) reach every BLAS
+    library when it loads — also SciPy's own OpenBLAS, which loads only when
+    ``scipy.linalg`` is first used, after any ``threadpool_limits`` call here
+    could see it. Oversubscribed BLAS threads made the run 5× slower.
+    """
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ[var] = "1"
 
 
 def spectra_of(task: tuple[int, int, str, int]) -> tuple[Spectrum, Spectrum]:
@@ -174,10 +180,18 @@ def main(argv: list[str] | None = None) -> dict:
     t0 = time.perf_counter()
     tasks = [(args.seed, i, args.bc, args.degree) for i in range(n)]
     if workers > 1:
-        with get_context("spawn").Pool(workers, initializer=_init_worker) as pool:
-            pairs = pool.map(spectra_of, tasks, chunksize=8)
+        saved = {v: os.environ.get(v) for v in BLAS_THREAD_VARIABLES}
+        _init_worker()  # the spawned workers inherit the environment
+        try:
+            with get_context("spawn").Pool(workers) as pool:
+                pairs = pool.map(spectra_of, tasks, chunksize=8)
+        finally:
+            for var, value in saved.items():
+                if value is None:
+                    os.environ.pop(var, None)
+                else:
+                    os.environ[var] = value
     else:
-        _init_worker()
         pairs = [spectra_of(t) for t in tasks]
     t_spectra = time.perf_counter() - t0
     db, queries = [p[0] for p in pairs], [p[1] for p in pairs]

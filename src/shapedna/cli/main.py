@@ -518,6 +518,28 @@ def _expand_inputs(items: Sequence[str]) -> list[str]:
     return out
 
 
+_WORKER_LIMITS: list = []
+
+
+def _single_blas_thread() -> None:
+    """Worker initializer: one BLAS thread per process (N workers on N cores, no oversubscription).
+
+    Environment variables cover BLAS libraries loaded later; threadpoolctl (extra
+    ``fast``) those already loaded, including SciPy's own OpenBLAS, imported first.
+    """
+    import os
+
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    import scipy.linalg  # noqa: F401  (load SciPy's LAPACK/BLAS now, so that the limit reaches it)
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    _WORKER_LIMITS.append(threadpool_limits(1))
+
+
 def _compute_for_store(job: tuple[str, dict]) -> tuple[str, object, str | None]:
     """Worker: the spectrum of one input, or the one-line error (run in a separate process)."""
     from ..errors import ShapeDNAError
@@ -596,7 +618,7 @@ def cmd_db_add(args: argparse.Namespace) -> int:
             for i, job in enumerate(todo, 1):
                 store(i, *_compute_for_store(job))
         else:
-            with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            with ProcessPoolExecutor(max_workers=args.jobs, initializer=_single_blas_thread) as pool:
                 futures = [pool.submit(_compute_for_store, job) for job in todo]
                 for i, fut in enumerate(as_completed(futures), 1):
                     store(i, *fut.result())
