@@ -10,7 +10,7 @@ distribution of distances between different patches (the paper: copies closer th
 ~500,000 pairs only 300 closer than 0.3, none closer than 0.15) for the paper's fingerprint
 (first 11 eigenvalues divided by the first one, Euclidean distance) and for longer ones.
 
-    python examples/bspline_database.py            # 1000 patches, ~100 s on 2 idle cores (P3)
+    python examples/bspline_database.py            # 1000 patches, ~2 min on 2 idle cores (P3)
     python examples/bspline_database.py --quick    # 30 patches
 """
 
