@@ -381,7 +381,7 @@ def section_solids(args) -> dict:
 
 def write_solids_report(res: dict, path: Path) -> None:
     lines = [
-        f"# Solids — {time.strftime('%Y-%m-%d %H:%M')} (indicative: shared 2-core machine)",
+        f"# Solids — {time.strftime('%Y-%m-%d %H:%M')} (do not trust timings taken while other jobs run)",
         "",
         "## P1 on the same tetrahedral mesh: shapedna vs LaPy `Solver(TetMesh)`, k = 20, Neumann, in process",
         "",
