@@ -292,7 +292,8 @@ def compute_spectrum(
         unless the estimated Cholesky factor of a solid exceeds 12 GB (about 450k DOFs), then uses LOBPCG
         with AMG (extra ``amg``).
     quadrature_degree : int, optional
-        Raise it for strongly curved maps (default 2p + 4 there; exact 2p on flat cells).
+        Raise it for strongly curved maps (default 2p + 4 on curved triangles,
+        2p + 2 on curved tetrahedra; exact 2p on flat cells).
     height_scale : float
         Height of an image's brightest pixel when ``shape`` is an image file.
     estimate_errors : bool
