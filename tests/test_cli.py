@@ -135,3 +135,12 @@ def test_invariants_from_a_spectrum_json(tmp_path, capsys):
     assert data["boundary_length"]["value"] == pytest.approx(2 * np.pi, rel=1e-3)
     assert data["chi_rounded"] == 1
     assert "boundary length" in capsys.readouterr().out
+
+
+def test_compare_keeps_every_dirichlet_eigenvalue(capsys):
+    """Dirichlet spectra have no zero mode: all k values are compared (one per component is dropped otherwise)."""
+    argv = ["compare", "disk", "square", "-k", "10", "--resolution", "6", "--json"]
+    assert main([*argv, "--bc", "dirichlet"]) == 0
+    assert json.loads(capsys.readouterr().out)["n"] == 10
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["n"] == 9

@@ -365,10 +365,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ..fingerprint import DISTANCES, distance, fingerprint
+    from ..fingerprint import DISTANCES, distance, fingerprint, zero_mode_count
 
     sa, sb = _spectrum_of(args.a, args), _spectrum_of(args.b, args)
-    n = args.n or min(len(sa), len(sb)) - max(sa.n_components, sb.n_components)
+    n = args.n or min(len(sa) - zero_mode_count(sa), len(sb) - zero_mode_count(sb))
     fa = fingerprint(sa, normalization=args.normalization, n=n, reweight=args.reweight)
     fb = fingerprint(sb, normalization=args.normalization, n=n, reweight=args.reweight)
     dists = {m: distance(fa, fb, method=m) for m in DISTANCES}
@@ -475,11 +475,11 @@ def cmd_mds(args: argparse.Namespace) -> int:
     """``shapedna mds``: fingerprints → distance matrix → classical MDS → figure."""
     import numpy as np
 
-    from ..fingerprint import classical_mds, distance_matrix, fingerprint
+    from ..fingerprint import classical_mds, distance_matrix, fingerprint, zero_mode_count
     from ..plot import plot_distance_matrix, plot_mds
 
     spectra = [_spectrum_of(x, args) for x in args.inputs]
-    n = args.n or min(len(s) - s.n_components for s in spectra)
+    n = args.n or min(len(s) - zero_mode_count(s) for s in spectra)
     fps = [fingerprint(s, normalization=args.normalization, n=n, reweight=args.reweight) for s in spectra]
     d = distance_matrix(np.array([f.values for f in fps]), method=args.distance)
     coords, explained = classical_mds(d)
