@@ -80,6 +80,10 @@ def test_cli_db_add_list_query(tmp_path, capsys):
     assert main(["db", "query", "sphere", "--db", db, "-p", "2", "-k", "15", "--resolution", "3", "--json"]) == 0
     hits = json.loads(capsys.readouterr().out)
     assert hits[0]["name"] == "sphere:radius=2" and hits[0]["distance"] < 1e-8
+    png = tmp_path / "map.png"
+    assert main(["db", "mds", "--db", db, "-o", str(png)]) == 0
+    assert "3 stored shapes, n = 14" in capsys.readouterr().out and png.read_bytes()[:4] == b"\x89PNG"
+    assert main(["db", "mds", "--db", db, "-o", str(png), "--bc", "dirichlet"]) == 1  # none of that kind
 
 
 def test_cli_db_folder_jobs_resume_show_remove_export(tmp_path, capsys, shared_meshes):

@@ -313,7 +313,9 @@ def identify(
             "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
             "(CLI: --estimate-errors is implied by `shapedna identify`)"
         )
-    n = n or min(_nonzero(suspect), store.min_nonzero_count(suspect))
+    from .store.sqlite import problem_of
+
+    n = n or min(_nonzero(suspect), store.min_nonzero_count(problem_of(suspect)))
     if n < 1:
         raise ValueError(
             f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "

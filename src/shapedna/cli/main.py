@@ -152,6 +152,21 @@ def build_parser() -> argparse.ArgumentParser:
     dq.add_argument("--json", action="store_true", help="machine-readable result")
     dq.set_defaults(func=cmd_db_query)
 
+    dm = dbs.add_parser(
+        "mds",
+        help="2-D map of the stored shapes (classical MDS), coloured by their first tag",
+        description="Fingerprint every stored spectrum of one problem kind (--bc, --dim) alike, embed the "
+        "distance matrix by classical MDS and plot it; shapes are grouped by their first tag.",
+    )
+    dm.add_argument("--db", default="shapedna.sqlite")
+    _fingerprint_options(dm)
+    dm.add_argument("--distance", default="euclidean", choices=DISTANCES, help="distance (default euclidean)")
+    dm.add_argument("--bc", choices=("neumann", "dirichlet"), default="neumann", help="which spectra (default neumann)")
+    dm.add_argument("--dim", type=int, choices=(2, 3), default=2, help="surfaces (2, default) or solids (3)")
+    dm.add_argument("--matrix", help="also write the distance matrix as a heat map to this file")
+    dm.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
+    dm.set_defaults(func=cmd_db_mds)
+
     idf = sub.add_parser(
         "identify",
         help="is SUSPECT a copy of a stored shape? (verdict with evidence)",
@@ -696,6 +711,36 @@ def cmd_db_query(args: argparse.Namespace) -> int:
         return 0
     for rank, (d, h) in enumerate(hits, 1):
         print(f"{rank:>3}. {h.name:<40} distance {d:.6g}")
+    return 0
+
+
+def cmd_db_mds(args: argparse.Namespace) -> int:
+    """``shapedna db mds``: the store's fingerprints → classical MDS → figure."""
+    from ..fingerprint import classical_mds, distance_matrix
+    from ..plot import plot_distance_matrix, plot_mds
+    from ..store import Store
+
+    problem = (args.dim, args.bc == "dirichlet")
+    with Store(_existing(args.db)) as db:
+        n = args.n or db.min_nonzero_count(problem)
+        if n < 1:
+            raise ValueError(f"{args.db} holds no {args.dim}-D {args.bc} spectra (see --bc, --dim)")
+        ids, mat = db.fingerprint_matrix(n, normalization=args.normalization, reweight=args.reweight, problem=problem)
+        rows = [db.get(int(i)) for i in ids]
+    if len(rows) < 3:
+        raise ValueError(f"an MDS map needs at least 3 shapes; {args.db} has {len(rows)} of this kind")
+    d = distance_matrix(mat, method=args.distance)
+    coords, explained = classical_mds(d)
+    labels = [r.name for r in rows]
+    groups = [r.tags[0] if r.tags else "untagged" for r in rows]
+    path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
+    print(
+        f"# {len(rows)} stored shapes, n = {n}, {args.normalization}, {args.distance}; "
+        f"{100 * explained:.1f} % of the variance in 2-D"
+    )
+    print(f"# wrote {path}")
+    if args.matrix:
+        print(f"# wrote {plot_distance_matrix(d, labels, args.matrix)}")
     return 0
 
 

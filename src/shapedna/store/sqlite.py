@@ -24,7 +24,7 @@ import numpy as np
 
 from ..solve import Spectrum
 
-__all__ = ["SCHEMA_VERSION", "Store", "StoredShape"]
+__all__ = ["SCHEMA_VERSION", "Store", "StoredShape", "problem_of"]
 
 SCHEMA_VERSION = 2
 
@@ -256,7 +256,12 @@ class Store:
         return [(s, e) for s, e in self._db.execute("SELECT source, error FROM failures ORDER BY id")]
 
     def fingerprint_matrix(
-        self, n: int, *, normalization: str = "slope", reweight: bool = False, like: Spectrum | None = None
+        self,
+        n: int,
+        *,
+        normalization: str = "slope",
+        reweight: bool = False,
+        problem: tuple[int, bool] | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and fingerprints ``(m, n)`` of every stored spectrum with at least ``n`` non-zero eigenvalues.
 
@@ -264,16 +269,17 @@ class Store:
         vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
         same arithmetic as :func:`shapedna.fingerprint.fingerprint`.
         ``"spectral-area"`` goes through the heat trace of each spectrum (slow
-        for large stores).  With ``like``, only spectra of the same problem:
-        the same dimension, and Dirichlet-with-boundary or not (a closed
-        surface's spectrum is the Neumann kind, with a zero mode).
+        for large stores).  With ``problem`` (see :func:`problem_of`), only
+        spectra of that kind.
         """
         from ..fingerprint import fingerprint, normalized_rows
 
-        where, params = _problem_filter(like)
+        where, params = _problem_filter(problem)
         if normalization == "spectral-area":
             rows = [
-                r for r in self.all() if len(r.spectrum) - _zeros(r.spectrum) >= n and _same_problem(r.spectrum, like)
+                r
+                for r in self.all()
+                if len(r.spectrum) - _zeros(r.spectrum) >= n and _same_problem(r.spectrum, problem)
             ]
             ids = np.array([r.id for r in rows], dtype=np.int64)
             mat = np.array(
@@ -321,9 +327,9 @@ class Store:
         order = np.argsort(ids_all, kind="stable")
         return ids_all[order], mat[order]
 
-    def min_nonzero_count(self, like: Spectrum | None = None) -> int:
-        """The fewest non-zero eigenvalues a stored spectrum (of the same problem as ``like``) has; 0 if none."""
-        where, params = _problem_filter(like)
+    def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
+        """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
+        where, params = _problem_filter(problem)
         row = self._db.execute(
             "SELECT MIN(k - n_components * (1 - (boundary = 'dirichlet' AND has_boundary))) FROM spectra" + where,
             params,
@@ -352,11 +358,13 @@ class Store:
 
         if len(self) == 0:
             return []
-        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count(spectrum))
+        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count(problem_of(spectrum)))
         if n < 1:  # nothing of the same problem stored
             return []
         q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
-        ids, mat = self.fingerprint_matrix(n, normalization=normalization, reweight=reweight, like=spectrum)
+        ids, mat = self.fingerprint_matrix(
+            n, normalization=normalization, reweight=reweight, problem=problem_of(spectrum)
+        )
         if len(ids) == 0:
             return []
         d = distance_matrix(q[None], mat, method=method)[0]
@@ -366,19 +374,24 @@ class Store:
         return [(float(d[i]), self.get(int(ids[i]))) for i in best]
 
 
-def _problem_filter(like: Spectrum | None) -> tuple[str, tuple]:
-    """SQL ``WHERE`` clause selecting the spectra of the same problem as ``like`` (all if None)."""
-    if like is None:
+def problem_of(spectrum: Spectrum) -> tuple[int, bool]:
+    """``(dim, dirichlet)``: the kind of eigenvalue problem; spectra of different kinds are not compared.
+
+    ``dirichlet`` is true for Dirichlet conditions on a shape with a boundary; a
+    closed surface's spectrum is of the Neumann kind (a zero mode per component).
+    """
+    return spectrum.dim, spectrum.boundary == "dirichlet" and spectrum.has_boundary
+
+
+def _problem_filter(problem: tuple[int, bool] | None) -> tuple[str, tuple]:
+    """SQL ``WHERE`` clause selecting the spectra of one problem kind (all if None)."""
+    if problem is None:
         return "", ()
-    dirichlet = like.boundary == "dirichlet" and like.has_boundary
-    return " WHERE dim = ? AND (boundary = 'dirichlet' AND has_boundary) = ?", (like.dim, int(dirichlet))
+    return " WHERE dim = ? AND (boundary = 'dirichlet' AND has_boundary) = ?", (problem[0], int(problem[1]))
 
 
-def _same_problem(s: Spectrum, like: Spectrum | None) -> bool:
-    if like is None:
-        return True
-    dirichlet = s.boundary == "dirichlet" and s.has_boundary
-    return s.dim == like.dim and dirichlet == (like.boundary == "dirichlet" and like.has_boundary)
+def _same_problem(s: Spectrum, problem: tuple[int, bool] | None) -> bool:
+    return problem is None or problem_of(s) == problem
 
 
 def _zeros(spectrum: Spectrum) -> int:
