@@ -9,13 +9,16 @@ moved onto the surface by the projection and the cells become degree-p
 curved tetrahedra ``x(ξ) = Σ Nᵢ(ξ) Xᵢ`` — isoparametric elements.  Nodes off
 the boundary stay where the straight cell puts them.
 
-This is plain nodal projection (no Lenoir-type blending of the interior
-nodes): the boundary is interpolated to degree p, so the geometric error of
-the boundary is ``O(h^(p+1))``.  Measured on the unit ball (see
-``tests/test_solids.py``) it gives the full ``h^(2p)`` eigenvalue rate for
-p = 1, 2; for p ≥ 3 the interior of cells touching the boundary is not
-blended and the rate may fall short of 2p.  For the built-in ball, cylinder
-and shell use the exact maps (:mod:`shapedna.geometry.solids`) instead.
+This is plain nodal projection: the boundary is interpolated to degree p,
+so the curved body misses the true one by ``O(h^(p+1))``.  Measured on the
+unit ball (see ``tests/test_solids.py``) the eigenvalue rate is the full
+``h^(2p)`` for p = 1, 2 (3.8 for P2) but only ~4 for P3: the leading
+interpolation error of the boundary has zero mean over each face only for
+even p, so for odd p the volume error, ``O(h^(p+1))``, limits the
+eigenvalues.  Extending the boundary displacement harmonically into the
+body (tried: one Laplace solve per coordinate) does not change that — it
+is the boundary, not the interior.  For the built-in ball, cylinder and
+shell use the exact maps (:mod:`shapedna.geometry.solids`) instead.
 
 Projections are functions ``(N, 3) → (N, 3)`` returning the closest point
 (or any point on the surface close to it): :func:`sphere_projection` and
