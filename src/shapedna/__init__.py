@@ -8,12 +8,9 @@ eigenproblem) → fingerprints and the command line at the edge.
 from __future__ import annotations
 
 import logging
-from importlib.metadata import PackageNotFoundError, version
 
-try:
-    __version__ = version("shapedna")
-except PackageNotFoundError:  # running from a source tree without installation
-    __version__ = "0+unknown"
+#: The package version (read by the build from here: pyproject's version is dynamic).
+__version__ = "0.1.0"
 
 from .errors import (
     DegenerateMeshError,
