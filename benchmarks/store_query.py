@@ -1,5 +1,8 @@
 """Retrieval speed of a large store: build an N-shape SQLite store, time ``Store.query``.
 
+A store keeps the per-k eigenvalue matrices in memory between queries; the first query of a
+process, or after a write, reads them from the rows (timed separately).
+
 The stored spectra are the exact Dirichlet spectra (k = 50) of N rectangles with
 distinct aspect ratios, so the ranking is known: the query (a rectangle of one
 of the stored aspect ratios, at another size) must come back first.
@@ -55,6 +58,10 @@ def main() -> None:
             print(f"store: {len(db)} spectra, k = {args.k}, {size:.0f} MiB, built in {t_build:.1f} s")
             target = int(0.37 * args.shapes)
             query = rectangle_spectrum(float(aspects[target]), args.k, scale=2.5)
+        with Store(path) as db:  # a fresh connection, as a one-shot `shapedna db query`
+            t = time.perf_counter()
+            db.query(query, top=10, normalization="first", n=args.k)
+            print(f"first query of a connection (reads every row): {time.perf_counter() - t:.3f} s")
             for norm in ("first", "slope", "area"):
                 times, hits = [], None
                 for _ in range(args.repeat):

@@ -140,7 +140,7 @@ def test_vectorized_fingerprints_and_ranking_equal_brute_force(tmp_path):
         assert np.allclose([d for d, _ in hits], np.sort(brute), rtol=1e-12, atol=0)
 
 
-def test_a_version_1_store_is_migrated(tmp_path):
+def test_a_version_1_store_is_migrated(tmp_path):  # v2: error estimates, v3: the write counter
     import sqlite3
 
     from shapedna.store.sqlite import _SCHEMA
@@ -156,7 +156,7 @@ def test_a_version_1_store_is_migrated(tmp_path):
         sid = db.add(spec)
         assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
     with sqlite3.connect(path) as con:
-        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "2"
+        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "3"
 
 
 def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):
@@ -220,3 +220,22 @@ def test_query_ranks_only_spectra_of_the_same_problem(tmp_path):
         assert db.query(solid) == []
         with pytest.raises(ValueError, match="no 3-D spectrum"):
             identify(solid, db)
+
+
+def test_query_cache_follows_every_write(tmp_path):
+    """Queries keep the per-k matrices in memory; adding or removing a spectrum (any connection) makes them stale."""
+    specs = [compute_spectrum(f"sphere:radius={r}", k=8, degree=1, resolution=2) for r in (1.0, 2.0)]
+    other = compute_spectrum("torus", k=8, degree=1, resolution=6)
+    path = tmp_path / "db.sqlite"
+    with Store(path) as db:
+        first, second = db.add_many(specs)
+        assert db.fingerprint_matrix(5)[0].tolist() == [first, second]
+        third = db.add(other)
+        assert db.fingerprint_matrix(5)[0].tolist() == [first, second, third]
+        assert db.remove(first)
+        with Store(path) as again:  # another connection sees the change too
+            assert again.fingerprint_matrix(5)[0].tolist() == [second, third]
+        readded = db.add(specs[0])  # may reuse the largest id: the counter, not the ids, says what is stale
+        ids, mat = db.fingerprint_matrix(5, normalization="first")
+        assert sorted(ids.tolist()) == sorted([second, third, readded])
+        assert np.allclose(mat[ids.tolist().index(readded)], mat[ids.tolist().index(second)], rtol=1e-10)  # same shape

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import sqlite3
 import time
 from collections.abc import Iterable
@@ -26,7 +27,9 @@ from ..solve import Spectrum
 
 __all__ = ["SCHEMA_VERSION", "Store", "StoredShape", "problem_of"]
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
+
+logger = logging.getLogger(__name__)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -77,6 +80,7 @@ class Store:
 
     def __init__(self, path: str | Path, *, timeout: float = 60.0) -> None:
         self.path = Path(path)
+        self._cache: tuple[int, list] | None = None  # (generation, per-k matrices) for queries
         self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute(f"PRAGMA busy_timeout={int(timeout * 1000)}")
@@ -86,8 +90,9 @@ class Store:
             row = self._db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
                 self._db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
-            elif int(row[0]) == 1:  # version 2 added the eigenvalue error estimates
-                self._db.execute("ALTER TABLE spectra ADD COLUMN errors BLOB")
+            elif int(row[0]) in (1, 2):  # 2 added the error estimates, 3 the write counter ('generation')
+                if int(row[0]) == 1:
+                    self._db.execute("ALTER TABLE spectra ADD COLUMN errors BLOB")
                 self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
             elif int(row[0]) != SCHEMA_VERSION:
                 raise ValueError(
@@ -166,7 +171,15 @@ class Store:
                 errors,
             ),
         )
+        self._bump_generation()
         return int(cur.lastrowid)
+
+    def _bump_generation(self) -> None:
+        """Count a change of ``spectra``, inside its write transaction: every connection's query cache is stale."""
+        self._db.execute(
+            "INSERT INTO meta VALUES ('generation', '1') "
+            "ON CONFLICT(key) DO UPDATE SET value = CAST(value AS INTEGER) + 1"
+        )
 
     def record_failure(self, source: str, error: str) -> None:
         """Remember that ``source`` could not be computed, and why."""
@@ -178,7 +191,10 @@ class Store:
     def remove(self, shape_id: int) -> bool:
         """Delete a stored spectrum; returns whether it existed."""
         with self._transaction():
-            return self._db.execute("DELETE FROM spectra WHERE id = ?", (shape_id,)).rowcount > 0
+            gone = self._db.execute("DELETE FROM spectra WHERE id = ?", (shape_id,)).rowcount > 0
+            if gone:
+                self._bump_generation()
+            return gone
 
     # -- reading -------------------------------------------------------------
     def find(self, content_hash: str, degree: int, boundary: str, k: int) -> int | None:
@@ -274,7 +290,6 @@ class Store:
         """
         from ..fingerprint import fingerprint, normalized_rows
 
-        where, params = _problem_filter(problem)
         if normalization == "spectral-area":
             rows = [
                 r
@@ -286,46 +301,71 @@ class Store:
                 [fingerprint(r.spectrum, normalization=normalization, n=n, reweight=reweight).values for r in rows]
             ).reshape(len(rows), n)
             return ids, mat
-        cur = self._db.execute(
-            "SELECT id, k, eigenvalues, n_components * (1 - (boundary = 'dirichlet' AND has_boundary)),"
-            " measure, dim FROM spectra" + where,
-            params,
-        )
         ids_out, mats = [], []
-        data = cur.fetchall()
-        if not data:
-            return np.zeros(0, dtype=np.int64), np.zeros((0, n))
-        ids, ks, blobs, zeros, measure, dim = zip(*data, strict=True)
-        ks = np.asarray(ks)
-        by_k = np.argsort(ks, kind="stable")  # group equal k
-        if np.any(np.diff(ks) < 0):
-            blobs = [blobs[i] for i in by_k]
-        ks, zeros = ks[by_k], np.asarray(zeros, dtype=np.intp)[by_k]
-        measure, dim = np.asarray(measure, dtype=np.float64)[by_k], np.asarray(dim)[by_k]
-        ids = np.asarray(ids, dtype=np.int64)[by_k]
-        starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
-        for lo, hi in zip(starts, np.r_[starts[1:], len(ks)], strict=True):
-            lam = np.frombuffer(b"".join(blobs[lo:hi]), dtype="<f8").reshape(hi - lo, ks[lo])
-            ok = zeros[lo:hi] + n <= ks[lo]
+        for ids, zeros, dirichlet, dims, measures, lam in self._packed():
+            ok = zeros + n <= lam.shape[1]
+            if problem is not None:
+                ok &= (dims == problem[0]) & (dirichlet == problem[1])
             if not ok.any():
                 continue
-            sel = slice(lo, hi)
             vals, _ = normalized_rows(
                 lam[ok],
-                zeros[sel][ok],
+                zeros[ok],
                 n,
                 normalization=normalization,
                 reweight=reweight,
-                measure=measure[sel][ok],
-                dim=dim[sel][ok],
+                measure=measures[ok],
+                dim=dims[ok],
             )
-            ids_out.append(ids[sel][ok])
+            ids_out.append(ids[ok])
             mats.append(vals)
         if not mats:
             return np.zeros(0, dtype=np.int64), np.zeros((0, n))
         ids_all, mat = np.concatenate(ids_out), np.vstack(mats)
         order = np.argsort(ids_all, kind="stable")
         return ids_all[order], mat[order]
+
+    def _generation(self) -> int:
+        row = self._db.execute("SELECT value FROM meta WHERE key = 'generation'").fetchone()
+        return 0 if row is None else int(row[0])
+
+    def _packed(self) -> list[tuple[np.ndarray, ...]]:
+        """Per k: ids, zero-mode counts, Dirichlet flags, dims, measures and the eigenvalue matrix of all spectra.
+
+        Read from the rows once and kept in memory until a write — from this
+        or any other connection — bumps the ``generation`` counter in ``meta``.
+        """
+        generation = self._generation()
+        if self._cache is None or self._cache[0] != generation:
+            self._cache = (generation, self._pack_from_rows())
+        return self._cache[1]
+
+    def _pack_from_rows(self) -> list[tuple[np.ndarray, ...]]:
+        data = self._db.execute(
+            "SELECT id, k, eigenvalues, n_components * (1 - (boundary = 'dirichlet' AND has_boundary)),"
+            " boundary = 'dirichlet' AND has_boundary, dim, measure FROM spectra"
+        ).fetchall()
+        if not data:
+            return []
+        ids, ks, blobs, zeros, dirichlet, dims, measures = zip(*data, strict=True)
+        ks = np.asarray(ks)
+        order = np.argsort(ks, kind="stable")  # rows come in id order; group equal k
+        if np.any(np.diff(ks) < 0):
+            blobs = [blobs[i] for i in order]
+        ks = ks[order]
+        columns = [
+            np.asarray(ids, dtype=np.int64)[order],
+            np.asarray(zeros, dtype=np.int64)[order],
+            np.asarray(dirichlet, dtype=bool)[order],
+            np.asarray(dims, dtype=np.int64)[order],
+            np.asarray(measures, dtype=np.float64)[order],
+        ]
+        starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+        groups = []
+        for lo, hi in zip(starts, np.r_[starts[1:], len(ks)], strict=True):
+            lam = np.frombuffer(b"".join(blobs[lo:hi]), dtype="<f8").reshape(hi - lo, int(ks[lo]))
+            groups.append((*(c[lo:hi] for c in columns), lam))
+        return groups
 
     def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
