@@ -22,7 +22,7 @@ from .geometry.heightfield import IMAGE_SUFFIXES, height_field_surface, read_ima
 from .geometry.io import SHAPE_FILE_SUFFIXES
 from .geometry.parametric import ParametricSolid, ParametricSurface
 from .geometry.tetmesh import TetMesh
-from .geometry.topology import connected_components
+from .geometry.topology import coincident_labels, connected_components
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
 from .solve.spectrum import BOUNDARY_CONDITIONS
@@ -183,15 +183,10 @@ def enclosed_solid(shape: TriangleMesh | ParametricSurface, *, h: float | None =
 
 def _vertex_mesh(surface: ParametricSurface) -> TriangleMesh:
     """Triangle mesh through the images of the parameter vertices, glued by position."""
-    from scipy.spatial import cKDTree
-
     pts = np.vstack(surface.vertex_points())
     offsets = np.cumsum([0] + [len(p.uv) for p in surface.patches])
     tris = np.vstack([p.cells + o for p, o in zip(surface.patches, offsets, strict=False)])
-    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
-    pairs = cKDTree(pts).query_pairs(1e-9 * diag, output_type="ndarray")
-    graph = sp.coo_array((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
-    _, labels = connected_components(graph, directed=False)
+    labels = coincident_labels(pts)
     _, first = np.unique(labels, return_index=True)
     tris = labels[tris]
     keep = (tris[:, 0] != tris[:, 1]) & (tris[:, 1] != tris[:, 2]) & (tris[:, 0] != tris[:, 2])  # collapsed at poles

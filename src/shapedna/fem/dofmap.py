@@ -161,18 +161,10 @@ def build_dofmap_by_position(
         cell facets (edges of triangles, faces of tetrahedra) whose nodes no
         other cell facet shares, less the collapsed ones.
     """
-    import scipy.sparse as sp
-    from scipy.spatial import cKDTree
-
-    from ..geometry.topology import connected_components, entity_ids
+    from ..geometry.topology import coincident_labels, entity_ids
 
     m, nb, _ = node_points.shape
-    pts = node_points.reshape(-1, 3)
-    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
-    tol = 1e-9 * diag if tol is None else float(tol)
-    pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
-    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(len(pts), len(pts)))
-    _, labels = connected_components(graph, directed=False)
+    labels = coincident_labels(node_points.reshape(-1, 3), tol)
     # number the DOFs in entity order (vertex nodes first, then edge nodes, then interiors)
     entity_rank = np.empty(nb, dtype=np.intp)
     for edim, ents in enumerate(element.entity_dofs):

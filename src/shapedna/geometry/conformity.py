@@ -34,19 +34,6 @@ class NonConformingError(MeshError):
         self.points = points
 
 
-def _glue_labels(points: np.ndarray) -> np.ndarray:
-    import scipy.sparse as sp
-    from scipy.spatial import cKDTree
-
-    from .topology import connected_components
-
-    diag = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
-    pairs = cKDTree(points).query_pairs(r=1e-9 * diag, output_type="ndarray")
-    n = len(points)
-    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
-
-
 def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 0.1) -> np.ndarray:
     """Surface points where two boundary edges that share no vertex run within ``ratio`` × their length.
 
@@ -66,10 +53,11 @@ def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 
     """
     from scipy.spatial import cKDTree
 
-    from .topology import entity_ids
+    from .topology import coincident_labels, entity_ids
 
     offsets = np.cumsum([0] + [len(p.uv) for p in surface.patches])
-    labels = _glue_labels(np.vstack(surface.vertex_points()))
+    vert = np.vstack(surface.vertex_points())  # evaluated once: gluing and edge end points
+    labels = coincident_labels(vert)
     # every triangle edge as (global parameter vertex a, b, patch); its glued label pair identifies it
     ends, patch_of = [], []
     for i, (p, o) in enumerate(zip(surface.patches, offsets, strict=False)):
@@ -95,7 +83,6 @@ def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 
         q = a[:, None, :] + t[None, :, None] * (b - a)[:, None, :]
         pts[sel] = p.surface.evaluate(q.reshape(-1, 2))[0].reshape(len(sel), samples, 3)
     # edge length on the surface, from its samples and end points
-    vert = np.vstack(surface.vertex_points())
     chain = np.concatenate([vert[ends[:, :1]], pts, vert[ends[:, 1:]]], axis=1)
     length = np.linalg.norm(np.diff(chain, axis=1), axis=2).sum(axis=1)
     flat = pts.reshape(-1, 3)

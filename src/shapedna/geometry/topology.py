@@ -19,7 +19,26 @@ def connected_components(graph: sp.coo_array, directed: bool = False) -> tuple[i
     return cc(graph, directed=directed)
 
 
+def coincident_labels(points: np.ndarray, tol: float | None = None) -> np.ndarray:
+    """Label of each point such that points closer than ``tol`` (chained) share one label.
+
+    ``tol`` defaults to ``1e-9`` times the bounding-box diagonal.  This is how
+    parametrized patches are glued: seams, poles and shared patch edges map
+    to the same points of space.
+    """
+    from scipy.spatial import cKDTree
+
+    pts = np.asarray(points, dtype=np.float64)
+    diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
+    tol = 1e-9 * diag if tol is None else float(tol)
+    pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
+    n = len(pts)
+    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
 __all__ = [
+    "coincident_labels",
     "count_vertex_fans",
     "edge_face_incidence",
     "entity_ids",

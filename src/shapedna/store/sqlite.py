@@ -290,33 +290,26 @@ class Store:
         """
         from ..fingerprint import fingerprint, normalized_rows
 
-        if normalization == "spectral-area":
-            rows = [
-                r
-                for r in self.all()
-                if len(r.spectrum) - _zeros(r.spectrum) >= n and _same_problem(r.spectrum, problem)
-            ]
-            ids = np.array([r.id for r in rows], dtype=np.int64)
-            mat = np.array(
-                [fingerprint(r.spectrum, normalization=normalization, n=n, reweight=reweight).values for r in rows]
-            ).reshape(len(rows), n)
-            return ids, mat
         ids_out, mats = [], []
         for ids, zeros, dirichlet, dims, measures, lam in self._packed():
-            ok = zeros + n <= lam.shape[1]
-            if problem is not None:
-                ok &= (dims == problem[0]) & (dirichlet == problem[1])
+            ok = _of_problem(dims, dirichlet, problem) & (zeros + n <= lam.shape[1])
             if not ok.any():
                 continue
-            vals, _ = normalized_rows(
-                lam[ok],
-                zeros[ok],
-                n,
-                normalization=normalization,
-                reweight=reweight,
-                measure=measures[ok],
-                dim=dims[ok],
-            )
+            if normalization == "spectral-area":  # a heat-trace fit per spectrum
+                spectra = (self.get(int(i)).spectrum for i in ids[ok])
+                vals = np.array(
+                    [fingerprint(x, normalization=normalization, n=n, reweight=reweight).values for x in spectra]
+                )
+            else:
+                vals, _ = normalized_rows(
+                    lam[ok],
+                    zeros[ok],
+                    n,
+                    normalization=normalization,
+                    reweight=reweight,
+                    measure=measures[ok],
+                    dim=dims[ok],
+                )
             ids_out.append(ids[ok])
             mats.append(vals)
         if not mats:
@@ -369,12 +362,12 @@ class Store:
 
     def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
-        where, params = _problem_filter(problem)
-        row = self._db.execute(
-            "SELECT MIN(k - n_components * (1 - (boundary = 'dirichlet' AND has_boundary))) FROM spectra" + where,
-            params,
-        ).fetchone()
-        return int(row[0] or 0)
+        counts = [
+            (lam.shape[1] - zeros)[_of_problem(dims, dirichlet, problem)]
+            for _, zeros, dirichlet, dims, _, lam in self._packed()
+        ]
+        counts = [c for c in counts if len(c)]
+        return int(min(c.min() for c in counts)) if counts else 0
 
     def query(
         self,
@@ -423,15 +416,11 @@ def problem_of(spectrum: Spectrum) -> tuple[int, bool]:
     return spectrum.dim, spectrum.boundary == "dirichlet" and spectrum.has_boundary
 
 
-def _problem_filter(problem: tuple[int, bool] | None) -> tuple[str, tuple]:
-    """SQL ``WHERE`` clause selecting the spectra of one problem kind (all if None)."""
+def _of_problem(dims: np.ndarray, dirichlet: np.ndarray, problem: tuple[int, bool] | None) -> np.ndarray:
+    """Mask of the spectra of kind ``problem`` (all if None), see :func:`problem_of`."""
     if problem is None:
-        return "", ()
-    return " WHERE dim = ? AND (boundary = 'dirichlet' AND has_boundary) = ?", (problem[0], int(problem[1]))
-
-
-def _same_problem(s: Spectrum, problem: tuple[int, bool] | None) -> bool:
-    return problem is None or problem_of(s) == problem
+        return np.ones(len(dims), dtype=bool)
+    return (dims == problem[0]) & (dirichlet == problem[1])
 
 
 def _zeros(spectrum: Spectrum) -> int:
