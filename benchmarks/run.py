@@ -133,8 +133,8 @@ def lapy_same_input(path: Path, k: int) -> list[float]:
 
 
 def section_p1(args, work: Path) -> list[dict]:
-    from shapedna.geometry.io import write_off
-    from shapedna.geometry.shapes import icosphere
+    from shapedna.geometry.mesh_files import write_off
+    from shapedna.geometry.meshing.polyhedra import icosphere
 
     cases: list[tuple[str, Path]] = []
     for level in args.levels:
@@ -169,7 +169,7 @@ def section_p1(args, work: Path) -> list[dict]:
 
 def section_sphere(args) -> list[dict]:
     from shapedna import compute_spectrum
-    from shapedna.geometry.exact import sphere_eigenvalues
+    from shapedna.geometry.known_spectra import sphere_eigenvalues
 
     exact = sphere_eigenvalues(args.k)
     rows = []
@@ -198,8 +198,8 @@ def section_time_to_accuracy(args) -> dict:
     from lapy import Solver, TriaMesh
 
     from shapedna import compute_spectrum
-    from shapedna.geometry.exact import sphere_eigenvalues
-    from shapedna.geometry.shapes import icosphere
+    from shapedna.geometry.known_spectra import sphere_eigenvalues
+    from shapedna.geometry.meshing.polyhedra import icosphere
 
     k, target = 100, 1e-4
     exact = sphere_eigenvalues(k)
@@ -332,9 +332,9 @@ def section_solids(args) -> dict:
     from lapy import TetMesh as LapyTet
 
     from shapedna import compute_spectrum
-    from shapedna.geometry.exact import ball_eigenvalues, box_eigenvalues
-    from shapedna.geometry.solids import ball_solid, straight_tet_mesh
-    from shapedna.geometry.tetmesh import box_tet_mesh
+    from shapedna.geometry.known_spectra import ball_eigenvalues, box_eigenvalues
+    from shapedna.geometry.meshing.polyhedra import box_tet_mesh
+    from shapedna.geometry.parametric.solids import ball_solid, straight_tet_mesh
 
     k = 20
     rows: list[dict] = []

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shapedna.geometry.exact import rectangle_eigenvalues
+from shapedna.geometry.known_spectra import rectangle_eigenvalues
 from shapedna.solve import Spectrum
 from shapedna.store import Store
 

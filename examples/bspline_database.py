@@ -28,7 +28,7 @@ import numpy as np
 from shapedna import compute_spectrum
 from shapedna.fingerprint.distance import distance_matrix
 from shapedna.fingerprint.normalize import fingerprint
-from shapedna.geometry.nurbs import BSplineSurface, random_bspline_patch
+from shapedna.geometry.parametric.nurbs import BSplineSurface, random_bspline_patch
 from shapedna.solve import Spectrum
 
 FIGURES = Path(__file__).resolve().parent / "figures"

@@ -24,7 +24,7 @@ import numpy as np
 from shapedna import compute_spectrum
 from shapedna.fingerprint.distance import distance
 from shapedna.fingerprint.normalize import fingerprint
-from shapedna.geometry.polygon import interior_angles, polygon_mesh
+from shapedna.geometry.meshing.polygon import interior_angles, polygon_mesh
 
 FIGURES = Path(__file__).resolve().parent / "figures"
 LENGTH, HEIGHT, BAY = 6.0, 2.0, 1.0

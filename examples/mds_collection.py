@@ -24,9 +24,9 @@ from shapedna import Spectrum, compute_spectrum
 from shapedna.fingerprint.distance import distance_matrix
 from shapedna.fingerprint.mds import classical_mds
 from shapedna.fingerprint.normalize import fingerprint
-from shapedna.geometry.exact import disk_eigenvalues, rectangle_eigenvalues
-from shapedna.geometry.nurbs import BSplineSurface
-from shapedna.geometry.polygon import polygon_mesh
+from shapedna.geometry.known_spectra import disk_eigenvalues, rectangle_eigenvalues
+from shapedna.geometry.meshing.polygon import polygon_mesh
+from shapedna.geometry.parametric.nurbs import BSplineSurface
 from shapedna.plot.figures import plot_mds
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

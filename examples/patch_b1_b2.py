@@ -24,7 +24,7 @@ import numpy as np
 from shapedna import compute_spectrum
 from shapedna.fingerprint.distance import distance_matrix
 from shapedna.fingerprint.normalize import fingerprint
-from shapedna.geometry.nurbs import BSplineSurface
+from shapedna.geometry.parametric.nurbs import BSplineSurface
 
 FIGURES = Path(__file__).resolve().parent / "figures"
 

@@ -3,8 +3,8 @@ import pytest
 import scipy.linalg as sla
 
 from shapedna.fem import AffineSimplexMap, assemble_laplace, build_dofmap, lagrange_element
-from shapedna.geometry.shapes import disk_mesh, icosphere, square_mesh, torus_mesh
-from shapedna.pipeline import discretize
+from shapedna.fem.discretize import discretize
+from shapedna.geometry.meshing.polyhedra import disk_mesh, icosphere, square_mesh, torus_mesh
 
 MESHES = {
     "square": square_mesh(resolution=3),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shapedna.cli.main import main
-from shapedna.geometry.exact import rectangle_eigenvalues
+from shapedna.geometry.known_spectra import rectangle_eigenvalues
 from shapedna.spectrum_io import read_spectrum
 
 
@@ -120,7 +120,7 @@ def test_compare_gives_distances_and_a_verdict(capsys):
 
 
 def test_invariants_from_a_spectrum_json(tmp_path, capsys):
-    from shapedna.geometry.exact import disk_eigenvalues
+    from shapedna.geometry.known_spectra import disk_eigenvalues
     from shapedna.solve import Spectrum
     from shapedna.spectrum_io import write_spectrum
 

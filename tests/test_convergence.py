@@ -5,7 +5,7 @@ import pytest
 
 from helpers import loglog_slope
 from shapedna import compute_spectrum
-from shapedna.geometry.exact import rectangle_eigenvalues, sphere_eigenvalues
+from shapedna.geometry.known_spectra import rectangle_eigenvalues, sphere_eigenvalues
 
 # divisions per side: coarse enough to stay far above round-off, fine enough to be asymptotic
 DIVISIONS = {1: (8, 16, 32), 2: (8, 16, 32), 3: (6, 12, 24)}

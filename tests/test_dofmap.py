@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from shapedna.fem import AffineSimplexMap, build_dofmap, lagrange_element
-from shapedna.geometry.shapes import disk_mesh, icosphere, square_mesh
+from shapedna.geometry.meshing.polyhedra import disk_mesh, icosphere, square_mesh
 
 
 @pytest.mark.parametrize("p", [1, 2, 3, 4, 5])

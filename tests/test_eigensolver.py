@@ -5,9 +5,9 @@ import pytest
 import scipy.linalg as sla
 
 from shapedna import EigenNoConvergence, TriangleMesh, compute_spectrum, smallest_eigenpairs
-from shapedna.geometry.exact import sphere_eigenvalues
-from shapedna.geometry.shapes import icosphere, square_mesh, torus_mesh
-from shapedna.pipeline import discretize
+from shapedna.fem.discretize import discretize
+from shapedna.geometry.known_spectra import sphere_eigenvalues
+from shapedna.geometry.meshing.polyhedra import icosphere, square_mesh, torus_mesh
 from shapedna.solve import available_backends, count_eigenvalues_below
 from shapedna.solve.eigen import _deflation_check
 

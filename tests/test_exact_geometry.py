@@ -7,15 +7,16 @@ import pytest
 
 from helpers import loglog_slope, rotation
 from shapedna import compute_spectrum
-from shapedna.geometry.exact import disk_eigenvalues, sphere_eigenvalues
-from shapedna.geometry.surfaces import (
+from shapedna.fem.discretize import discretize
+from shapedna.geometry import load_shape
+from shapedna.geometry.known_spectra import disk_eigenvalues, sphere_eigenvalues
+from shapedna.geometry.parametric.surfaces import (
     cylinder_surface,
     disk_surface,
     ellipsoid_surface,
     sphere_surface,
     torus_surface,
 )
-from shapedna.pipeline import discretize, load_shape
 
 SURFACES = {
     "sphere": lambda: sphere_surface(radius=1.3, resolution=3),
@@ -163,7 +164,7 @@ def test_rigid_motion_and_scaling_of_a_parametric_surface():
 
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
 def test_hemisphere_spectrum_and_multiplicities(bc):
-    from shapedna.geometry.exact import hemisphere_eigenvalues
+    from shapedna.geometry.known_spectra import hemisphere_eigenvalues
 
     exact = hemisphere_eigenvalues(16, bc=bc)
     errs = []
@@ -181,7 +182,7 @@ def test_hemisphere_spectrum_and_multiplicities(bc):
 
 @pytest.mark.parametrize(("bc", "p"), [("dirichlet", 2), ("neumann", 3)])
 def test_annulus_against_bessel_cross_products(bc, p):
-    from shapedna.geometry.exact import annulus_eigenvalues
+    from shapedna.geometry.known_spectra import annulus_eigenvalues
 
     exact = annulus_eigenvalues(10, 0.5, 1.0, bc)
     nz = exact > 0
@@ -215,10 +216,11 @@ def _flat(dx: float):
 
 
 def test_patches_meeting_without_shared_vertices_are_an_error_not_a_slit():
+    from shapedna.errors import NonConformingError
     from shapedna.geometry import ParametricSurface
-    from shapedna.geometry.conformity import NonConformingError, find_cracks
-    from shapedna.geometry.parametric import ParametricPatch
-    from shapedna.geometry.surfaces import grid_triangulation
+    from shapedna.geometry.meshing.grids import grid_triangulation
+    from shapedna.geometry.parametric.conformity import find_cracks
+    from shapedna.geometry.parametric.maps import ParametricPatch
 
     def two_squares(n1: int, n2: int) -> ParametricSurface:
         patches = []
@@ -230,13 +232,13 @@ def test_patches_meeting_without_shared_vertices_are_an_error_not_a_slit():
     glued = compute_spectrum(two_squares(6, 6), k=4, degree=2, bc="dirichlet")
     assert abs(glued.eigenvalues[0] / (np.pi**2 * 1.25) - 1) < 1e-3  # the 2×1 rectangle: π²(1 + 1/4)
     cracked = two_squares(6, 7)  # 6 and 7 divisions on the shared edge x = 1: only its end points meet
-    cracks = find_cracks(cracked)
+    cracks = find_cracks(cracked.patches)
     # the 6 + 7 edges along x = 1, except the two pairs at the ends that share a corner vertex
     assert len(cracks) == 6 + 7 - 2 and np.allclose(cracks[:, 0], 1.0)
     with pytest.raises(NonConformingError, match="crack"):
         compute_spectrum(cracked, k=4, degree=2, bc="dirichlet")
     for name in ("sphere", "torus", "cylinder", "disk", "annulus", "cap"):  # glued seams and poles: no cracks
-        assert len(find_cracks(load_shape(name))) == 0
+        assert len(find_cracks(load_shape(name).patches)) == 0
 
 
 @pytest.mark.parametrize("p", [1, 2, 3])
@@ -251,7 +253,7 @@ def test_ogrid_disk_converges_at_rate_2p_without_a_singular_centre(p):
 
 
 def test_two_parametrizations_of_the_disk_and_the_cap_agree():
-    from shapedna.geometry.exact import hemisphere_eigenvalues
+    from shapedna.geometry.known_spectra import hemisphere_eigenvalues
 
     polar = compute_spectrum("disk", k=30, degree=3, bc="neumann", resolution=16).eigenvalues
     ogrid = compute_spectrum("disk-ogrid", k=30, degree=3, bc="neumann", resolution=12).eigenvalues

@@ -15,7 +15,7 @@ from shapedna.fingerprint import (
     distance_matrix,
     fingerprint,
 )
-from shapedna.geometry.shapes import torus_mesh
+from shapedna.geometry.meshing.polyhedra import torus_mesh
 from shapedna.solve import Spectrum
 
 
@@ -107,7 +107,7 @@ def test_mds_recovers_a_euclidean_configuration():
 
 
 def test_spectral_area_normalization_is_scale_invariant_and_close_to_true_area():
-    from shapedna.geometry.exact import sphere_eigenvalues
+    from shapedna.geometry.known_spectra import sphere_eigenvalues
 
     lam = sphere_eigenvalues(800)
     a = Spectrum(lam, 1, 10**5, "neumann", 4 * np.pi)

@@ -7,8 +7,8 @@ import pytest
 
 from shapedna import MeshError, compute_spectrum
 from shapedna.cli.main import main
-from shapedna.geometry.exact import rectangle_eigenvalues
-from shapedna.geometry.heightfield import height_field_surface, read_image
+from shapedna.geometry.known_spectra import rectangle_eigenvalues
+from shapedna.geometry.parametric.heightfield import height_field_surface, read_image
 
 
 def test_tilted_plane_is_isometric_to_a_stretched_rectangle():

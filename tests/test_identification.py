@@ -7,9 +7,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shapedna import compute_spectrum
-from shapedna.geometry.exact import sphere_eigenvalues
+from shapedna.geometry import load_shape
+from shapedna.geometry.known_spectra import sphere_eigenvalues
 from shapedna.identification import fingerprint_budget, identify, verify
-from shapedna.pipeline import load_shape
 from shapedna.store import Store
 
 ROTATION = Rotation.from_euler("xyz", [0.3, 1.1, -0.4]).as_matrix()
@@ -123,8 +123,8 @@ def test_cli_identify_and_verify(store, capsys):
 def test_identify_a_nurbs_patch_converted_to_a_triangle_mesh():
     """The copyright case: a stored B-spline patch, the suspect an STL-like mesh of it, scaled ×2."""
     from shapedna.geometry import TriangleMesh
-    from shapedna.geometry.nurbs import random_bspline_patch
-    from shapedna.geometry.surfaces import grid_triangulation
+    from shapedna.geometry.meshing.grids import grid_triangulation
+    from shapedna.geometry.parametric.nurbs import random_bspline_patch
 
     with Store(":memory:") as db:
         for seed in range(6):

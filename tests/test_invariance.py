@@ -5,7 +5,7 @@ import pytest
 
 from helpers import rotation
 from shapedna import TriangleMesh, compute_spectrum
-from shapedna.geometry.shapes import torus_mesh
+from shapedna.geometry.meshing.polyhedra import torus_mesh
 
 MESH = torus_mesh(R=2.0, r=0.7, resolution=10)
 K = 25

@@ -3,9 +3,15 @@
 import numpy as np
 import pytest
 
+from shapedna.compute import compute_spectrum
 from shapedna.fingerprint import heat_trace_invariants, weyl_area
-from shapedna.geometry.exact import disk_eigenvalues, flat_torus_eigenvalues, rectangle_eigenvalues, sphere_eigenvalues
-from shapedna.pipeline import compute_spectrum, load_shape
+from shapedna.geometry import load_shape
+from shapedna.geometry.known_spectra import (
+    disk_eigenvalues,
+    flat_torus_eigenvalues,
+    rectangle_eigenvalues,
+    sphere_eigenvalues,
+)
 from shapedna.solve import Spectrum
 
 K = 1000
@@ -52,7 +58,7 @@ def test_spectrum_object_and_json_keys():
 
 
 def test_exact_ball_spectrum():
-    from shapedna.geometry.exact import ball_eigenvalues
+    from shapedna.geometry.known_spectra import ball_eigenvalues
 
     lam = ball_eigenvalues(40)
     assert lam[0] == pytest.approx(np.pi**2, rel=1e-13)  # j_0 = sin x / x: zeros nπ
@@ -63,7 +69,7 @@ def test_exact_ball_spectrum():
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
 def test_solid_invariants_of_the_ball(bc):
     from shapedna.fingerprint import solid_heat_trace_invariants
-    from shapedna.geometry.exact import ball_eigenvalues
+    from shapedna.geometry.known_spectra import ball_eigenvalues
 
     inv = solid_heat_trace_invariants(ball_eigenvalues(K, bc=bc), boundary=bc)
     volume, surface = 4 * np.pi / 3, 4 * np.pi
@@ -102,7 +108,7 @@ def test_invariants_from_p3_spectra(name):
 
 def test_genus_two_surface_from_p3_spectrum(shared_meshes):
     """The shared double torus (χ = −2), Loop-subdivided once: area 127.6, so 500 eigenvalues reach only λ ≈ 49."""
-    from shapedna.geometry.subdivision import cone_constant_term, loop_subdivision
+    from shapedna.geometry.mesh.subdivision import cone_constant_term, loop_subdivision
 
     mesh = loop_subdivision(load_shape(shared_meshes / "double-torus-example.off"))
     assert mesh.euler_characteristic == -2
@@ -126,8 +132,8 @@ def test_too_coarse_fem_spectrum_is_flagged():
 
 
 def test_cone_constant_term_and_subdivision():
-    from shapedna.geometry.shapes import icosphere, square_mesh
-    from shapedna.geometry.subdivision import cone_constant_term, loop_subdivision, midpoint_subdivision
+    from shapedna.geometry.mesh.subdivision import cone_constant_term, loop_subdivision, midpoint_subdivision
+    from shapedna.geometry.meshing.polyhedra import icosphere, square_mesh
 
     ico = icosphere(resolution=0)  # 12 cones of angle 5π/3: 12 · (4 − 25/9)/40 = 11/30, i.e. 6c₀ = 2.2, not χ = 2
     assert cone_constant_term(ico) == pytest.approx(11 / 30, rel=1e-12)

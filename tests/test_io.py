@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from shapedna import MeshFormatError, compute_spectrum, read_mesh
-from shapedna.geometry.shapes import icosphere
+from shapedna.geometry.meshing.polyhedra import icosphere
 
 CUBE_PTS = "-1 -1 -1\n-1 1 -1\n1 1 -1\n1 -1 -1\n-1 -1 1\n-1 1 1\n1 1 1\n1 -1 1\n"
 CUBE_QUADS = "4 0 3 7 4\n4 3 2 6 7\n4 2 1 5 6\n4 1 0 4 5\n4 4 7 6 5\n4 0 1 2 3\n"
@@ -87,8 +87,9 @@ def test_formats_round_trip_to_the_same_spectrum(tmp_path, ext):
 @pytest.mark.parametrize("ext", [".vtu", ".msh", ".mesh"])
 def test_volume_meshes_read_as_tet_meshes_with_the_box_spectrum(tmp_path, ext):
     meshio = pytest.importorskip("meshio")
-    from shapedna.geometry.exact import box_eigenvalues
-    from shapedna.geometry.tetmesh import TetMesh, box_tet_mesh
+    from shapedna.geometry.known_spectra import box_eigenvalues
+    from shapedna.geometry.mesh.tet import TetMesh
+    from shapedna.geometry.meshing.polyhedra import box_tet_mesh
 
     box = box_tet_mesh(n=6)
     path = tmp_path / f"cube{ext}"

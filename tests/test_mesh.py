@@ -3,7 +3,7 @@ import pytest
 
 from shapedna.errors import DegenerateMeshError, EmptyMeshError, MeshError, NonManifoldError
 from shapedna.geometry import TriangleMesh, remove_degenerate_triangles
-from shapedna.geometry.shapes import disk_mesh, icosphere, square_mesh, torus_mesh
+from shapedna.geometry.meshing.polyhedra import disk_mesh, icosphere, square_mesh, torus_mesh
 
 TRI = np.array([[0, 1, 2], [0, 2, 3]])
 PTS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=float)

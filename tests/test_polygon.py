@@ -6,8 +6,8 @@ import pytest
 from shapedna import compute_spectrum
 from shapedna.cli.main import main
 from shapedna.errors import ShapeSpecError
-from shapedna.geometry.exact import rectangle_eigenvalues
-from shapedna.geometry.polygon import interior_angles, polygon_mesh
+from shapedna.geometry.known_spectra import rectangle_eigenvalues
+from shapedna.geometry.meshing.polygon import interior_angles, polygon_mesh
 
 L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], float)
 # Dirichlet eigenvalues of this L-shaped drum (Fox–Henrici–Moler; Trefethen & Betcke 2006); λ3 = 2π² exactly

@@ -8,10 +8,11 @@ import pytest
 from helpers import loglog_slope, rotation
 from shapedna import compute_spectrum
 from shapedna.errors import DegenerateMeshError, MeshError
-from shapedna.geometry.exact import box_eigenvalues
-from shapedna.geometry.tetmesh import TetMesh, box_tet_mesh
-from shapedna.geometry.topology import entity_ids, local_entities
-from shapedna.pipeline import discretize
+from shapedna.fem.discretize import discretize
+from shapedna.geometry.known_spectra import box_eigenvalues
+from shapedna.geometry.mesh.tet import TetMesh
+from shapedna.geometry.mesh.topology import entity_ids, local_entities
+from shapedna.geometry.meshing.polyhedra import box_tet_mesh
 
 
 def test_box_mesh_is_valid_and_conforming():
@@ -75,10 +76,11 @@ def test_invalid_tet_meshes():
 from functools import cache  # noqa: E402
 
 from shapedna.errors import SelfIntersectionError, SurfaceNotClosedError  # noqa: E402
-from shapedna.geometry.curved import CurvedTetMesh, sphere_projection  # noqa: E402
-from shapedna.geometry.exact import ball_eigenvalues, shell_eigenvalues, solid_cylinder_eigenvalues  # noqa: E402
-from shapedna.geometry.shapes import icosphere, parse_shape_spec, shape_from_spec, torus_mesh  # noqa: E402
-from shapedna.geometry.solids import ball_solid, straight_tet_mesh  # noqa: E402
+from shapedna.geometry.catalog import parse_shape_spec, shape_from_spec  # noqa: E402
+from shapedna.geometry.known_spectra import ball_eigenvalues, shell_eigenvalues, solid_cylinder_eigenvalues  # noqa: E402
+from shapedna.geometry.mesh.curved import CurvedTetMesh, sphere_projection  # noqa: E402
+from shapedna.geometry.meshing.polyhedra import icosphere, torus_mesh  # noqa: E402
+from shapedna.geometry.parametric.solids import ball_solid, straight_tet_mesh  # noqa: E402
 
 
 @cache
@@ -191,7 +193,7 @@ def _enclosed_volume(mesh) -> float:
 
 def test_tetgen_solid_of_icosphere_and_torus():
     pytest.importorskip("tetgen", reason="the optional mesher TetGen (extra 'solid') is not installed")
-    from shapedna.geometry.tetrahedralize import tetrahedralize
+    from shapedna.geometry.meshing.tetrahedralize import tetrahedralize
 
     errs = []
     for level, h in ((2, 0.3), (3, 0.15)):
@@ -210,7 +212,7 @@ def test_tetgen_solid_of_icosphere_and_torus():
 def test_tetgen_rejects_open_and_self_intersecting_surfaces():
     pytest.importorskip("tetgen", reason="the optional mesher TetGen (extra 'solid') is not installed")
     from shapedna.geometry import TriangleMesh
-    from shapedna.geometry.tetrahedralize import tetrahedralize
+    from shapedna.geometry.meshing.tetrahedralize import tetrahedralize
 
     m = icosphere(resolution=2)
     with pytest.raises(SurfaceNotClosedError, match="not closed"):

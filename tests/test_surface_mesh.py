@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from shapedna import compute_spectrum
-from shapedna.geometry.exact import rectangle_eigenvalues
-from shapedna.geometry.nurbs import BSplineSurface
-from shapedna.geometry.surface_mesh import surface_mesh_quality, triangle_quality
+from shapedna.geometry.known_spectra import rectangle_eigenvalues
+from shapedna.geometry.parametric.lattice import surface_mesh_quality, triangle_quality
+from shapedna.geometry.parametric.nurbs import BSplineSurface
 
 
 def bunched_square() -> BSplineSurface:
@@ -54,9 +54,9 @@ def test_quality_is_reported_in_the_spectrum_notes(tmp_path):
 
 
 def test_lattice_closes_periodic_directions_conformingly():
-    from shapedna.geometry.surface_mesh import surface_lattice
-    from shapedna.geometry.surfaces import torus_surface
-    from shapedna.pipeline import discretize
+    from shapedna.fem.discretize import discretize
+    from shapedna.geometry.parametric.lattice import surface_lattice
+    from shapedna.geometry.parametric.surfaces import torus_surface
 
     smap = torus_surface(R=2.0, r=1.0, resolution=4).patches[0].surface
     surf = surface_lattice(smap, (0, 2 * np.pi), (0, 2 * np.pi), 0.5)
@@ -66,7 +66,7 @@ def test_lattice_closes_periodic_directions_conformingly():
 
 
 def test_nearly_coincident_knots_do_not_cut_slivers():
-    from shapedna.geometry.nurbs import random_bspline_patch
+    from shapedna.geometry.parametric.nurbs import random_bspline_patch
 
     patch = random_bspline_patch(3, 5, 5)  # interior knot 0.5 in both directions
     crowded = patch.insert_knot(0.5 + 1e-4, 0).insert_knot(0.5 - 1e-3, 1)  # the same surface

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 import logging
 
-#: The package version (read by the build from here: pyproject's version is dynamic).
-__version__ = "0.1.0"
-
+from ._version import __version__
+from .compute import compute_spectrum
 from .errors import (
     DegenerateMeshError,
     EigenNoConvergence,
@@ -21,8 +20,7 @@ from .errors import (
     NonManifoldError,
     ShapeDNAError,
 )
-from .geometry import TriangleMesh, read_mesh, shape_from_spec
-from .pipeline import compute_spectrum, load_shape
+from .geometry import TriangleMesh, load_shape, read_mesh, shape_from_spec
 from .solve import Spectrum, smallest_eigenpairs
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())

@@ -15,6 +15,7 @@ __all__ = [
     "MeshError",
     "MeshFormatError",
     "MissingDependencyError",
+    "NonConformingError",
     "NonManifoldError",
     "NurbsError",
     "SelfIntersectionError",
@@ -95,6 +96,20 @@ class SelfIntersectionError(MeshError):
     def __init__(self, message: str, triangles: Any = None) -> None:
         super().__init__(message)
         self.triangles = triangles
+
+
+class NonConformingError(MeshError):
+    """Patches meet along a curve without sharing their vertices there (a crack in the FEM space).
+
+    Attributes
+    ----------
+    points : numpy.ndarray
+        Surface points on the cracks, shape ``(n, 3)``.
+    """
+
+    def __init__(self, message: str, points: Any = None) -> None:
+        super().__init__(message)
+        self.points = points
 
 
 class ShapeSpecError(ShapeDNAError, ValueError):

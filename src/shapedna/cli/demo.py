@@ -54,16 +54,17 @@ def add_demo_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _patch(seed: int):
-    from ..geometry.nurbs import random_bspline_patch
+    from ..geometry.parametric.nurbs import random_bspline_patch
 
     return dataclasses.replace(random_bspline_patch(seed), name=f"random-bspline-patch-{seed}")
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the demo; returns 0 when every suspect gets the expected verdict."""
+    from ..compute import compute_spectrum
     from ..fingerprint import classical_mds, distance_matrix
+    from ..geometry import load_shape
     from ..identification import identify
-    from ..pipeline import compute_spectrum, load_shape
     from ..store import Store
 
     t0 = time.perf_counter()

@@ -11,7 +11,7 @@ from pathlib import Path
 from .. import __version__
 from ..errors import ShapeDNAError
 from ..fingerprint import DISTANCES
-from ..geometry.shapes import SHAPES
+from ..geometry.catalog import SHAPES
 
 __all__ = ["build_parser", "main"]
 
@@ -302,7 +302,7 @@ def _spectrum_file(source) -> object | None:
 
 def _spectrum_of(source, args: argparse.Namespace, *, vectors: bool = False):
     """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed."""
-    from ..pipeline import compute_spectrum
+    from ..compute import compute_spectrum
 
     spec = _spectrum_file(source)
     if spec is not None:
@@ -416,7 +416,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _invariants_shape(args: argparse.Namespace):
     """The shape for ``invariants``: refined for k accurate eigenvalues unless --h/--resolution is given."""
-    from ..pipeline import load_shape, refine_for_eigenvalues
+    from ..fem.discretize import refine_for_eigenvalues
+    from ..geometry import load_shape
 
     kw = {"repair": args.repair, "height_scale": args.height_scale}
     if args.h is not None or args.resolution is not None:
@@ -429,8 +430,8 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     import json
 
     from ..fingerprint import heat_trace_invariants, solid_heat_trace_invariants
-    from ..geometry.mesh import TriangleMesh
-    from ..geometry.subdivision import cone_constant_term
+    from ..geometry.mesh.subdivision import cone_constant_term
+    from ..geometry.mesh.triangle import TriangleMesh
 
     refined, true_c0 = None, None
     spec = _spectrum_file(args.input)
@@ -824,8 +825,7 @@ def cmd_plot_eigenfunction(args: argparse.Namespace) -> int:
     """``shapedna plot eigenfunction``: the eigenvector's values at the vertices, on the surface."""
     import numpy as np
 
-    from ..geometry import ParametricSurface
-    from ..pipeline import load_shape
+    from ..geometry import ParametricSurface, load_shape
     from ..plot import plot_eigenfunction
 
     if not 0 <= args.index < args.k:

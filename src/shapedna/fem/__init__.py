@@ -1,7 +1,8 @@
-"""Finite elements: quadrature, Lagrange elements, DOF maps, cell maps, assembly."""
+"""Finite elements: quadrature, Lagrange elements, DOF maps, cell maps, assembly, discretization of a shape."""
 
 from .assemble import assemble_laplace, local_matrices, metric
-from .dofmap import DofMap, build_dofmap
+from .discretize import discretize, lagrange_dof_count, refine_for_eigenvalues
+from .dofmap import DofMap, build_dofmap, build_dofmap_by_position
 from .lagrange import LagrangeElement, lagrange_element
 from .mapping import AffineSimplexMap, CellMap
 from .quadrature import QuadratureRule, simplex_quadrature
@@ -14,8 +15,12 @@ __all__ = [
     "QuadratureRule",
     "assemble_laplace",
     "build_dofmap",
+    "build_dofmap_by_position",
+    "discretize",
+    "lagrange_dof_count",
     "lagrange_element",
     "local_matrices",
     "metric",
+    "refine_for_eigenvalues",
     "simplex_quadrature",
 ]

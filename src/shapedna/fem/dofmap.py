@@ -13,7 +13,7 @@ from math import comb
 
 import numpy as np
 
-from ..geometry.topology import entity_ids, local_entities
+from ..geometry.mesh.topology import entity_ids, local_entities
 from .lagrange import LagrangeElement
 
 __all__ = ["DofMap", "build_dofmap", "build_dofmap_by_position", "sorted_cells"]
@@ -161,7 +161,7 @@ def build_dofmap_by_position(
         cell facets (edges of triangles, faces of tetrahedra) whose nodes no
         other cell facet shares, less the collapsed ones.
     """
-    from ..geometry.topology import coincident_labels, entity_ids
+    from ..geometry.mesh.topology import coincident_labels, entity_ids
 
     m, nb, _ = node_points.shape
     labels = coincident_labels(node_points.reshape(-1, 3), tol)

@@ -3,8 +3,10 @@
 Assembly needs from a shape only, at quadrature points of every cell, the
 image point ``x`` and the Jacobian ``J = ∂x/∂ξ`` of the map from the reference
 simplex.  Any object with the :class:`CellMap` interface can be assembled:
-flat triangles and tetrahedra (:class:`AffineSimplexMap`), parametrized
-surfaces, NURBS patches and curved (isoparametric) cells.
+flat triangles and tetrahedra (:class:`AffineSimplexMap`), curved
+(isoparametric) cells (:class:`NodalCellMap`), and the cell maps that shapes
+bring themselves (parametrized surfaces, NURBS patches and mapped solids:
+:class:`shapedna.geometry.parametric.ParametricCellMap`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["AffineSimplexMap", "CellMap", "NodalCellMap", "ParametricCellMap"]
+__all__ = ["AffineSimplexMap", "CellMap", "NodalCellMap"]
 
 
 @runtime_checkable
@@ -62,56 +64,6 @@ class AffineSimplexMap:
         x = self.origin[:, None, :] + np.einsum("msd,qd->mqs", self.jacobian, ref)
         jac = np.broadcast_to(self.jacobian[:, None], (self.n_cells, len(ref), self.space_dim, self.ref_dim))
         return x, jac
-
-
-class ParametricCellMap:
-    """Cells of parametrized patches: ``ξ ↦ φ(uv₀ + Jₚ ξ)`` with ``J = ∂φ/∂u · Jₚ``.
-
-    Works for surfaces (parameter triangles, ``J`` 3×2) and solids
-    (parameter tetrahedra, ``J`` 3×3) alike: ``ref_dim`` is the dimension of
-    the parameter domain.
-
-    Parameters
-    ----------
-    patches : sequence of (uv, cells, map)
-        Parameter points ``(n, d)``, parameter simplices ``(m, d + 1)`` (vertex
-        order defines the map) and an object with ``evaluate(uv) -> (x, J)``.
-        Cells of all patches are numbered consecutively; all patches must
-        have the same ``d``.
-    """
-
-    is_affine = False
-    space_dim = 3
-
-    def __init__(self, patches) -> None:
-        self._patches = []
-        dims = set()
-        for uv, cells, surface in patches:
-            v = np.asarray(uv, dtype=np.float64)[np.asarray(cells)]  # (m, d + 1, d)
-            origin = v[:, 0]
-            jp = (v[:, 1:] - v[:, :1]).transpose(0, 2, 1)  # (m, d, d): columns uv_i - uv_0
-            self._patches.append((origin, jp, surface))
-            dims.add(v.shape[2])
-        if len(dims) != 1:
-            raise ValueError(f"all patches of a cell map need the same parameter dimension, got {sorted(dims)}")
-        self.ref_dim = dims.pop()
-        self.n_cells = sum(len(o) for o, _, _ in self._patches)
-
-    def parameter_points(self, ref_points: np.ndarray) -> list[np.ndarray]:
-        """Parameter coordinates ``(m, q, d)`` of the reference points, per patch."""
-        ref = np.asarray(ref_points, dtype=np.float64)
-        return [o[:, None, :] + np.einsum("mab,qb->mqa", jp, ref) for o, jp, _ in self._patches]
-
-    def evaluate(self, ref_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Points and Jacobians at ``ref_points``; see :class:`CellMap`."""
-        xs, js = [], []
-        d = self.ref_dim
-        for uvq, (_, jp, surface) in zip(self.parameter_points(ref_points), self._patches, strict=True):
-            m, q, _ = uvq.shape
-            x, jphi = surface.evaluate(uvq.reshape(-1, d))
-            xs.append(x.reshape(m, q, 3))
-            js.append(np.einsum("mqsa,mab->mqsb", jphi.reshape(m, q, 3, d), jp))
-        return np.concatenate(xs), np.concatenate(js)
 
 
 class NodalCellMap:

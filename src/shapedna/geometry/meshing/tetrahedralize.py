@@ -25,17 +25,27 @@ the input polyhedron: pass a surface whose edges are about ``h`` long
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+import os
+import tempfile
+from collections.abc import Iterator
 
 import numpy as np
 
-from .._optional import require
-from ..errors import NonManifoldError, SelfIntersectionError, SurfaceNotClosedError
-from .mesh import TriangleMesh
-from .tetmesh import TetMesh
+from ..._optional import require
+from ...errors import NonManifoldError, SelfIntersectionError, ShapeSpecError, SurfaceNotClosedError
+from ..mesh.tet import TetMesh
+from ..mesh.triangle import TriangleMesh
+from ..shape import Shape
 
-__all__ = ["check_closed_surface", "self_intersections", "tetrahedralize"]
+__all__ = [
+    "check_closed_surface",
+    "enclosed_solid",
+    "self_intersections",
+    "tetrahedralize",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -141,14 +151,45 @@ def tetrahedralize(
     remap = np.full(surface.n_points, -1, dtype=np.intp)
     remap[used] = np.arange(len(used))
     gen = tetgen.TetGen(np.array(surface.points[used], dtype=np.float64), remap[surface.cells].astype(np.int32))
-    nodes, elems, *_ = gen.tetrahedralize(
-        quality=True,
-        minratio=min_ratio,
-        mindihedral=min_dihedral,
-        fixedvolume=True,
-        maxvolume=h**3 / (6 * math.sqrt(2)),
-        quiet=True,
-    )
+    with _scratch_directory():  # TetGen writes _skipped.face/.node files into the working directory
+        nodes, elems, *_ = gen.tetrahedralize(
+            quality=True,
+            minratio=min_ratio,
+            mindihedral=min_dihedral,
+            fixedvolume=True,
+            maxvolume=h**3 / (6 * math.sqrt(2)),
+            quiet=True,
+        )
     note = f"tetrahedralized by TetGen: h={h:.4g}, {len(elems)} tetrahedra, {len(nodes)} vertices"
     logger.info("%s: %s", surface.source, note)
     return TetMesh(nodes, np.asarray(elems, dtype=np.intp), source=f"solid of {surface.source}", notes=(note,))
+
+
+@contextlib.contextmanager
+def _scratch_directory() -> Iterator[None]:
+    """Run the block in a temporary working directory (removed afterwards)."""
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory(prefix="shapedna-tetgen-") as tmp:
+        os.chdir(tmp)
+        try:
+            yield
+        finally:
+            os.chdir(cwd)
+
+
+def enclosed_solid(surface: Shape, *, h: float | None = None) -> TetMesh:
+    """The solid enclosed by a closed surface, tetrahedralized by TetGen (extra ``solid``).
+
+    A parametric surface is first turned into the triangle mesh of its vertex
+    images (glued where patches meet, :meth:`~shapedna.geometry.Shape.as_triangle_mesh`).
+    ``h`` is the target edge length inside (default: the surface's mean edge
+    length); see :func:`tetrahedralize`.
+
+    Raises
+    ------
+    ShapeSpecError
+        ``surface`` is not a surface.
+    """
+    if surface.dim != 2:
+        raise ShapeSpecError(f"a solid can only be made from a closed surface, not from a {type(surface).__name__}")
+    return tetrahedralize(surface.as_triangle_mesh(), h=h)

@@ -13,61 +13,22 @@ import math
 
 import numpy as np
 
-from ..errors import ShapeSpecError
-from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
-from .sizing import divisions
+from ...errors import ShapeSpecError
+from ..meshing.grids import grid_triangulation, icosahedron, triangle_subdivision
+from ..meshing.sizing import divisions
+from .maps import ParametricPatch, SurfaceMap
+from .shape import ParametricSurface
 
 __all__ = [
     "annulus_surface",
     "cylinder_surface",
     "disk_surface",
     "ellipsoid_surface",
-    "grid_triangulation",
     "hemisphere_surface",
     "sphere_surface",
     "spherical_cap_surface",
     "torus_surface",
-    "triangle_subdivision",
 ]
-
-
-def grid_triangulation(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Triangulate the tensor grid ``u × v``; each rectangle is split along alternating diagonals.
-
-    Returns ``uv`` ``(len(u)·len(v), 2)`` and ``cells`` ``(2(len(u)−1)(len(v)−1), 3)``.
-    """
-    nu, nv = len(u), len(v)
-    uu, vv = np.meshgrid(u, v, indexing="ij")
-    uv = np.column_stack([uu.ravel(), vv.ravel()])
-    i, j = np.meshgrid(np.arange(nu - 1), np.arange(nv - 1), indexing="ij")
-    i, j = i.ravel(), j.ravel()
-    v00 = i * nv + j
-    v10, v01, v11 = v00 + nv, v00 + 1, v00 + nv + 1
-    flip = (i + j) % 2 == 1
-    t1 = np.where(flip[:, None], np.column_stack([v00, v10, v01]), np.column_stack([v00, v10, v11]))
-    t2 = np.where(flip[:, None], np.column_stack([v10, v11, v01]), np.column_stack([v00, v11, v01]))
-    return uv, np.vstack([t1, t2])
-
-
-def triangle_subdivision(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Regular subdivision of the reference triangle into ``n²`` triangles.
-
-    Returns barycentric-style parameters ``(u, v)`` with ``u, v ≥ 0, u + v ≤ 1``
-    and the cells.
-    """
-    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
-    keep = (i + j) <= n
-    i, j = i[keep], j[keep]
-    index = np.full((n + 1, n + 1), -1, dtype=np.intp)
-    index[i, j] = np.arange(len(i))
-    a, b = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    up = (a + b) <= n - 1
-    a, b = a[up], b[up]
-    cells = [np.column_stack([index[a, b], index[a + 1, b], index[a, b + 1]])]
-    down = (a + b) <= n - 2
-    a2, b2 = a[down], b[down]
-    cells.append(np.column_stack([index[a2 + 1, b2], index[a2 + 1, b2 + 1], index[a2, b2 + 1]]))
-    return np.column_stack([i, j]) / n, np.vstack(cells)
 
 
 def _projected_face_map(corners: np.ndarray, axes: np.ndarray, name: str) -> SurfaceMap:
@@ -99,13 +60,11 @@ def ellipsoid_surface(
     so the default P1 mesh has 362 vertices; the patches are glued along
     their edges and at the 12 icosahedron vertices.
     """
-    from .shapes import _icosahedron
-
     axes = np.array([a, b, c], dtype=float)
     if not np.all(axes > 0):
         raise ShapeSpecError(f"ellipsoid semi-axes must be positive, got {axes.tolist()}")
     n = divisions(1.1 * axes.max(), h, resolution, 6, "ellipsoid")
-    verts, faces = _icosahedron()
+    verts, faces = icosahedron()
     uv, cells = triangle_subdivision(n)
     name = f"ellipsoid:a={a},b={b},c={c}"
     patches = tuple(

@@ -17,12 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .._optional import require
-from ..errors import MeshError, MeshFormatError
-from .parametric import ParametricSurface, SurfaceMap
-from .surfaces import grid_triangulation
+from ..._optional import require
+from ...errors import MeshError, MeshFormatError
+from ..meshing.grids import grid_triangulation
+from .maps import SurfaceMap
+from .shape import ParametricSurface
 
-__all__ = ["IMAGE_SUFFIXES", "height_field_surface", "read_image"]
+__all__ = ["IMAGE_SUFFIXES", "height_field_surface", "read_height_field", "read_image"]
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".gif", ".pgm")
 
@@ -80,6 +81,13 @@ def height_field_surface(
         SurfaceMap(point, jacobian, name=f"{name}:scale={scale}"),
         source=f"{name}:scale={scale},resolution={n}",
     )
+
+
+def read_height_field(path: str | Path, *, scale: float = 0.1, resolution: int | None = None) -> ParametricSurface:
+    """An image file as the height field ``z = scale · luminance`` over ``[0, 1] × [0, aspect]``."""
+    path = Path(path)
+    surface = height_field_surface(read_image(path), scale=scale, resolution=resolution, name=path.name)
+    return ParametricSurface(surface.patches, source=str(path), notes=("image as height field, BT.601 luminance",))
 
 
 def read_image(path: str | Path) -> np.ndarray:

@@ -27,10 +27,12 @@ import math
 
 import numpy as np
 
-from ..errors import ShapeSpecError
-from .parametric import ParametricPatch, ParametricSolid, SolidMap
-from .sizing import divisions
-from .tetmesh import TetMesh, kuhn_grid
+from ...errors import ShapeSpecError
+from ..mesh.tet import TetMesh
+from ..meshing.grids import kuhn_grid
+from ..meshing.sizing import divisions
+from .maps import ParametricPatch, SolidMap
+from .shape import ParametricSolid
 
 __all__ = ["ball_solid", "shell_solid", "solid_cylinder", "square_to_disk", "straight_tet_mesh"]
 

@@ -14,28 +14,16 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import MeshError
-from .mesh import TriangleMesh
-from .topology import edge_face_incidence
+from ...errors import MeshError
+from .topology import edge_face_incidence, split_triangles
+from .triangle import TriangleMesh
 
 __all__ = ["cone_angles", "cone_constant_term", "loop_subdivision", "midpoint_subdivision"]
 
 
-def _split(cells: np.ndarray, tri_edges: np.ndarray, n_points: int) -> np.ndarray:
-    e = tri_edges + n_points  # local edges (0,1), (0,2), (1,2)
-    a, b, c = cells[:, 0], cells[:, 1], cells[:, 2]
-    ab, ac, bc = e[:, 0], e[:, 1], e[:, 2]
-    return np.vstack([np.column_stack(t) for t in ((a, ab, ac), (ab, b, bc), (ac, bc, c), (ab, bc, ac))])
-
-
 def midpoint_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
-    """Each triangle split into four at its edge midpoints, ``levels`` times (orientation kept)."""
-    points, cells = mesh.points, mesh.cells
-    for _ in range(levels):
-        edges, tri_edges, _ = edge_face_incidence(cells)
-        cells = _split(cells, tri_edges, len(points))
-        points = np.vstack([points, points[edges].mean(axis=1)])
-    return TriangleMesh(points, cells, source=f"{mesh.source} (midpoint subdivision ×{levels})")
+    """Each triangle split into four at its edge midpoints, ``levels`` times (see :meth:`TriangleMesh.subdivided`)."""
+    return mesh.subdivided(levels)
 
 
 def loop_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
@@ -64,7 +52,7 @@ def loop_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
         valence = np.asarray(adj.sum(axis=1)).ravel()
         beta = (0.625 - (0.375 + 0.25 * np.cos(2 * np.pi / valence)) ** 2) / valence
         new_vertices = (1 - valence * beta)[:, None] * points + beta[:, None] * (adj @ points)
-        cells = _split(cells, tri_edges, n)
+        cells = split_triangles(cells, tri_edges, n)
         points = np.vstack([new_vertices, edge_points])
     return TriangleMesh(points, cells, source=f"{mesh.source} (Loop subdivision ×{levels})")
 

@@ -3,15 +3,20 @@
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from ..errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ...errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ..shape import CellGeometry, Rebuild, Shape, mesh_hash, rebuilt_finer
 from . import topology
 
-__all__ = ["DEGENERACY_TOLERANCE", "RepairReport", "TriangleMesh", "remove_degenerate_triangles"]
+__all__ = ["DEGENERACY_TOLERANCE", "REPAIRS", "RepairReport", "TriangleMesh", "remove_degenerate_triangles"]
+
+#: Midpoint subdivisions :meth:`TriangleMesh.refinements` tries at most (×4⁴ triangles).
+MAX_SUBDIVISIONS = 4
 
 logger = logging.getLogger(__name__)
 
@@ -28,7 +33,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-class TriangleMesh:
+class TriangleMesh(Shape):
     """A triangulated surface in R³ (or a planar domain embedded with z = 0).
 
     Parameters
@@ -64,6 +69,7 @@ class TriangleMesh:
     """
 
     __slots__ = ("__dict__", "cells", "notes", "points", "source")
+    dim = 2
 
     def __init__(
         self,
@@ -256,7 +262,7 @@ class TriangleMesh:
 
     def check_manifold_edges(self) -> None:
         """Raise :class:`~shapedna.errors.NonManifoldError` if an edge has more than two triangles."""
-        from ..errors import NonManifoldError
+        from ...errors import NonManifoldError
 
         bad = self.nonmanifold_edges
         if len(bad):
@@ -268,6 +274,57 @@ class TriangleMesh:
                 edges=bad,
             )
 
+    # -- the shape protocol --------------------------------------------------
+    @property
+    def has_boundary(self) -> bool:
+        """Whether some edge belongs to one triangle only."""
+        return len(self.boundary_edges) > 0
+
+    def content_hash(self) -> str:
+        """SHA-256 of the points and triangles."""
+        return mesh_hash(self.points, self.cells)
+
+    def cell_geometry(self) -> CellGeometry:
+        """Straight triangles glued by their vertex numbers."""
+        return CellGeometry(self.cells, self.n_points, points=self.points)
+
+    def stacked_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The points and triangles."""
+        return self.points, self.cells
+
+    def validate(self, *, allow_nonmanifold: bool = False) -> tuple[str, ...]:
+        """Non-manifold edges are an error (unless allowed); bow-tie vertices are a note."""
+        if not allow_nonmanifold:
+            self.check_manifold_edges()
+        if not len(self.nonmanifold_vertices):
+            return ()
+        note = f"{len(self.nonmanifold_vertices)} non-manifold (bow-tie) vertices"
+        logger.warning("%s: %s", self.source, note)
+        return (note,)
+
+    def repaired(self, repair: str | None) -> TriangleMesh:
+        """``"drop-degenerate"``: without its zero-area triangles (see :func:`~.repair.remove_degenerate_triangles`)."""
+        if repair == "drop-degenerate" and len(self.degenerate_triangles()):
+            return remove_degenerate_triangles(self)[0]
+        return self
+
+    def refinements(self, ratio: float, rebuild: Rebuild | None = None) -> Iterator[tuple[TriangleMesh, str]]:
+        """A built-in mesh is rebuilt with shorter edges; a mesh file is subdivided at its edge midpoints.
+
+        Subdivision keeps the polyhedral surface (at most :data:`MAX_SUBDIVISIONS` times).
+        """
+        if rebuild is not None:
+            yield from rebuilt_finer(self.mean_edge_length * ratio, rebuild)
+            return
+        mesh = self
+        for level in range(1, MAX_SUBDIVISIONS + 1):
+            mesh = mesh.subdivided()
+            yield mesh, f"midpoint subdivision ×{level}"
+
+    def as_triangle_mesh(self) -> TriangleMesh:
+        """The mesh itself."""
+        return self
+
     # -- new meshes --------------------------------------------------------
     def transformed(self, matrix: np.ndarray | None = None, offset: np.ndarray | None = None) -> TriangleMesh:
         """Mesh with points ``x @ matrix.T + offset`` (same cells and provenance)."""
@@ -278,9 +335,22 @@ class TriangleMesh:
             pts = pts + np.asarray(offset, dtype=np.float64)
         return TriangleMesh(pts, self.cells, source=self.source, notes=self.notes)
 
+    def subdivided(self, levels: int = 1) -> TriangleMesh:
+        """Each triangle split into four at its edge midpoints, ``levels`` times: the same polyhedral surface, finer."""
+        points, cells = self.points, self.cells
+        for _ in range(levels):
+            edges, tri_edges, _ = topology.edge_face_incidence(cells)
+            cells = topology.split_triangles(cells, tri_edges, len(points))
+            points = np.vstack([points, points[edges].mean(axis=1)])
+        return TriangleMesh(points, cells, source=f"{self.source} (midpoint subdivision ×{levels})")
+
     def scaled(self, factor: float) -> TriangleMesh:
         """Mesh scaled by ``factor`` about the origin."""
         return self.transformed(np.eye(3) * float(factor))
+
+
+#: The repairs :func:`shapedna.geometry.load_shape` applies on request.
+REPAIRS = ("drop-degenerate",)
 
 
 @dataclass(frozen=True)

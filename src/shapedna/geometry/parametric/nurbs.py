@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshFormatError, NurbsError
-from .parametric import ParametricSurface, SurfaceMap
-from .surfaces import grid_triangulation
+from ...errors import MeshFormatError, NurbsError
+from ..meshing.grids import grid_triangulation
+from .maps import SurfaceMap
+from .shape import ParametricSurface
 
 __all__ = [
     "BSplineSurface",
@@ -35,6 +36,7 @@ __all__ = [
     "random_bspline_patch",
     "read_nurbs_json",
     "read_nurbs_patches",
+    "read_nurbs_surface",
 ]
 
 
@@ -202,7 +204,7 @@ class BSplineSurface:
             return ParametricSurface.single(
                 uv, cells, self.surface_map(), source=f"{self.name},resolution={resolution}"
             )
-        from .surface_mesh import surface_lattice
+        from .lattice import surface_lattice
 
         if h is None:
             h = max(self.side_lengths()) / 12
@@ -384,8 +386,22 @@ def read_nurbs_patches(path: str | Path) -> list[BSplineSurface]:
     return [read_nurbs_json(path)]
 
 
+def read_nurbs_surface(path: str | Path, *, h: float | None = None, resolution: int | None = None) -> ParametricSurface:
+    """The surface of all patches in a NURBS file (see :func:`read_nurbs_patches`), on surface lattices.
+
+    Without ``h`` and ``resolution`` the lattice's edge length is a twelfth of
+    the longest patch side; the lattices' quality is in the notes.
+    """
+    patches = read_nurbs_patches(path)
+    if h is None and resolution is None:
+        h = max(max(p.side_lengths()) for p in patches) / 12
+    parts = [p.to_surface(resolution, h=h) for p in patches]
+    notes = tuple(n for part in parts for n in part.notes)
+    return ParametricSurface(tuple(q for part in parts for q in part.patches), source=str(path), notes=notes)
+
+
 def _read_3dm(path: Path) -> list[BSplineSurface]:
-    from .._optional import require
+    from ..._optional import require
 
     rhino3dm = require("rhino3dm", extra="rhino", purpose="reading Rhino .3dm files")
     model = rhino3dm.File3dm.Read(str(path))

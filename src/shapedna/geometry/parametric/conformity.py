@@ -12,34 +12,23 @@ edges, not sharing a vertex, that come closer than a fraction of their length.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
-from ..errors import MeshError
-from .parametric import ParametricSurface
+from ...errors import NonConformingError
+from .maps import ParametricPatch
 
-__all__ = ["NonConformingError", "check_conforming", "find_cracks"]
-
-
-class NonConformingError(MeshError):
-    """Patches meet along a curve without sharing their vertices there (a crack in the FEM space).
-
-    Attributes
-    ----------
-    points : numpy.ndarray
-        Surface points on the cracks, shape ``(n, 3)``.
-    """
-
-    def __init__(self, message: str, points: np.ndarray) -> None:
-        super().__init__(message)
-        self.points = points
+__all__ = ["check_conforming", "find_cracks"]
 
 
-def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 0.1) -> np.ndarray:
+def find_cracks(patches: Sequence[ParametricPatch], *, samples: int = 8, ratio: float = 0.1) -> np.ndarray:
     """Surface points where two boundary edges that share no vertex run within ``ratio`` × their length.
 
     Parameters
     ----------
-    surface : ParametricSurface
+    patches : sequence of ParametricPatch
+        The patches of a parametric surface.
     samples : int
         Points evaluated on the surface along every boundary edge.
     ratio : float
@@ -53,14 +42,14 @@ def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 
     """
     from scipy.spatial import cKDTree
 
-    from .topology import coincident_labels, entity_ids
+    from ..mesh.topology import coincident_labels, entity_ids
 
-    offsets = np.cumsum([0] + [len(p.uv) for p in surface.patches])
-    vert = np.vstack(surface.vertex_points())  # evaluated once: gluing and edge end points
+    offsets = np.cumsum([0] + [len(p.uv) for p in patches])
+    vert = np.vstack([p.surface.evaluate(p.uv)[0] for p in patches])  # evaluated once: gluing and edge end points
     labels = coincident_labels(vert)
     # every triangle edge as (global parameter vertex a, b, patch); its glued label pair identifies it
     ends, patch_of = [], []
-    for i, (p, o) in enumerate(zip(surface.patches, offsets, strict=False)):
+    for i, (p, o) in enumerate(zip(patches, offsets, strict=False)):
         c = p.cells + o
         e = np.vstack([c[:, [0, 1]], c[:, [1, 2]], c[:, [2, 0]]])
         ends.append(e)
@@ -72,10 +61,10 @@ def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 
     if not boundary.any():
         return np.zeros((0, 3))
     ends, patch_of, lab = ends[boundary], patch_of[boundary], lab[boundary]
-    uv_all = np.vstack([p.uv for p in surface.patches])
+    uv_all = np.vstack([p.uv for p in patches])
     t = (np.arange(samples) + 0.5) / samples
     pts = np.empty((len(ends), samples, 3))
-    for i, p in enumerate(surface.patches):
+    for i, p in enumerate(patches):
         sel = np.flatnonzero(patch_of == i)
         if len(sel) == 0:
             continue
@@ -101,16 +90,16 @@ def find_cracks(surface: ParametricSurface, *, samples: int = 8, ratio: float = 
     return pts[bad, samples // 2]
 
 
-def check_conforming(surface: ParametricSurface) -> None:
-    """Raise :class:`NonConformingError` if the patches of ``surface`` meet along cracks.
+def check_conforming(patches: Sequence[ParametricPatch], *, source: str = "") -> None:
+    """Raise :class:`~shapedna.errors.NonConformingError` if ``patches`` (of the surface ``source``) meet along cracks.
 
     A single patch is checked too (a periodic seam triangulated differently on its two sides is a crack).
     """
-    cracks = find_cracks(surface)
+    cracks = find_cracks(patches)
     if len(cracks):
         lo, hi = cracks.min(axis=0), cracks.max(axis=0)
         raise NonConformingError(
-            f"{surface.source or 'the surface'}: {len(cracks)} boundary edges lie on curves where patches meet "
+            f"{source or 'the surface'}: {len(cracks)} boundary edges lie on curves where patches meet "
             f"without sharing vertices (a crack, between {np.round(lo, 4).tolist()} and {np.round(hi, 4).tolist()}); "
             "the spectrum would be that of a slit surface. Triangulate the patches compatibly along shared "
             "edges (the same divisions / knot lines on both sides), or mesh the model as one triangle mesh",

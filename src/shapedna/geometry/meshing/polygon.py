@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MeshError, MeshFormatError, ShapeSpecError
-from .mesh import TriangleMesh
+from ...errors import MeshError, MeshFormatError, ShapeSpecError
+from ..mesh.triangle import TriangleMesh
 
 __all__ = ["interior_angles", "polygon_mesh", "read_polygon"]
 

@@ -114,6 +114,25 @@ def unique_edges(cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return edges, inv.reshape(loc.shape[:2])
 
 
+def split_triangles(cells: np.ndarray, tri_edges: np.ndarray, n_points: int) -> np.ndarray:
+    """Every triangle split into four at new vertices ``n_points + edge`` on its edges (orientation kept).
+
+    ``tri_edges`` is the edge index of the local edges (0,1), (0,2), (1,2) of each triangle.
+    """
+    e = tri_edges + n_points
+    a, b, c = cells[:, 0], cells[:, 1], cells[:, 2]
+    ab, ac, bc = e[:, 0], e[:, 1], e[:, 2]
+    return np.vstack([np.column_stack(t) for t in ((a, ab, ac), (ab, b, bc), (ac, bc, c), (ab, bc, ac))])
+
+
+def boundary_facets(cells: np.ndarray) -> np.ndarray:
+    """Facets (edges of triangles, faces of tetrahedra) that belong to one cell only, as sorted vertex rows."""
+    k = cells.shape[1]
+    facets = local_entities(cells, k - 1).reshape(-1, k - 1)
+    uniq, inv = entity_ids(facets)
+    return uniq[np.bincount(inv, minlength=len(uniq)) == 1]
+
+
 def edge_face_incidence(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Edges of a triangle mesh with the number of triangles at each edge.
 

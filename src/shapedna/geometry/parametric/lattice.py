@@ -18,7 +18,8 @@ import math
 
 import numpy as np
 
-from .parametric import ParametricSurface, SurfaceMap
+from .maps import SurfaceMap
+from .shape import ParametricSurface
 
 __all__ = ["surface_lattice", "surface_mesh_quality", "triangle_quality"]
 

@@ -28,12 +28,15 @@ with known gradient) are provided.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-from .tetmesh import TetMesh
+from ..shape import CellGeometry, Shape
+from .tet import TetMesh
 
 __all__ = ["CurvedTetMesh", "implicit_projection", "sphere_projection"]
 
@@ -41,7 +44,7 @@ Projection = Callable[[np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True, eq=False)
-class CurvedTetMesh:
+class CurvedTetMesh(Shape):
     """A tetrahedral mesh and a projection of boundary nodes onto the true (curved) boundary.
 
     Attributes
@@ -53,6 +56,8 @@ class CurvedTetMesh:
     name : str
         Names the projection in provenance and the content hash.
     """
+
+    dim: ClassVar[int] = 3
 
     mesh: TetMesh
     project: Projection
@@ -68,6 +73,25 @@ class CurvedTetMesh:
     def n_components(self) -> int:
         """Connected components of the mesh."""
         return self.mesh.n_components
+
+    @property
+    def has_boundary(self) -> bool:
+        """Whether the mesh has boundary faces."""
+        return self.mesh.has_boundary
+
+    def content_hash(self) -> str:
+        """SHA-256 of the mesh's hash and the projection's name."""
+        return hashlib.sha256((self.mesh.content_hash() + self.name).encode()).hexdigest()
+
+    def cell_geometry(self) -> CellGeometry:
+        """The straight tetrahedra, glued by vertex numbers, with boundary nodes projected onto the surface."""
+        return CellGeometry(
+            self.mesh.cells, self.mesh.n_points, points=self.mesh.points, boundary_projection=self.project
+        )
+
+    def stacked_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The straight mesh's points and tetrahedra."""
+        return self.mesh.points, self.mesh.cells
 
     def transformed(self, matrix: np.ndarray | None = None, offset: Sequence[float] | None = None) -> CurvedTetMesh:
         """Mesh and surface moved by ``x ↦ M x + t`` (M invertible)."""

@@ -23,10 +23,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import ShapeSpecError
-from .parametric import ParametricPatch, ParametricSurface, SurfaceMap
-from .sizing import divisions
-from .surfaces import grid_triangulation
+from ...errors import ShapeSpecError
+from ..meshing.grids import grid_triangulation
+from ..meshing.sizing import divisions
+from .maps import ParametricPatch, SurfaceMap
+from .shape import ParametricSurface
 
 __all__ = ["INNER_HALF_SIDE", "ogrid_cap", "ogrid_disk"]
 

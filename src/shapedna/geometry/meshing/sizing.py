@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..errors import ShapeSpecError
+from ...errors import ShapeSpecError
 
 __all__ = ["divisions"]
 

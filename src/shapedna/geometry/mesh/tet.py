@@ -6,13 +6,14 @@ from functools import cached_property
 
 import numpy as np
 
-from ..errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ...errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ..shape import CellGeometry, Shape, mesh_hash
 from . import topology
 
-__all__ = ["TetMesh", "box_tet_mesh", "kuhn_grid"]
+__all__ = ["TetMesh"]
 
 
-class TetMesh:
+class TetMesh(Shape):
     """A tetrahedral mesh of a solid in R³.
 
     Parameters
@@ -37,6 +38,7 @@ class TetMesh:
     """
 
     __slots__ = ("__dict__", "cells", "notes", "points", "source")
+    dim = 3
 
     def __init__(self, points, cells, *, source: str = "", notes: tuple[str, ...] = ()) -> None:
         pts = np.asarray(points, dtype=np.float64)
@@ -104,73 +106,32 @@ class TetMesh:
     @cached_property
     def boundary_faces(self) -> np.ndarray:
         """Triangles that belong to one tetrahedron only, ``(b, 3)``."""
-        faces = topology.local_entities(self.cells, 3).reshape(-1, 3)
-        uniq, inv = topology.entity_ids(faces)
-        return uniq[np.bincount(inv, minlength=len(uniq)) == 1]
+        return topology.boundary_facets(self.cells)
 
     @cached_property
     def n_components(self) -> int:
         """Number of connected components."""
         return topology.vertex_components(self.n_points, self.cells)[0]
 
+    @property
+    def has_boundary(self) -> bool:
+        """Whether some face belongs to one tetrahedron only (always, for a finite mesh)."""
+        return len(self.boundary_faces) > 0
+
+    def content_hash(self) -> str:
+        """SHA-256 of the points and tetrahedra."""
+        return mesh_hash(self.points, self.cells)
+
+    def cell_geometry(self) -> CellGeometry:
+        """Straight tetrahedra glued by their vertex numbers."""
+        return CellGeometry(self.cells, self.n_points, points=self.points)
+
+    def stacked_mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """The points and tetrahedra."""
+        return self.points, self.cells
+
     def transformed(self, matrix=None, offset=None) -> TetMesh:
         """Mesh with points ``x @ matrix.T + offset``."""
         pts = self.points if matrix is None else self.points @ np.asarray(matrix, float).T
         pts = pts if offset is None else pts + np.asarray(offset, float)
         return TetMesh(pts, self.cells, source=self.source, notes=self.notes)
-
-
-def kuhn_grid(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tetrahedra of the tensor grid ``x × y × z``: 6 per grid cell (Kuhn/Freudenthal).
-
-    Every cell is split along its diagonal from the corner nearest the
-    origin, coordinate by coordinate (so, in the positive octant, the main
-    diagonal).  Neighbouring cells agree on their shared faces, also across
-    the coordinate planes, and the tetrahedra respect the planes
-    ``|x_i| = |x_j|`` wherever all axes share the same sorted coordinates
-    (the structure the mapped ball and cylinder need).  Each axis must
-    contain 0 or lie on one side of it, so that no cell straddles a
-    coordinate plane.
-
-    Returns
-    -------
-    points : ((len(x)·len(y)·len(z)), 3) array
-    cells : (6 · cells, 4) int array
-    """
-    axes = [np.asarray(a, dtype=np.float64) for a in (x, y, z)]
-    for a in axes:
-        if np.any(a[:-1] < 0) and np.any(a[1:] > 0) and not np.any(a == 0):
-            raise MeshError("each grid axis must contain 0 or lie on one side of it")
-    n = [len(a) for a in axes]
-    g = np.meshgrid(*axes, indexing="ij")
-    pts = np.column_stack([c.ravel() for c in g])
-    lo = np.meshgrid(*(np.arange(k - 1) for k in n), indexing="ij")
-    lo = [c.ravel() for c in lo]
-    # per axis: start at the lower grid line unless the cell lies on the negative side
-    start = [np.where(axes[d][lo[d] + 1] <= 0, lo[d] + 1, lo[d]) for d in range(3)]
-    step = [np.where(axes[d][lo[d] + 1] <= 0, -1, 1) for d in range(3)]
-
-    def vid(idx):
-        return (idx[0] * n[1] + idx[1]) * n[2] + idx[2]
-
-    tets = []
-    for perm in ((0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)):
-        cur = [c.copy() for c in start]
-        path = [vid(cur)]
-        for d in perm:
-            cur[d] = cur[d] + step[d]
-            path.append(vid(cur))
-        tets.append(np.column_stack(path))
-    return pts, np.vstack(tets)
-
-
-def box_tet_mesh(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, n: int = 4, source: str = "") -> TetMesh:
-    """Structured mesh of ``[0,a]×[0,b]×[0,c]``: ``n`` divisions along the shortest side, 6 tets per cell.
-
-    Every cell is split along its main diagonal (Kuhn/Freudenthal), which
-    matches across neighbouring cells, so the mesh is conforming.
-    """
-    short = min(a, b, c)
-    nx, ny, nz = (max(1, round(n * s / short)) for s in (a, b, c))
-    pts, tets = kuhn_grid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), np.linspace(0, c, nz + 1))
-    return TetMesh(pts, tets, source=source or f"box:a={a},b={b},c={c},resolution={n}")

@@ -1,0 +1,161 @@
+"""From a shape to its spectrum: load → check → discretize → solve → :class:`~shapedna.solve.Spectrum`.
+
+:func:`compute_spectrum` reads top to bottom and asks the shape only what
+:class:`~shapedna.geometry.Shape` declares; it never looks at the shape's type.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ._version import __version__
+from .fem.discretize import discretize
+from .fem.lagrange import MAX_DEGREE
+from .geometry import Shape, load_shape
+from .geometry.meshing.tetrahedralize import enclosed_solid
+from .solve import Spectrum, smallest_eigenpairs
+from .solve.backends import estimate_factor_bytes
+from .solve.spectrum import BOUNDARY_CONDITIONS
+
+__all__ = ["compute_spectrum"]
+
+logger = logging.getLogger(__name__)
+
+
+def compute_spectrum(
+    shape: Shape | str | Path,
+    *,
+    k: int = 50,
+    degree: int = 1,
+    bc: str = "neumann",
+    vectors: bool = False,
+    h: float | None = None,
+    resolution: int | None = None,
+    repair: str | None = None,
+    allow_nonmanifold: bool = False,
+    backend: str = "auto",
+    check: str = "auto",
+    method: str = "auto",
+    seed: int = 0,
+    quadrature_degree: int | None = None,
+    height_scale: float = 0.1,
+    estimate_errors: bool = False,
+    solid: bool = False,
+) -> Spectrum:
+    """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
+
+    Parameters
+    ----------
+    shape : Shape, path, or shape spec
+        See :func:`shapedna.load_shape`.  A parametric surface is discretized on its
+        parameter triangles with the integrals taken on the true surface.
+    k : int
+        Number of eigenvalues.
+    degree : int
+        Lagrange degree p (1–8); the error of smooth eigenvalues falls like h^(2p).
+    bc : {"neumann", "dirichlet"}
+        Boundary condition on the boundary.  Closed surfaces have no
+        boundary, so both give the same problem there (a note says so).
+    vectors : bool
+        Also return B-orthonormal eigenvectors.
+    h, resolution : optional
+        Mesh size of built-in shapes.
+    repair : {"drop-degenerate"}, optional
+        Repair to apply on request; reported in ``Spectrum.notes``.
+    allow_nonmanifold : bool
+        Accept edges with more than two triangles.
+    backend, check, method, seed
+        Passed to :func:`shapedna.solve.smallest_eigenpairs`; ``method="auto"`` (default) factorizes
+        unless the estimated Cholesky factor of a solid exceeds 12 GB (about 450k DOFs), then uses LOBPCG
+        with AMG (extra ``amg``).
+    quadrature_degree : int, optional
+        Raise it for strongly curved maps (default 2p + 4 on curved triangles,
+        2p + 2 on curved tetrahedra; exact 2p on flat cells).
+    height_scale : float
+        Height of an image's brightest pixel when ``shape`` is an image file.
+    estimate_errors : bool
+        Also solve with degree p + 1 on the same cells and set
+        ``Spectrum.errors = λ(P_p) − λ(P_{p+1})`` (see :class:`Spectrum`).  This
+        estimates the error of the discretized operator; for a triangle mesh
+        that stands for a smooth surface it does not include the polyhedral
+        approximation (small against the P1 error, not against P2/P3's).
+    solid : bool
+        Fingerprint the solid enclosed by the (closed) surface instead of the
+        surface: it is tetrahedralized by TetGen with target edge length ``h``
+        (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
+    """
+    if estimate_errors and degree >= MAX_DEGREE:
+        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
+    bc = bc.lower()
+    if bc not in BOUNDARY_CONDITIONS:
+        raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
+    t0 = time.perf_counter()
+    shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
+    if solid and shape.dim == 2:
+        shape = enclosed_solid(shape, h=h)
+    notes = [*shape.notes, *shape.validate(allow_nonmanifold=allow_nonmanifold)]
+    t1 = time.perf_counter()
+    a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
+    measure = float(b.sum())
+    t2 = time.perf_counter()
+    free = None
+    if bc == "dirichlet":
+        if shape.has_boundary:
+            free = np.setdiff1d(np.arange(dofmap.n_dofs), dofmap.boundary_dofs)
+            a, b = a[free][:, free], b[free][:, free]
+        else:
+            notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
+            logger.info(notes[-1])
+    solver_options = {"method": method, "backend": backend, "check": check, "seed": seed}
+    result = smallest_eigenpairs(
+        a, b, k, vectors=vectors, factor_bytes=estimate_factor_bytes(a.shape[0], shape.dim), **solver_options
+    )
+    vecs = result.eigenvectors
+    if vecs is not None and free is not None:
+        vecs = _with_dirichlet_zeros(vecs, free, dofmap.n_dofs)
+    timings = {"load": t1 - t0, "assemble": t2 - t1, **result.info.timings}
+    errors = None
+    if estimate_errors:
+        t3 = time.perf_counter()
+        finer = compute_spectrum(
+            shape,
+            k=k,
+            degree=degree + 1,
+            bc=bc,
+            allow_nonmanifold=True,
+            quadrature_degree=quadrature_degree,
+            **solver_options,
+        )
+        errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
+        timings["error_estimate"] = time.perf_counter() - t3
+        notes.append(f"error estimate: λ(P{degree}) − λ(P{degree + 1}) on the same cells")
+    return Spectrum(
+        eigenvalues=result.eigenvalues,
+        degree=degree,
+        n_dofs=dofmap.n_dofs,
+        boundary=bc,
+        measure=measure,
+        dim=shape.dim,
+        has_boundary=shape.has_boundary,
+        n_components=shape.n_components,
+        eigenvectors=vecs,
+        vertex_dofs=dofmap.vertex_dofs if vectors else None,
+        solver=result.info,
+        source=shape.source,
+        source_hash=shape.content_hash(),
+        notes=tuple(notes),
+        timings=timings,
+        version=__version__,
+        errors=errors,
+    )
+
+
+def _with_dirichlet_zeros(vecs: np.ndarray, free: np.ndarray, n_dofs: int) -> np.ndarray:
+    """Eigenvectors on all DOFs: the computed values on the free ones, zero on the Dirichlet boundary."""
+    full = np.zeros((n_dofs, vecs.shape[1]))
+    full[free] = vecs
+    return full

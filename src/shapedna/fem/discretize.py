@@ -1,0 +1,108 @@
+"""From a shape to its discrete eigenproblem: the stiffness and mass matrices of Lagrange elements.
+
+:func:`discretize` asks the shape only for its :class:`~shapedna.geometry.CellGeometry`
+(cells, evaluator, gluing) — never for its type — and builds the element,
+the DOF map and the cell map from it.  :func:`refine_for_eigenvalues` makes a
+shape fine enough for a number of eigenvalues through the shape's own
+:meth:`~shapedna.geometry.Shape.refinements`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..geometry import CellGeometry, Shape, load_shape
+from ..geometry.mesh.topology import unique_edges
+from .assemble import assemble_laplace
+from .dofmap import DofMap, build_dofmap, build_dofmap_by_position
+from .lagrange import LagrangeElement, lagrange_element
+from .mapping import AffineSimplexMap, CellMap, NodalCellMap
+
+__all__ = ["DOFS_PER_EIGENVALUE", "discretize", "lagrange_dof_count", "refine_for_eigenvalues"]
+
+#: :func:`refine_for_eigenvalues` aims at this many DOFs per requested eigenvalue (P3: the upper
+#: eigenvalues of a heat-trace fit are then accurate to ~1e-3).
+DOFS_PER_EIGENVALUE = 20
+
+
+def discretize(
+    shape: Shape, degree: int, *, quadrature_degree: int | None = None
+) -> tuple[sp.csr_array, sp.csr_array, DofMap]:
+    """Stiffness A, mass B and the DOF map of degree-``degree`` Lagrange elements on ``shape``.
+
+    Straight cells glued by vertex numbers (meshes) get a topological DOF map
+    and affine cell maps; curved cells glued by position (parametrized
+    surfaces and solids) the shape's own cell map and a DOF map that glues
+    coincident nodes; a boundary projection makes the cells isoparametric.
+    """
+    geometry = shape.cell_geometry()
+    element = lagrange_element(geometry.ref_dim, degree)
+    dofmap, cell_map = _dofs_and_cells(geometry, element)
+    a, b = assemble_laplace(element, dofmap, cell_map, quadrature_degree=quadrature_degree)
+    return a, b, dofmap
+
+
+def _dofs_and_cells(geometry: CellGeometry, element: LagrangeElement) -> tuple[DofMap, CellMap]:
+    """The DOF map and the cell map of ``element`` on the cells of ``geometry``."""
+    if geometry.glue_by_position:
+        nodes, _ = geometry.cell_map.evaluate(element.nodes)
+        return build_dofmap_by_position(nodes, element, vertex_ids=geometry.cells), geometry.cell_map
+    dofmap = build_dofmap(geometry.n_vertices, geometry.cells, element)
+    cell_map = geometry.cell_map or AffineSimplexMap(geometry.points, dofmap.cells)  # sorted cells orient the DOFs
+    if geometry.boundary_projection is None:
+        return dofmap, cell_map
+    # isoparametric: the nodes of boundary facets moved onto the true boundary, degree-p cells
+    straight, _ = cell_map.evaluate(element.nodes)
+    nodes = np.empty((dofmap.n_dofs, 3))
+    nodes[dofmap.cell_dofs] = straight
+    nodes[dofmap.boundary_dofs] = geometry.boundary_projection(nodes[dofmap.boundary_dofs])
+    return dofmap, NodalCellMap(nodes[dofmap.cell_dofs], element)
+
+
+def lagrange_dof_count(cells: np.ndarray, degree: int) -> int:
+    """Number of degree-p Lagrange DOFs on the triangles ``cells`` (vertices, edges, faces), before gluing."""
+    edges, _ = unique_edges(cells)
+    return len(np.unique(cells)) + (degree - 1) * len(edges) + (degree - 1) * (degree - 2) // 2 * len(cells)
+
+
+def refine_for_eigenvalues(
+    source: str | Path,
+    k: int,
+    degree: int,
+    *,
+    dofs_per_eigenvalue: int = DOFS_PER_EIGENVALUE,
+    repair: str | None = None,
+    height_scale: float = 0.1,
+) -> tuple[Shape, str | None]:
+    """The shape ``source`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
+
+    A mesh file is refined by midpoint subdivision (the same polyhedral
+    surface, finer cells; at most 4 times); a built-in shape is rebuilt with a
+    smaller ``h`` (see :meth:`~shapedna.geometry.Shape.refinements`).  A shape
+    that is fine enough already, a solid or a shape that cannot be refined
+    comes back as loaded, with ``None``.
+    """
+    kw = {"repair": repair, "height_scale": height_scale}
+    shape = load_shape(source, **kw)
+    target = dofs_per_eigenvalue * k
+
+    def dofs(s: Shape) -> int:
+        return lagrange_dof_count(s.cell_geometry().cells, degree)
+
+    if shape.dim != 2:
+        return shape, None
+    n = dofs(shape)
+    if n >= target:
+        return shape, None
+    rebuild = None if Path(source).is_file() else (lambda h: load_shape(source, h=h, **kw))
+    refined = None
+    for refined, how in shape.refinements(math.sqrt(n / target), rebuild):  # noqa: B007 (the last one is kept)
+        if dofs(refined) >= target:
+            break
+    if refined is None:
+        return shape, None
+    return refined, f"{how} ({dofs(refined)} P{degree} DOFs for k = {k})"

@@ -1,0 +1,130 @@
+"""The built-in shapes and the ``NAME:key=value,...`` spec syntax.
+
+Three kinds: exact surfaces (``sphere``, ``ellipsoid``, ``torus``, ``cylinder``,
+``disk``, …; parametrized, see :mod:`shapedna.geometry.parametric.surfaces` and
+:mod:`shapedna.geometry.parametric.ogrid`), exact solids (``ball``,
+``solid-cylinder``, ``shell``; see :mod:`shapedna.geometry.parametric.solids`) and
+straight-sided meshes (``icosphere``, ``torus-mesh``, ``polygon-disk``, and the
+flat ``square``, ``rectangle``, ``cube`` and ``box``, whose meshes are exact too;
+see :mod:`shapedna.geometry.meshing.polyhedra`).  ``polygon:FILE`` is your own
+drum (:mod:`shapedna.geometry.meshing.polygon`).
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ShapeSpecError
+from .meshing import polyhedra
+from .parametric import ogrid, solids, surfaces
+from .shape import Shape
+
+__all__ = ["POLYHEDRAL_SHAPES", "SHAPES", "ShapeInfo", "parse_shape_spec", "shape_from_spec"]
+
+#: Built-in shapes that are polyhedral approximations of curved ones.
+POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
+
+
+@dataclass(frozen=True)
+class ShapeInfo:
+    """A built-in shape: how to build it and what it is."""
+
+    name: str
+    builder: Callable[..., Shape]
+    description: str
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """Geometric parameters with defaults (``h`` and ``resolution`` are always accepted)."""
+        sig = inspect.signature(self.builder)
+        return {
+            k: p.default
+            for k, p in sig.parameters.items()
+            if p.kind is p.POSITIONAL_OR_KEYWORD and p.default is not inspect.Parameter.empty
+        }
+
+
+def _shapes() -> dict[str, ShapeInfo]:
+    infos = (
+        ShapeInfo(
+            "sphere", surfaces.sphere_surface, "exact sphere (radius=1); resolution = subdivisions per icosahedron face"
+        ),
+        ShapeInfo("ellipsoid", surfaces.ellipsoid_surface, "exact ellipsoid with semi-axes (a=1, b=1, c=1)"),
+        ShapeInfo("torus", surfaces.torus_surface, "exact torus of revolution (R=2, r=1)"),
+        ShapeInfo(
+            "cylinder", surfaces.cylinder_surface, "exact open cylinder (radius=1, height=2), boundary at both ends"
+        ),
+        ShapeInfo("disk", surfaces.disk_surface, "exact disk in polar parameters (radius=1); resolution = rings"),
+        ShapeInfo("hemisphere", surfaces.hemisphere_surface, "exact hemisphere (radius=1), boundary at the equator"),
+        ShapeInfo("cap", surfaces.spherical_cap_surface, "exact spherical cap (radius=1, angle=π/2 polar angle)"),
+        ShapeInfo("disk-ogrid", ogrid.ogrid_disk, "exact disk on 5 smooth patches (radius=1), no singular centre"),
+        ShapeInfo(
+            "cap-ogrid", ogrid.ogrid_cap, "exact spherical cap (radius=1, angle=π/2) on the O-grid, no singular pole"
+        ),
+        ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
+        ShapeInfo("square", polyhedra.square_mesh, "square [0,a]² (a=1), structured triangles"),
+        ShapeInfo("rectangle", polyhedra.rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
+        ShapeInfo("cube", polyhedra.cube_mesh, "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),
+        ShapeInfo("box", polyhedra.box_mesh, "solid box [0,a]×[0,b]×[0,c] (a=1, b=1, c=1)"),
+        ShapeInfo(
+            "ball", solids.ball_solid, "exact solid ball (radius=1), cubed-sphere blocks; resolution = centre→surface"
+        ),
+        ShapeInfo(
+            "solid-cylinder", solids.solid_cylinder, "exact solid cylinder (radius=1, height=2); resolution = axis→side"
+        ),
+        ShapeInfo("shell", solids.shell_solid, "exact spherical shell a ≤ |x| ≤ b (a=0.5, b=1); resolution = layers"),
+        ShapeInfo("icosphere", polyhedra.icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),
+        ShapeInfo("torus-mesh", polyhedra.torus_mesh, "polyhedral torus of revolution (R=2, r=1)"),
+        ShapeInfo("polygon-disk", polyhedra.disk_mesh, "polygonal disk (radius=1); resolution = rings"),
+    )
+    return {s.name: s for s in infos}
+
+
+SHAPES: dict[str, ShapeInfo] = _shapes()
+
+
+def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
+    """Split ``"NAME:key=value,..."`` into the name and a parameter dict.
+
+    Raises
+    ------
+    ShapeSpecError
+        Unknown name, unknown key, or a value that is not a number.
+    """
+    name, _, rest = spec.partition(":")
+    name = name.strip().lower()
+    if name not in SHAPES:
+        raise ShapeSpecError(f"unknown shape {name!r}; built-in shapes are: {', '.join(SHAPES)}")
+    allowed = set(SHAPES[name].parameters) | {"h", "resolution"}
+    params: dict[str, float] = {}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq:
+            raise ShapeSpecError(f"shape parameter {item!r} in {spec!r} must be written key=value")
+        if key not in allowed:
+            raise ShapeSpecError(f"shape {name!r} has no parameter {key!r}; it accepts: {', '.join(sorted(allowed))}")
+        try:
+            params[key] = int(value) if key == "resolution" else float(value)
+        except ValueError:
+            raise ShapeSpecError(f"parameter {key}={value!r} in {spec!r} is not a number") from None
+    return name, params
+
+
+def shape_from_spec(spec: str, *, h: float | None = None, resolution: int | None = None) -> Shape:
+    """Build a built-in shape from its spec; ``h``/``resolution`` apply unless the spec sets them.
+
+    ``polygon:FILE`` is the polygon whose vertices ``FILE`` lists (one ``x y`` per line).
+    """
+    if spec.lower().startswith("polygon:"):
+        from .meshing.polygon import polygon_mesh, read_polygon
+
+        file = Path(spec.split(":", 1)[1])
+        return polygon_mesh(read_polygon(file), h=h, resolution=resolution, name=f"polygon:{file}")
+    name, params = parse_shape_spec(spec)
+    params.setdefault("h", h)
+    params.setdefault("resolution", resolution)
+    return SHAPES[name].builder(**params)
