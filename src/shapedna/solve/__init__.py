@@ -1,8 +1,8 @@
-"""The eigenproblem: factorization backends, shift-invert Lanczos with completeness checks, Spectrum."""
+"""The eigenproblem: factorization backends, dense/Lanczos/LOBPCG solvers, completeness checks, Spectrum."""
 
 from .backends import available_backends, count_eigenvalues_below, factorize
-from .eigen import EigenResult, SolverInfo, smallest_eigenpairs
-from .spectrum import Spectrum
+from .eigen import smallest_eigenpairs
+from .spectrum import EigenResult, SolverInfo, Spectrum
 
 __all__ = [
     "EigenResult",

@@ -38,7 +38,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -46,8 +45,9 @@ import scipy.sparse as sp
 from ..errors import EigenNoConvergence
 from .backends import count_eigenvalues_below, factorize
 from .lanczos import block_lanczos
+from .spectrum import EigenResult, SolverInfo
 
-__all__ = ["DENSE_LIMIT", "EigenResult", "SolverInfo", "default_shift", "smallest_eigenpairs"]
+__all__ = ["DENSE_LIMIT", "default_shift", "smallest_eigenpairs"]
 
 logger = logging.getLogger(__name__)
 
@@ -74,60 +74,6 @@ METHODS = ("auto", "block", "arpack", "lobpcg")
 #: multigrid preconditioner (extra ``amg``) when the estimated Cholesky factor would not fit in
 #: this many bytes (the machines here have 24 GB; half of it is left for everything else).
 FACTOR_MEMORY_LIMIT = 12e9
-
-
-@dataclass(frozen=True)
-class SolverInfo:
-    """How a spectrum was computed.
-
-    Attributes
-    ----------
-    method : str
-        ``"block-lanczos"``, ``"arpack"`` or ``"dense"``.
-    backend : str
-        Factorization backend.
-    sigma : float
-        The shift.
-    n_requested : int
-        k.
-    n_computed : int
-        Eigenpairs computed in the main run (k plus the margin).
-    check : str
-        Completeness check used.
-    n_recovered : int
-        Eigenvalues the check found missing from the main run (and added).
-    inertia_count : int or None
-        Eigenvalues below ``inertia_point`` by Sylvester's law, if counted.
-    inertia_point : float or None
-    n_solves : int
-        Applications of the factorization.
-    max_residual : float
-        Largest normwise backward error ``‖Au − λBu‖ / ((‖A‖₁ + |λ| ‖B‖₁) ‖u‖)``.
-    timings : dict
-        Seconds per phase: ``factorize``, ``lanczos``, ``check``.
-    """
-
-    method: str
-    backend: str
-    sigma: float
-    n_requested: int
-    n_computed: int
-    check: str
-    n_recovered: int = 0
-    inertia_count: int | None = None
-    inertia_point: float | None = None
-    n_solves: int = 0
-    max_residual: float = float("nan")
-    timings: dict[str, float] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class EigenResult:
-    """Eigenvalues (ascending), optional B-orthonormal eigenvectors (columns), and solver info."""
-
-    eigenvalues: np.ndarray
-    eigenvectors: np.ndarray | None
-    info: SolverInfo
 
 
 def default_shift(a: sp.sparray, b: sp.sparray) -> float:

@@ -1,4 +1,11 @@
-"""The :class:`Spectrum` result object and its plain-data form."""
+"""Result records: the eigensolver's (:class:`SolverInfo`, :class:`EigenResult`) and :class:`Spectrum`.
+
+:class:`Spectrum` is the result object of the library, with its plain-data
+form (:meth:`Spectrum.to_dict`, :meth:`Spectrum.from_dict`); the solver
+records are what :func:`shapedna.solve.smallest_eigenpairs` returns.  This
+module imports nothing else from :mod:`shapedna.solve`, so every solver path
+can return these records without an import circle.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +15,65 @@ from typing import Any
 
 import numpy as np
 
-from .eigen import SolverInfo
-
-__all__ = ["BOUNDARY_CONDITIONS", "Spectrum"]
+__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "SolverInfo", "Spectrum"]
 
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
+
+
+@dataclass(frozen=True)
+class SolverInfo:
+    """How a spectrum was computed.
+
+    Attributes
+    ----------
+    method : str
+        ``"block-lanczos"``, ``"arpack"``, ``"lobpcg-amg"`` or ``"dense"``.
+    backend : str
+        Factorization backend; ``"pyamg"`` for LOBPCG, ``"lapack"`` for the dense path.
+    sigma : float
+        The shift (0 for the dense path).
+    n_requested : int
+        k.
+    n_computed : int
+        Eigenpairs computed in the main run (k plus the margin; the block size for LOBPCG).
+    check : str
+        Completeness check used: ``"deflation"``, ``"inertia"`` or ``"none"``;
+        ``"exact"`` for the dense path.
+    n_recovered : int
+        Eigenvalues the check found missing from the main run (and added).
+    inertia_count : int or None
+        Eigenvalues below ``inertia_point`` by Sylvester's law, if counted.
+    inertia_point : float or None
+    n_solves : int
+        Applications of the factorization (LOBPCG: iterations).
+    max_residual : float
+        Largest normwise backward error ``‖Au − λBu‖ / ((‖A‖₁ + |λ| ‖B‖₁) ‖u‖)``.
+    timings : dict
+        Seconds per phase: ``factorize`` (LOBPCG: the AMG setup), ``lanczos``
+        (the iteration; the whole solve for the dense path), ``check``.
+    """
+
+    method: str
+    backend: str
+    sigma: float
+    n_requested: int
+    n_computed: int
+    check: str
+    n_recovered: int = 0
+    inertia_count: int | None = None
+    inertia_point: float | None = None
+    n_solves: int = 0
+    max_residual: float = float("nan")
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class EigenResult:
+    """Eigenvalues (ascending), optional B-orthonormal eigenvectors (columns), and solver info."""
+
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray | None
+    info: SolverInfo
 
 
 def _readonly(a: Any) -> np.ndarray | None:

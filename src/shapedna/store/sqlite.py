@@ -436,7 +436,7 @@ _COLUMNS = (
 
 
 def _row(r: tuple) -> StoredShape:
-    from ..solve.eigen import SolverInfo
+    from ..solve import SolverInfo
 
     solver = json.loads(r[12])
     spec = Spectrum(
