@@ -9,7 +9,7 @@ from shapedna.geometry.exact import sphere_eigenvalues
 from shapedna.geometry.shapes import icosphere, square_mesh, torus_mesh
 from shapedna.pipeline import discretize
 from shapedna.solve import available_backends, count_eigenvalues_below
-from shapedna.solve.eigen import _deflation_check
+from shapedna.solve.completeness import deflation_check
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,7 @@ def test_deflation_recovers_an_eigenpair_that_lanczos_dropped(torus_problem, tor
 
     sigma = -1e-3
     fac = factorize(a - sigma * b)
-    lam2, _, added = _deflation_check(b, sigma, fac.solve, lam, vec, 29, 1e-10, 0, 10)
+    lam2, _, added = deflation_check(b, sigma, fac.solve, lam, vec, 29, tol=1e-10, seed=0, max_rounds=10)
     assert added == 1
     np.testing.assert_allclose(lam2[:30], torus_dense[:30], rtol=1e-9, atol=1e-10)
 
