@@ -52,6 +52,11 @@ def _dofs_and_cells(geometry: CellGeometry, element: LagrangeElement) -> tuple[D
         nodes, _ = geometry.cell_map.evaluate(element.nodes)
         return build_dofmap_by_position(nodes, element, vertex_ids=geometry.cells), geometry.cell_map
     dofmap = build_dofmap(geometry.n_vertices, geometry.cells, element)
+    if geometry.cell_map is not None and np.any(np.diff(geometry.cells, axis=1) <= 0):
+        raise ValueError(
+            "curved cells glued by vertex numbers must list their vertices in ascending order "
+            "(the order that orients the degrees of freedom); sort each cell and evaluate its map in that order"
+        )
     cell_map = geometry.cell_map or AffineSimplexMap(geometry.points, dofmap.cells)  # sorted cells orient the DOFs
     if geometry.boundary_projection is None:
         return dofmap, cell_map

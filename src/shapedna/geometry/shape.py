@@ -44,7 +44,9 @@ class CellGeometry:
         Curved cells: an object with ``evaluate(ref_points) -> (x, J)`` (``x``
         ``(m, q, 3)``, ``J`` ``(m, q, 3, d)``, cells in the vertex order of
         ``cells``), ``n_cells``, ``ref_dim``, ``space_dim`` and ``is_affine``
-        (the :class:`shapedna.fem.mapping.CellMap` interface).  ``None`` for straight cells.
+        (the :class:`shapedna.fem.mapping.CellMap` interface).  ``None`` for
+        straight cells.  Glued by vertex numbers, the cells must list their
+        vertices in ascending order (the order that orients the degrees of freedom).
     glue_by_position : bool
         ``False``: cells that share vertex ids share their degrees of freedom
         (a mesh).  ``True``: degrees of freedom whose nodes map to the same
