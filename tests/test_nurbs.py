@@ -8,14 +8,10 @@ import pytest
 
 from helpers import rotation
 from shapedna import MeshFormatError, compute_spectrum
+from shapedna.errors import NurbsError
 from shapedna.geometry.known_spectra import rectangle_eigenvalues
-from shapedna.geometry.parametric.nurbs import (
-    BSplineSurface,
-    NurbsError,
-    bspline_basis,
-    random_bspline_patch,
-    read_nurbs_json,
-)
+from shapedna.geometry.parametric.nurbs import BSplineSurface, bspline_basis, random_bspline_patch
+from shapedna.geometry.parametric.nurbs_files import read_nurbs_json
 
 UV = np.random.default_rng(11).uniform(0.02, 0.98, (40, 2))
 
@@ -139,7 +135,7 @@ def test_geomdl_json_with_two_patches_sharing_an_edge_is_glued(tmp_path):
 def test_rhino_3dm_nurbs_sphere_has_the_sphere_spectrum(tmp_path):
     rhino3dm = pytest.importorskip("rhino3dm")
     from shapedna.geometry.known_spectra import sphere_eigenvalues
-    from shapedna.geometry.parametric.nurbs import read_nurbs_patches
+    from shapedna.geometry.parametric.nurbs_files import read_nurbs_patches
 
     ns = rhino3dm.NurbsSurface.CreateFromSphere(rhino3dm.Sphere(rhino3dm.Point3d(1, 2, 3), 2.0))
     model = rhino3dm.File3dm()

@@ -14,6 +14,7 @@ import numpy as np
 
 from ._version import __version__
 from .fem.discretize import discretize
+from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
 from .geometry import Shape, load_shape
 from .geometry.meshing.tetrahedralize import enclosed_solid
@@ -88,11 +89,7 @@ def compute_spectrum(
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
     """
-    if estimate_errors and degree >= MAX_DEGREE:
-        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
-    bc = bc.lower()
-    if bc not in BOUNDARY_CONDITIONS:
-        raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
+    _check_options(bc=bc, degree=degree, estimate_errors=estimate_errors)
     t0 = time.perf_counter()
     shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
     if solid and shape.dim == 2:
@@ -102,14 +99,9 @@ def compute_spectrum(
     a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
     measure = float(b.sum())
     t2 = time.perf_counter()
-    free = None
-    if bc == "dirichlet":
-        if shape.has_boundary:
-            free = np.setdiff1d(np.arange(dofmap.n_dofs), dofmap.boundary_dofs)
-            a, b = a[free][:, free], b[free][:, free]
-        else:
-            notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
-            logger.info(notes[-1])
+    free = _free_dofs(shape, dofmap, bc.lower(), notes)
+    if free is not None:
+        a, b = a[free][:, free], b[free][:, free]
     solver_options = {"method": method, "backend": backend, "check": check, "seed": seed}
     result = smallest_eigenpairs(
         a, b, k, vectors=vectors, factor_bytes=estimate_factor_bytes(a.shape[0], shape.dim), **solver_options
@@ -119,7 +111,7 @@ def compute_spectrum(
         vecs = _with_dirichlet_zeros(vecs, free, dofmap.n_dofs)
     timings = {"load": t1 - t0, "assemble": t2 - t1, **result.info.timings}
     errors = None
-    if estimate_errors:
+    if estimate_errors:  # the same problem with degree p + 1 on the same cells
         t3 = time.perf_counter()
         finer = compute_spectrum(
             shape,
@@ -137,7 +129,7 @@ def compute_spectrum(
         eigenvalues=result.eigenvalues,
         degree=degree,
         n_dofs=dofmap.n_dofs,
-        boundary=bc,
+        boundary=bc.lower(),
         measure=measure,
         dim=shape.dim,
         has_boundary=shape.has_boundary,
@@ -152,6 +144,24 @@ def compute_spectrum(
         version=__version__,
         errors=errors,
     )
+
+
+def _check_options(*, bc: str, degree: int, estimate_errors: bool) -> None:
+    if estimate_errors and degree >= MAX_DEGREE:
+        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
+    if bc.lower() not in BOUNDARY_CONDITIONS:
+        raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
+
+
+def _free_dofs(shape: Shape, dofmap: DofMap, bc: str, notes: list[str]) -> np.ndarray | None:
+    """The DOFs off the Dirichlet boundary (``None``: all are free, Neumann or a closed shape)."""
+    if bc != "dirichlet":
+        return None
+    if not shape.has_boundary:
+        notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
+        logger.info(notes[-1])
+        return None
+    return np.setdiff1d(np.arange(dofmap.n_dofs), dofmap.boundary_dofs)
 
 
 def _with_dirichlet_zeros(vecs: np.ndarray, free: np.ndarray, n_dofs: int) -> np.ndarray:

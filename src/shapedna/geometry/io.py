@@ -24,7 +24,7 @@ from .catalog import shape_from_spec
 from .mesh.triangle import REPAIRS
 from .mesh_files import read_mesh
 from .parametric.heightfield import IMAGE_SUFFIXES, read_height_field
-from .parametric.nurbs import read_nurbs_surface
+from .parametric.nurbs_files import read_nurbs_surface
 from .shape import Shape
 
 __all__ = ["SHAPE_FILE_SUFFIXES", "ReadOptions", "load_shape", "read_shape", "register_reader"]

@@ -167,6 +167,27 @@ def surface_lattice(
     cut a strip of slivers (two nearly equal knots, a knot inserted next to
     another) and is not honoured.
     """
+    ub, rows_v = _lattice_rows(smap, u_range, v_range, h, u_breaks, v_breaks, samples)
+    uv, cells = _zip_lattice(_row_points(smap, ub, rows_v, h, samples), rows_v)
+    surface = ParametricSurface.single(uv, cells, smap, source=name or f"{smap.name},h={h}", exact_area=exact_area)
+    q = surface_mesh_quality(surface, skip_collapsed=True)
+    note = (
+        f"surface-sensitive lattice, {len(rows_v)} rows: min angle {q['min_angle_deg']:.1f}°, "
+        f"mean radius ratio {q['mean_radius_ratio']:.3f}"
+    )
+    return ParametricSurface(surface.patches, source=surface.source, exact_area=exact_area, notes=(note,))
+
+
+def _lattice_rows(
+    smap: SurfaceMap,
+    u_range: tuple[float, float],
+    v_range: tuple[float, float],
+    h: float,
+    u_breaks: np.ndarray | None,
+    v_breaks: np.ndarray | None,
+    samples: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The honoured u-breaks and the v-values of the rows (spaced ``h·√3/2`` on the surface)."""
     (u0, u1), (v0, v1) = u_range, v_range
     ub = np.unique(np.concatenate([[u0, u1], [] if u_breaks is None else np.asarray(u_breaks, float)]))
     vb = np.unique(np.concatenate([[v0, v1], [] if v_breaks is None else np.asarray(v_breaks, float)]))
@@ -187,7 +208,11 @@ def surface_lattice(
         tv, cv = _arc_length_lines(smap, a, b, probe_u, 1, 2 * samples)
         rows_v.extend(_place(tv, cv, h * math.sqrt(3) / 2, even=periodic_v)[1:])
     rows_v = np.asarray(rows_v)
+    return ub, rows_v
 
+
+def _row_points(smap: SurfaceMap, ub: np.ndarray, rows_v: np.ndarray, h: float, samples: int) -> list[np.ndarray]:
+    """The u-values of the points of every row, equally spaced in surface arc length, odd rows shifted."""
     spans = list(itertools.pairwise(ub))
     tt = [np.linspace(a, b, 2 * samples) for a, b in spans]
     # per row, per u-span: cumulative surface length, from one evaluation of the map at all sample points
@@ -218,6 +243,11 @@ def surface_lattice(
             if not near:
                 raise ValueError(f"surface map {smap.name} collapses every row of its parameter domain")
             rows[r] = rows[near[0]]
+    return rows
+
+
+def _zip_lattice(rows: list[np.ndarray], rows_v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter points of all rows and the triangles between consecutive rows."""
     uv_all, cells, offset, prev = [], [], 0, None
     for u, v in zip(rows, rows_v, strict=True):
         ids = offset + np.arange(len(u))
@@ -227,12 +257,4 @@ def surface_lattice(
         prev = (u, ids)
         offset += len(u)
     uv = np.vstack(uv_all)
-    surface = ParametricSurface.single(
-        uv, np.vstack(cells), smap, source=name or f"{smap.name},h={h}", exact_area=exact_area
-    )
-    q = surface_mesh_quality(surface, skip_collapsed=True)
-    note = (
-        f"surface-sensitive lattice, {len(rows_v)} rows: min angle {q['min_angle_deg']:.1f}°, "
-        f"mean radius ratio {q['mean_radius_ratio']:.3f}"
-    )
-    return ParametricSurface(surface.patches, source=surface.source, exact_area=exact_area, notes=(note,))
+    return uv, np.vstack(cells)
