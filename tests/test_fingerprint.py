@@ -61,6 +61,23 @@ def test_zero_modes_by_component_count_and_boundary():
         fingerprint(three, n=5)
 
 
+def test_one_rule_for_zero_modes_and_problem_kinds_on_spectra_and_columns():
+    from shapedna.solve.spectrum import problem_kind
+
+    cases = [  # boundary, has_boundary, components -> dirichlet kind, zero modes
+        ("neumann", True, 2, False, 2),
+        ("neumann", False, 1, False, 1),
+        ("dirichlet", False, 3, False, 3),  # a closed surface: both conditions are the same problem
+        ("dirichlet", True, 2, True, 0),
+    ]
+    for bc, has_boundary, comps, dirichlet, zeros in cases:
+        s = Spectrum(np.arange(5.0), 1, 10, bc, 1.0, dim=3, has_boundary=has_boundary, n_components=comps)
+        assert (s.problem, s.n_zero_modes, s.n_nonzero) == ((3, dirichlet), zeros, 5 - zeros)
+    bcs, flags, comps, dirichlet, zeros = (np.array(c) for c in zip(*cases, strict=True))
+    got_dirichlet, got_zeros = problem_kind(bcs, flags, comps)  # the store's columns, all at once
+    assert got_dirichlet.tolist() == dirichlet.tolist() and got_zeros.tolist() == zeros.tolist()
+
+
 def test_json_round_trip_is_exact(pair):
     fp = fingerprint(pair[0], n=25)
     back = Fingerprint.from_dict(json.loads(json.dumps(fp.to_dict())))

@@ -41,7 +41,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fingerprint import fingerprint
-from .fingerprint.normalize import zero_mode_count
 from .solve import Spectrum
 
 __all__ = ["ROUNDOFF", "SAFETY", "Identification", "Verification", "fingerprint_budget", "identify", "verify"]
@@ -52,10 +51,6 @@ logger = logging.getLogger(__name__)
 SAFETY = 2.0
 #: Relative floor of every budget: the eigensolver's accuracy and round-off.
 ROUNDOFF = 1e-9
-
-
-def _nonzero(spectrum: Spectrum) -> int:
-    return len(spectrum) - zero_mode_count(spectrum)
 
 
 def fingerprint_budget(
@@ -202,7 +197,7 @@ def verify(
         )
     if tolerance < 0:
         raise ValueError(f"tolerance must be ≥ 0, got {tolerance}")
-    n = n or min(_nonzero(original), _nonzero(converted))
+    n = n or min(original.n_nonzero, converted.n_nonzero)
     fo, bo = fingerprint_budget(original, normalization=normalization, n=n)
     fc, bc = fingerprint_budget(converted, normalization=normalization, n=n)
     rel = np.abs(fc - fo) / np.abs(fo)
@@ -313,13 +308,11 @@ def identify(
             "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
             "(CLI: --estimate-errors is implied by `shapedna identify`)"
         )
-    from .store.sqlite import problem_of
-
-    n = n or min(_nonzero(suspect), store.min_nonzero_count(problem_of(suspect)))
+    n = n or min(suspect.n_nonzero, store.min_nonzero_count(suspect.problem))
     if n < 1:
         raise ValueError(
             f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "
-            f"({'Dirichlet' if suspect.boundary == 'dirichlet' and suspect.has_boundary else 'Neumann/closed'}) "
+            f"({'Dirichlet' if suspect.problem[1] else 'Neumann/closed'}) "
             "to compare with; add some with `shapedna db add`"
         )
     hits = store.query(suspect, top=top, normalization=normalization, n=n)

@@ -380,10 +380,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from ..fingerprint import DISTANCES, distance, fingerprint, zero_mode_count
+    from ..fingerprint import DISTANCES, distance, fingerprint
 
     sa, sb = _spectrum_of(args.a, args), _spectrum_of(args.b, args)
-    n = args.n or min(len(sa) - zero_mode_count(sa), len(sb) - zero_mode_count(sb))
+    n = args.n or min(sa.n_nonzero, sb.n_nonzero)
     fa = fingerprint(sa, normalization=args.normalization, n=n, reweight=args.reweight)
     fb = fingerprint(sb, normalization=args.normalization, n=n, reweight=args.reweight)
     dists = {m: distance(fa, fb, method=m) for m in DISTANCES}
@@ -490,11 +490,11 @@ def cmd_mds(args: argparse.Namespace) -> int:
     """``shapedna mds``: fingerprints → distance matrix → classical MDS → figure."""
     import numpy as np
 
-    from ..fingerprint import classical_mds, distance_matrix, fingerprint, zero_mode_count
+    from ..fingerprint import classical_mds, distance_matrix, fingerprint
     from ..plot import plot_distance_matrix, plot_mds
 
     spectra = [_spectrum_of(x, args) for x in args.inputs]
-    n = args.n or min(len(s) - zero_mode_count(s) for s in spectra)
+    n = args.n or min(s.n_nonzero for s in spectra)
     fps = [fingerprint(s, normalization=args.normalization, n=n, reweight=args.reweight) for s in spectra]
     d = distance_matrix(np.array([f.values for f in fps]), method=args.distance)
     coords, explained = classical_mds(d)

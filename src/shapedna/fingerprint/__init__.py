@@ -11,7 +11,7 @@ from .invariants import (
 )
 from .mds import classical_mds
 from .model import Fingerprint
-from .normalize import NORMALIZATIONS, fingerprint, normalized_rows, zero_mode_count
+from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
 
 __all__ = [
     "DISTANCES",
@@ -28,5 +28,4 @@ __all__ = [
     "normalized_rows",
     "solid_heat_trace_invariants",
     "weyl_area",
-    "zero_mode_count",
 ]

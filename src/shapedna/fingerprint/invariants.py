@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..solve import Spectrum
+from ..solve.spectrum import problem_kind
 
 logger = logging.getLogger(__name__)
 
@@ -218,13 +219,14 @@ def heat_trace_invariants(
         lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)
         boundary = spectrum.boundary
         closed = not spectrum.has_boundary
-        n_zero = 0 if (boundary == "dirichlet" and not closed) else spectrum.n_components
+        n_zero = spectrum.n_zero_modes
         fem_degree = spectrum.degree
     else:
         if boundary is None or closed is None:
             raise ValueError("for a bare eigenvalue array give boundary= and closed=")
         lam = np.sort(np.asarray(spectrum, dtype=np.float64))
-        n_zero = int(np.sum(lam < 1e-9 * lam[-1])) if (closed or boundary == "neumann") else 0
+        dirichlet, _ = problem_kind(boundary, not closed, 1)
+        n_zero = 0 if dirichlet else int(np.sum(lam < 1e-9 * lam[-1]))  # components unknown: by threshold
     if len(lam) < 20:
         raise ValueError(f"{len(lam)} eigenvalues are too few to read the heat trace; compute at least 100")
     if fem_degree is not None and not (isinstance(fem_degree, int | np.integer) and fem_degree >= 1):

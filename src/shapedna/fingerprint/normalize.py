@@ -19,9 +19,10 @@ Normalizations (all make a shape and its copy scaled by s give the same values):
 ``"none"``
     the eigenvalues as they are.
 
-Zero eigenvalues are dropped by count, not by threshold: one per connected
-component for Neumann conditions and closed surfaces, none for Dirichlet on a
-surface with boundary.  The dropped values are checked to be zero relative to
+Zero eigenvalues are dropped by count, not by threshold
+(:attr:`shapedna.solve.Spectrum.n_zero_modes`): one per connected component
+for Neumann conditions and closed surfaces, none for Dirichlet on a surface
+with boundary.  The dropped values are checked to be zero relative to
 the first kept one, and a mismatch is an error (it means the component count
 or the boundary condition is not what the spectrum says).
 """
@@ -33,7 +34,7 @@ import numpy as np
 from ..solve import Spectrum
 from .model import Fingerprint
 
-__all__ = ["NORMALIZATIONS", "ZERO_TOLERANCE", "fingerprint", "normalized_rows", "zero_mode_count"]
+__all__ = ["NORMALIZATIONS", "ZERO_TOLERANCE", "fingerprint", "normalized_rows"]
 
 NORMALIZATIONS = ("first", "slope", "area", "spectral-area", "none")
 
@@ -97,13 +98,6 @@ def normalized_rows(
     return values, scales
 
 
-def zero_mode_count(spectrum: Spectrum) -> int:
-    """Number of zero eigenvalues the problem has: components for Neumann/closed, 0 for Dirichlet with boundary."""
-    if spectrum.boundary == "dirichlet" and spectrum.has_boundary:
-        return 0
-    return int(spectrum.n_components)
-
-
 def fingerprint(
     spectrum: Spectrum, *, normalization: str = "slope", n: int | None = None, reweight: bool = False
 ) -> Fingerprint:
@@ -128,7 +122,7 @@ def fingerprint(
     if normalization not in NORMALIZATIONS:
         raise ValueError(f"unknown normalization {normalization!r}; choose from {', '.join(NORMALIZATIONS)}")
     lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)
-    z = zero_mode_count(spectrum)
+    z = spectrum.n_zero_modes
     if len(lam) <= z:
         raise ValueError(f"the spectrum has {len(lam)} eigenvalues, all of them among its {z} zero modes")
     if z and np.max(np.abs(lam[:z])) > ZERO_TOLERANCE * lam[z]:

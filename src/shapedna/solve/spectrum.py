@@ -23,6 +23,36 @@ def _readonly(a: Any) -> np.ndarray | None:
     return arr
 
 
+def problem_kind(
+    boundary: str | np.ndarray, has_boundary: bool | np.ndarray, n_components: int | np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The kind of eigenvalue problem and its zero modes: the one rule, for one spectrum or columns of many.
+
+    Dirichlet conditions on a shape with a boundary make the *Dirichlet kind*:
+    no eigenvalue is zero.  Every other spectrum — Neumann conditions, or a
+    closed shape, where the two conditions are the same problem — has one zero
+    eigenvalue (the constants) per connected component.  Spectra of different
+    kinds, or of different dimensions, are not compared (:attr:`Spectrum.problem`).
+
+    Parameters
+    ----------
+    boundary : str or (m,) array of str
+        ``"neumann"`` or ``"dirichlet"``.
+    has_boundary : bool or (m,) bool array
+    n_components : int or (m,) int array
+        Connected components of each shape.
+
+    Returns
+    -------
+    dirichlet : (m,) bool array
+        Whether each spectrum is of the Dirichlet kind (0-d for scalar arguments).
+    n_zero_modes : (m,) int array
+        Its zero eigenvalues: 0 for the Dirichlet kind, ``n_components`` otherwise.
+    """
+    dirichlet = np.asarray((np.asarray(boundary) == "dirichlet") & np.asarray(has_boundary, dtype=bool))
+    return dirichlet, np.where(dirichlet, 0, np.asarray(n_components))
+
+
 @dataclass(frozen=True, eq=False)
 class Spectrum:
     """Eigenvalues of the Laplace–Beltrami operator of a shape, with provenance.
@@ -107,6 +137,23 @@ class Spectrum:
 
     def __len__(self) -> int:
         return len(self.eigenvalues)
+
+    @property
+    def problem(self) -> tuple[int, bool]:
+        """``(dim, dirichlet)``: the kind of eigenvalue problem (:func:`problem_kind`); other kinds are not compared."""
+        dirichlet, _ = problem_kind(self.boundary, self.has_boundary, self.n_components)
+        return self.dim, bool(dirichlet)
+
+    @property
+    def n_zero_modes(self) -> int:
+        """Number of zero eigenvalues of the problem: one per component, none for the Dirichlet kind."""
+        _, n_zero = problem_kind(self.boundary, self.has_boundary, self.n_components)
+        return int(n_zero)
+
+    @property
+    def n_nonzero(self) -> int:
+        """Number of eigenvalues after the zero modes."""
+        return len(self) - self.n_zero_modes
 
     def __repr__(self) -> str:
         head = np.array2string(self.eigenvalues[:5], precision=6, separator=", ")

@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..solve import Spectrum
+from ..solve import SolverInfo, Spectrum
+from ..solve.spectrum import problem_kind
 
-__all__ = ["SCHEMA_VERSION", "Store", "StoredShape", "problem_of"]
+__all__ = ["SCHEMA_VERSION", "Store", "StoredShape"]
 
 SCHEMA_VERSION = 3
 
@@ -285,8 +286,8 @@ class Store:
         vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
         same arithmetic as :func:`shapedna.fingerprint.fingerprint`.
         ``"spectral-area"`` goes through the heat trace of each spectrum (slow
-        for large stores).  With ``problem`` (see :func:`problem_of`), only
-        spectra of that kind.
+        for large stores).  With ``problem`` (see :attr:`Spectrum.problem`),
+        only spectra of that kind.
         """
         from ..fingerprint import fingerprint, normalized_rows
 
@@ -335,12 +336,12 @@ class Store:
 
     def _pack_from_rows(self) -> list[tuple[np.ndarray, ...]]:
         data = self._db.execute(
-            "SELECT id, k, eigenvalues, n_components * (1 - (boundary = 'dirichlet' AND has_boundary)),"
-            " boundary = 'dirichlet' AND has_boundary, dim, measure FROM spectra"
+            "SELECT id, k, eigenvalues, boundary, has_boundary, n_components, dim, measure FROM spectra"
         ).fetchall()
         if not data:
             return []
-        ids, ks, blobs, zeros, dirichlet, dims, measures = zip(*data, strict=True)
+        ids, ks, blobs, boundary, has_boundary, n_components, dims, measures = zip(*data, strict=True)
+        dirichlet, zeros = problem_kind(np.asarray(boundary), np.asarray(has_boundary), np.asarray(n_components))
         ks = np.asarray(ks)
         order = np.argsort(ks, kind="stable")  # rows come in id order; group equal k
         if np.any(np.diff(ks) < 0):
@@ -391,13 +392,11 @@ class Store:
 
         if len(self) == 0:
             return []
-        n = n or min(len(spectrum) - _zeros(spectrum), self.min_nonzero_count(problem_of(spectrum)))
+        n = n or min(spectrum.n_nonzero, self.min_nonzero_count(spectrum.problem))
         if n < 1:  # nothing of the same problem stored
             return []
         q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
-        ids, mat = self.fingerprint_matrix(
-            n, normalization=normalization, reweight=reweight, problem=problem_of(spectrum)
-        )
+        ids, mat = self.fingerprint_matrix(n, normalization=normalization, reweight=reweight, problem=spectrum.problem)
         if len(ids) == 0:
             return []
         d = distance_matrix(q[None], mat, method=method)[0]
@@ -407,26 +406,11 @@ class Store:
         return [(float(d[i]), self.get(int(ids[i]))) for i in best]
 
 
-def problem_of(spectrum: Spectrum) -> tuple[int, bool]:
-    """``(dim, dirichlet)``: the kind of eigenvalue problem; spectra of different kinds are not compared.
-
-    ``dirichlet`` is true for Dirichlet conditions on a shape with a boundary; a
-    closed surface's spectrum is of the Neumann kind (a zero mode per component).
-    """
-    return spectrum.dim, spectrum.boundary == "dirichlet" and spectrum.has_boundary
-
-
 def _of_problem(dims: np.ndarray, dirichlet: np.ndarray, problem: tuple[int, bool] | None) -> np.ndarray:
-    """Mask of the spectra of kind ``problem`` (all if None), see :func:`problem_of`."""
+    """Mask of the spectra of kind ``problem`` (all if None), see :attr:`Spectrum.problem`."""
     if problem is None:
         return np.ones(len(dims), dtype=bool)
     return (dims == problem[0]) & (dirichlet == problem[1])
-
-
-def _zeros(spectrum: Spectrum) -> int:
-    from ..fingerprint.normalize import zero_mode_count
-
-    return zero_mode_count(spectrum)
 
 
 _COLUMNS = (
@@ -436,8 +420,6 @@ _COLUMNS = (
 
 
 def _row(r: tuple) -> StoredShape:
-    from ..solve.eigen import SolverInfo
-
     solver = json.loads(r[12])
     spec = Spectrum(
         eigenvalues=np.frombuffer(r[11], dtype="<f8").astype(np.float64),
