@@ -7,7 +7,7 @@ import pytest
 
 from shapedna.cli.main import main
 from shapedna.geometry.exact import rectangle_eigenvalues
-from shapedna.spectrum_io import read_spectrum
+from shapedna.solve.spectrum_io import read_spectrum
 
 
 def test_spectrum_json_has_the_documented_fields(tmp_path, capsys):
@@ -42,11 +42,35 @@ def test_output_formats(tmp_path, ext):
 
 
 def test_json_round_trip_is_exact(tmp_path):
+    from shapedna import compute_spectrum
+
     out = tmp_path / "t.json"
     assert main(["spectrum", "torus:R=2,r=1", "--resolution", "8", "-k", "12", "-o", str(out)]) == 0
-    spec = read_spectrum(out)
-    assert main(["spectrum", "torus:R=2,r=1", "--resolution", "8", "-k", "12", "-o", str(tmp_path / "u.json")]) == 0
-    assert np.array_equal(spec.eigenvalues, read_spectrum(tmp_path / "u.json").eigenvalues)
+    back = read_spectrum(out)
+    computed = compute_spectrum("torus:R=2,r=1", resolution=8, k=12)
+    assert np.array_equal(back.eigenvalues, computed.eigenvalues)  # bit for bit
+    assert back.measure == computed.measure and back.source_hash == computed.source_hash
+    assert (back.degree, back.n_dofs, back.boundary, back.n_components) == (
+        computed.degree,
+        computed.n_dofs,
+        computed.boundary,
+        computed.n_components,
+    )
+
+
+def test_a_json_input_is_a_spectrum_only_with_eigenvalues(tmp_path):
+    from shapedna.geometry.nurbs import random_bspline_patch
+    from shapedna.solve import Spectrum
+    from shapedna.solve.spectrum_io import read_if_spectrum, write_spectrum
+
+    spectrum = write_spectrum(Spectrum(np.array([0.0, 2.0]), 1, 10, "neumann", 1.0), tmp_path / "s.json")
+    assert np.array_equal(read_if_spectrum(spectrum).eigenvalues, [0.0, 2.0])
+    patch = tmp_path / "patch.json"
+    patch.write_text(json.dumps(random_bspline_patch(1).to_json()))
+    broken = tmp_path / "broken.json"
+    broken.write_text("{")
+    for shape in (patch, broken, tmp_path / "missing.json", "sphere:radius=2"):
+        assert read_if_spectrum(shape) is None
 
 
 @pytest.mark.parametrize(
@@ -122,7 +146,7 @@ def test_compare_gives_distances_and_a_verdict(capsys):
 def test_invariants_from_a_spectrum_json(tmp_path, capsys):
     from shapedna.geometry.exact import disk_eigenvalues
     from shapedna.solve import Spectrum
-    from shapedna.spectrum_io import write_spectrum
+    from shapedna.solve.spectrum_io import write_spectrum
 
     spec = Spectrum(disk_eigenvalues(1000), 3, 50000, "dirichlet", np.pi, has_boundary=True, source="exact disk")
     path = write_spectrum(spec, tmp_path / "disk.json")

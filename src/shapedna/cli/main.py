@@ -284,27 +284,12 @@ def _spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
 
 
-def _spectrum_file(source) -> object | None:
-    """The spectrum in ``source`` if it is a spectrum JSON file (a NURBS JSON is a shape: ``None``)."""
-    from ..solve import Spectrum
-
-    path = Path(str(source))
-    if path.suffix.lower() != ".json" or not path.is_file():
-        return None
-    import json
-
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError:
-        return None
-    return Spectrum.from_dict(data) if isinstance(data, dict) and "eigenvalues" in data else None
-
-
 def _spectrum_of(source, args: argparse.Namespace, *, vectors: bool = False):
     """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed."""
     from ..pipeline import compute_spectrum
+    from ..solve.spectrum_io import read_if_spectrum
 
-    spec = _spectrum_file(source)
+    spec = read_if_spectrum(source)
     if spec is not None:
         return spec
     return compute_spectrum(
@@ -328,7 +313,7 @@ def _spectrum_of(source, args: argparse.Namespace, *, vectors: bool = False):
 
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file."""
-    from ..spectrum_io import SPECTRUM_FORMATS, write_spectrum
+    from ..solve.spectrum_io import SPECTRUM_FORMATS, write_spectrum
 
     if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
         raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
@@ -431,9 +416,10 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     from ..fingerprint import heat_trace_invariants, solid_heat_trace_invariants
     from ..geometry.mesh import TriangleMesh
     from ..geometry.subdivision import cone_constant_term
+    from ..solve.spectrum_io import read_if_spectrum
 
     refined, true_c0 = None, None
-    spec = _spectrum_file(args.input)
+    spec = read_if_spectrum(args.input)
     if spec is None:
         shape, refined = _invariants_shape(args)
         if isinstance(shape, TriangleMesh):

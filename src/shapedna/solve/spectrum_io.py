@@ -1,4 +1,9 @@
-"""Spectrum files: JSON (lossless), CSV (index, eigenvalue) and the ShapeDNA/LaPy ``.ev`` text format."""
+"""Spectrum files: JSON (lossless), CSV (index, eigenvalue) and the ShapeDNA/LaPy ``.ev`` text format.
+
+The only reader and writer of spectrum files: :func:`write_spectrum`,
+:func:`read_spectrum`, and :func:`read_if_spectrum` for inputs that may be a
+spectrum or a shape (a NURBS patch is a ``.json`` too).
+"""
 
 from __future__ import annotations
 
@@ -9,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SpectrumFormatError
-from .solve import Spectrum
+from ..errors import SpectrumFormatError
+from .spectrum import BOUNDARY_CONDITIONS, Spectrum
 
-__all__ = ["SPECTRUM_FORMATS", "read_spectrum", "write_spectrum"]
+__all__ = ["SPECTRUM_FORMATS", "read_if_spectrum", "read_spectrum", "write_spectrum"]
 
 SPECTRUM_FORMATS = (".json", ".csv", ".ev")
 
@@ -103,9 +108,27 @@ def read_spectrum(path: str | Path) -> Spectrum:
             eigenvalues=vals,
             degree=int(field("Degree", "1")),
             n_dofs=int(field("DoF", "0")),
-            boundary=bc if bc in ("neumann", "dirichlet") else "neumann",
+            boundary=bc if bc in BOUNDARY_CONDITIONS else "neumann",
             measure=measure,
             dim=dim,
             source=field("File", str(path)),
         )
     raise SpectrumFormatError(f"cannot read spectra from {ext or 'files without extension'}; use .json or .ev")
+
+
+def read_if_spectrum(source: str | Path | object) -> Spectrum | None:
+    """The spectrum in ``source`` if it is a spectrum JSON file, else ``None`` (it is a shape).
+
+    A ``.json`` file holding an object with an ``"eigenvalues"`` key is a
+    spectrum (read with :meth:`Spectrum.from_dict`, whose errors propagate);
+    any other input — a mesh file, a NURBS JSON, a shape spec, a loaded shape
+    object, a file that is not JSON — is not.
+    """
+    path = Path(str(source))
+    if path.suffix.lower() != ".json" or not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None
+    return Spectrum.from_dict(data) if isinstance(data, dict) and "eigenvalues" in data else None
