@@ -7,10 +7,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from shapedna import compute_spectrum
+from shapedna.fingerprint import fingerprint_budget, verify
 from shapedna.geometry.exact import sphere_eigenvalues
-from shapedna.identification import fingerprint_budget, identify, verify
 from shapedna.pipeline import load_shape
-from shapedna.store import Store
+from shapedna.store import Store, identify
 
 ROTATION = Rotation.from_euler("xyz", [0.3, 1.1, -0.4]).as_matrix()
 
@@ -140,3 +140,36 @@ def test_identify_a_nurbs_patch_converted_to_a_triangle_mesh():
     coarse, fine = verdicts
     assert coarse.verdict == "ambiguous"  # 24 × 24 with P1: its error is larger than the patches' differences
     assert fine.verdict == "copy" and fine.match.name == "patch 3"
+
+
+def test_compare_says_same_shape_below_the_mean_relative_difference_threshold():
+    from shapedna.fingerprint import compare_spectra
+
+    a = compute_spectrum("sphere", k=10, degree=2, resolution=3)
+    big = compute_spectrum("sphere:radius=3", k=10, degree=2, resolution=3)
+    other = compute_spectrum("ellipsoid:a=1,b=1,c=1.2", k=10, degree=2, resolution=3)
+    same = compare_spectra(a, big)
+    assert same.same and same.verdict == "same shape" and same.n == 9 and same.mean_relative_difference < 1e-8
+    differ = compare_spectra(a, other, n=5, normalization="first")
+    assert not differ.same and differ.verdict == "different shapes" and differ.n == 5
+    assert compare_spectra(a, other, threshold=1.0).same  # the threshold is the rule
+    keys = ["n", "normalization", "distances", "mean_relative_difference", "threshold", "verdict"]
+    assert list(differ.to_dict()) == keys  # the order of `shapedna compare --json`
+
+
+@pytest.mark.parametrize(
+    ("source", "polyhedral"),
+    [
+        ("icosphere:radius=1.0,resolution=4", True),
+        ("torus-mesh", True),
+        ("/data/Bunny.OFF", True),
+        ("part.stl", True),
+        ("sphere:radius=1.0,resolution=4", False),
+        ("patch.json", False),
+        ("model.3dm", False),
+    ],
+)
+def test_polyhedral_sources_are_told_by_their_name(source, polyhedral):
+    from shapedna.fingerprint.budget import is_polyhedral_source
+
+    assert is_polyhedral_source(source) is polyhedral

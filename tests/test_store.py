@@ -206,7 +206,7 @@ def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):
 
 
 def test_query_ranks_only_spectra_of_the_same_problem(tmp_path):
-    from shapedna.identification import identify
+    from shapedna.store import identify
 
     with Store(tmp_path / "db.sqlite") as db:
         db.add(compute_spectrum("disk", k=10, degree=1, bc="dirichlet", resolution=4), name="dirichlet disk")

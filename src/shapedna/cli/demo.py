@@ -62,9 +62,8 @@ def _patch(seed: int):
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the demo; returns 0 when every suspect gets the expected verdict."""
     from ..fingerprint import classical_mds, distance_matrix
-    from ..identification import identify
     from ..pipeline import compute_spectrum, load_shape
-    from ..store import Store
+    from ..store import Store, identify
 
     t0 = time.perf_counter()
     options = {"k": args.k, "degree": args.degree, "estimate_errors": True}

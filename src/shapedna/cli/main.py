@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import ShapeDNAError
-from ..fingerprint import DISTANCES
+from ..fingerprint import DISTANCES, SAME_SHAPE_THRESHOLD
 from ..geometry.shapes import SHAPES
 
 __all__ = ["build_parser", "main"]
@@ -81,7 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.add_argument(
         "--threshold",
         type=float,
-        default=0.01,
+        default=SAME_SHAPE_THRESHOLD,
         help="mean relative difference below which A and B count as the same shape (default 0.01, i.e. 1 %%)",
     )
     cp.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -363,39 +363,22 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """``shapedna compare``: every distance, and a verdict with its threshold."""
     import json
 
-    import numpy as np
-
-    from ..fingerprint import DISTANCES, distance, fingerprint
+    from ..fingerprint import compare_spectra
 
     sa, sb = _spectrum_of(args.a, args), _spectrum_of(args.b, args)
-    n = args.n or min(sa.n_nonzero, sb.n_nonzero)
-    fa = fingerprint(sa, normalization=args.normalization, n=n, reweight=args.reweight)
-    fb = fingerprint(sb, normalization=args.normalization, n=n, reweight=args.reweight)
-    dists = {m: distance(fa, fb, method=m) for m in DISTANCES}
-    mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
-    same = mean_rel < args.threshold
-    verdict = "same shape" if same else "different shapes"
+    result = compare_spectra(
+        sa, sb, normalization=args.normalization, n=args.n, reweight=args.reweight, threshold=args.threshold
+    )
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "a": args.a,
-                    "b": args.b,
-                    "n": n,
-                    "normalization": args.normalization,
-                    "distances": dists,
-                    "mean_relative_difference": mean_rel,
-                    "threshold": args.threshold,
-                    "verdict": verdict,
-                },
-                indent=1,
-            )
-        )
+        print(json.dumps({"a": args.a, "b": args.b, **result.to_dict()}, indent=1))
         return 0
-    print(f"# {args.a} vs {args.b}: {n} values, {args.normalization} normalization")
-    for m, d in dists.items():
+    print(f"# {args.a} vs {args.b}: {result.n} values, {args.normalization} normalization")
+    for m, d in result.distances.items():
         print(f"{m:>12}  {d:.6g}")
-    print(f"mean relative difference {mean_rel:.3g} {'<' if same else '≥'} threshold {args.threshold:g}: {verdict}")
+    print(
+        f"mean relative difference {result.mean_relative_difference:.3g} {'<' if result.same else '≥'} "
+        f"threshold {args.threshold:g}: {result.verdict}"
+    )
     return 0
 
 
@@ -738,8 +721,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     """``shapedna identify``: copy / ambiguous / no copy, with the evidence."""
     import json
 
-    from ..identification import identify
-    from ..store import Store
+    from ..store import Store, identify
 
     spec = _spectrum_of(args.input, args)
     with Store(_existing(args.db)) as db:
@@ -768,11 +750,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
     """``shapedna verify``: per-eigenvalue differences against the error budget of both spectra."""
     import json
 
-    from ..identification import SAFETY, verify
+    from ..fingerprint import SAFETY, verify
 
     orig, conv = _spectrum_of(args.original, args), _spectrum_of(args.converted, args)
     result = verify(orig, conv, normalization=args.normalization, n=args.n, tolerance=args.tolerance)
-    verdict = "preserved" if result.preserved else "changed"
     if args.json:
         print(json.dumps({"original": args.original, "converted": args.converted, **result.to_dict()}, indent=1))
         return 0 if result.preserved else NEGATIVE_VERDICT
@@ -793,7 +774,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         print(f"# note: {note}")
     bad = result.failing
     detail = f": {len(bad)} of {result.n} values outside the budget (first: {bad[0]})" if len(bad) else ""
-    print(f"verdict: {verdict}{detail}")
+    print(f"verdict: {result.verdict}{detail}")
     return 0 if result.preserved else NEGATIVE_VERDICT
 
 

@@ -1,5 +1,15 @@
-"""Fingerprints: normalized, truncated spectra, their distances and their embedding (MDS)."""
+"""Fingerprints: normalized, truncated spectra, their distances, error budgets and embedding (MDS)."""
 
+from .budget import (
+    ROUNDOFF,
+    SAFETY,
+    SAME_SHAPE_THRESHOLD,
+    Comparison,
+    Verification,
+    compare_spectra,
+    fingerprint_budget,
+    verify,
+)
 from .distance import DISTANCES, distance, distance_matrix
 from .invariants import (
     Estimate,
@@ -16,16 +26,24 @@ from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
 __all__ = [
     "DISTANCES",
     "NORMALIZATIONS",
+    "ROUNDOFF",
+    "SAFETY",
+    "SAME_SHAPE_THRESHOLD",
+    "Comparison",
     "Estimate",
     "Fingerprint",
     "SolidInvariants",
     "SurfaceInvariants",
+    "Verification",
     "classical_mds",
+    "compare_spectra",
     "distance",
     "distance_matrix",
     "fingerprint",
+    "fingerprint_budget",
     "heat_trace_invariants",
     "normalized_rows",
     "solid_heat_trace_invariants",
+    "verify",
     "weyl_area",
 ]

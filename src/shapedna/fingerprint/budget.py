@@ -1,14 +1,15 @@
-"""Decisions "same shape or not" with a threshold calibrated from the numerical error of both spectra.
+"""Same shape or not: fingerprint error budgets, verification of conversions, and the plain comparison.
 
-Two uses (section 3 of the seed paper):
+Each kind of verdict has its one rule here (identification of copies in a
+store, :func:`shapedna.store.identify`, uses the same budgets):
 
 :func:`verify`
     quality assessment of a conversion (NURBS → mesh, remeshing, a file-format
     round trip): per-eigenvalue differences of the original and the converted
     shape against an error budget.
-:func:`identify`
-    identification of copies (copyright): is a suspect shape a copy of a
-    stored one, whatever its position, size, mesh or parametrization?
+:func:`compare_spectra`
+    every distance between two fingerprints, and "same shape" when their mean
+    relative difference is below a fixed threshold (no error estimates needed).
 
 The error budget
 ----------------
@@ -24,33 +25,48 @@ eigenvalues move to their estimated exact values, with a safety factor
 
 Two fingerprints agree within their numerical error when ``|f_a − f_b| ≤ b_a +
 b_b`` value by value (:func:`verify`), or in aggregate when the Euclidean
-distance is at most ``‖b_a + b_b‖₂`` (:func:`identify`).  For a triangle mesh
+distance is at most ``‖b_a + b_b‖₂`` (identification).  For a triangle mesh
 that stands for a smooth surface the budget covers the discretization of the
 operator on that mesh, not the polyhedral approximation of the surface: with
 P1 elements the former dominates (on icospheres ×7), with P2/P3 on meshes it
-does not, which the result notes say.  ``tolerance`` adds an allowance for
-shape changes the user accepts (relative to each value).
+does not, which the result notes say (:func:`polyhedral_note`).  ``tolerance``
+adds an allowance for shape changes the user accepts (relative to each value).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from .fingerprint import fingerprint
-from .solve import Spectrum
+from ..geometry.io import SHAPE_FILE_SUFFIXES
+from ..solve import Spectrum
+from .distance import DISTANCES, distance
+from .normalize import fingerprint
 
-__all__ = ["ROUNDOFF", "SAFETY", "Identification", "Verification", "fingerprint_budget", "identify", "verify"]
-
-logger = logging.getLogger(__name__)
+__all__ = [
+    "POLYHEDRAL_SHAPES",
+    "ROUNDOFF",
+    "SAFETY",
+    "SAME_SHAPE_THRESHOLD",
+    "Comparison",
+    "Verification",
+    "compare_spectra",
+    "fingerprint_budget",
+    "is_polyhedral_source",
+    "polyhedral_note",
+    "verify",
+]
 
 #: Factor on the estimated eigenvalue errors (covers the error of the estimate itself).
 SAFETY = 2.0
 #: Relative floor of every budget: the eigensolver's accuracy and round-off.
 ROUNDOFF = 1e-9
+#: Built-in shapes that are polyhedral approximations of curved ones.
+POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
+#: Mean relative difference below which :func:`compare_spectra` says "same shape" (1 %).
+SAME_SHAPE_THRESHOLD = 0.01
 
 
 def fingerprint_budget(
@@ -61,7 +77,16 @@ def fingerprint_budget(
     reweight: bool = False,
     safety: float = SAFETY,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """The fingerprint values of ``spectrum`` and their error budget (``None`` without error estimates)."""
+    """The fingerprint values of ``spectrum`` and their error budget.
+
+    Returns
+    -------
+    values : (n,) array
+        As :func:`shapedna.fingerprint.fingerprint` gives them.
+    budget : (n,) array or None
+        ``|f(λ − κe) − f(λ)| + ε|f(λ)|`` (see the module docstring); ``None``
+        when the spectrum has no error estimates.
+    """
     values = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
     if spectrum.errors is None:
         return values, None
@@ -72,18 +97,32 @@ def fingerprint_budget(
     return values, np.abs(moved.values - values) + ROUNDOFF * np.abs(values)
 
 
-#: Built-in shapes that are polyhedral approximations of curved ones.
-POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
+def is_polyhedral_source(source: str) -> bool:
+    """Whether ``source`` names a polyhedral surface: a mesh file or a built-in of :data:`POLYHEDRAL_SHAPES`.
 
-
-def _mesh_note(spectrum: Spectrum, label: str) -> list[str]:
-    """A note when the budget leaves out a polyhedral approximation error that matters (P2+ on a mesh)."""
-    from .geometry.io import SHAPE_FILE_SUFFIXES
-
-    src = spectrum.source.lower()
+    A guess from the source string (path or shape spec) alone; NURBS ``.json``
+    and ``.3dm`` files are exact surfaces.
+    """
+    src = source.lower()
     mesh_file = any(src.endswith(x) for x in SHAPE_FILE_SUFFIXES if x not in (".json", ".3dm"))
-    polyhedral = mesh_file or src.split(":", 1)[0] in POLYHEDRAL_SHAPES
-    if spectrum.degree >= 2 and spectrum.dim == 2 and polyhedral:
+    return mesh_file or src.split(":", 1)[0] in POLYHEDRAL_SHAPES
+
+
+def polyhedral_note(spectrum: Spectrum, label: str) -> list[str]:
+    """A note when the budget leaves out a polyhedral approximation error that matters (P2+ on a mesh).
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+    label : str
+        How the note names the shape (``"the suspect"``, ``"the original"``).
+
+    Returns
+    -------
+    list of str
+        One note, or none.
+    """
+    if spectrum.degree >= 2 and spectrum.dim == 2 and is_polyhedral_source(spectrum.source):
         return [
             f"{label} is a triangle mesh with P{spectrum.degree}: the budget does not cover how the polyhedron "
             "approximates a smooth surface (use P1, where the discretization error dominates, or --tolerance)"
@@ -99,12 +138,17 @@ class Verification:
     ----------
     preserved : bool
         Every value within its budget (+ tolerance).
+    normalization : str
+    n : int
+        Values compared.
+    tolerance : float
     values_original, values_converted : (n,) arrays
         The two fingerprints (``normalization="none"``: the eigenvalues).
     relative_difference : (n,) array
         ``|f_c − f_o| / |f_o|``.
     relative_budget : (n,) array
         ``(b_o + b_c) / |f_o| + tolerance``.
+    notes : tuple of str
     """
 
     preserved: bool
@@ -118,6 +162,11 @@ class Verification:
     notes: tuple[str, ...] = ()
 
     @property
+    def verdict(self) -> str:
+        """``"preserved"`` or ``"changed"``."""
+        return "preserved" if self.preserved else "changed"
+
+    @property
     def failing(self) -> np.ndarray:
         """1-based indices of the values outside their budget."""
         return np.flatnonzero(self.relative_difference > self.relative_budget) + 1
@@ -125,7 +174,7 @@ class Verification:
     def to_dict(self) -> dict:
         """JSON-ready data."""
         return {
-            "verdict": "preserved" if self.preserved else "changed",
+            "verdict": self.verdict,
             "preserved": self.preserved,
             "normalization": self.normalization,
             "n": self.n,
@@ -202,7 +251,7 @@ def verify(
     fc, bc = fingerprint_budget(converted, normalization=normalization, n=n)
     rel = np.abs(fc - fo) / np.abs(fo)
     budget = (bo + bc) / np.abs(fo) + tolerance
-    notes = _mesh_note(original, "the original") + _mesh_note(converted, "the converted shape")
+    notes = polyhedral_note(original, "the original") + polyhedral_note(converted, "the converted shape")
     return Verification(
         preserved=bool(np.all(rel <= budget)),
         normalization=normalization,
@@ -217,124 +266,77 @@ def verify(
 
 
 @dataclass(frozen=True)
-class Candidate:
-    """A stored shape ranked for a suspect: its distance and the threshold calibrated for the pair."""
-
-    id: int
-    name: str
-    source: str
-    distance: float
-    threshold: float
-    within: bool
-    stored_budget: bool
-
-    def to_dict(self) -> dict:
-        """JSON-ready data."""
-        return dataclasses.asdict(self)
-
-
-@dataclass(frozen=True)
-class Identification:
-    """Result of :func:`identify`.
+class Comparison:
+    """Result of :func:`compare_spectra`: every distance and the "same shape" verdict.
 
     Attributes
     ----------
-    verdict : {"copy", "ambiguous", "no copy"}
-        ``"copy"``: the nearest stored shape is within its threshold and no
-        other one is; ``"ambiguous"``: several are (the numerical error is
-        larger than the differences between them — refine the mesh or raise
-        the degree; or the store holds the shape twice); ``"no copy"``: none is.
-    match : Candidate or None
-        The nearest stored shape when the verdict is ``"copy"``.
-    candidates : list of Candidate
-        The nearest stored shapes, nearest first (``candidates[1]`` is the runner-up).
+    n : int
+        Fingerprint values compared.
+    normalization : str
+    distances : dict of str to float
+        The distance of the two fingerprints by each method of :data:`DISTANCES`.
+    mean_relative_difference : float
+        Mean of ``|f_a − f_b| / |f_b|`` over the values.
+    threshold : float
+    same : bool
+        ``mean_relative_difference < threshold``.
     """
 
-    verdict: str
-
-    match: Candidate | None
-    candidates: list[Candidate]
-    normalization: str
     n: int
-    notes: tuple[str, ...] = field(default_factory=tuple)
+    normalization: str
+    distances: dict[str, float]
+    mean_relative_difference: float
+    threshold: float
+    same: bool
 
     @property
-    def runner_up(self) -> Candidate | None:
-        """The second-nearest stored shape."""
-        return self.candidates[1] if len(self.candidates) > 1 else None
+    def verdict(self) -> str:
+        """``"same shape"`` or ``"different shapes"``."""
+        return "same shape" if self.same else "different shapes"
 
     def to_dict(self) -> dict:
-        """JSON-ready data: the verdict and its evidence."""
+        """JSON-ready data (the ``shapedna compare --json`` fields after ``a`` and ``b``)."""
         return {
-            "verdict": self.verdict,
-            "match": self.match.to_dict() if self.match else None,
-            "runner_up": self.runner_up.to_dict() if self.runner_up else None,
-            "candidates": [c.to_dict() for c in self.candidates],
-            "normalization": self.normalization,
             "n": self.n,
-            "distance": "euclidean",
-            "threshold_rule": (
-                f"distance ≤ ‖b_suspect + b_stored‖₂, b = |f(λ − κe) − f(λ)| + {ROUNDOFF:g}|f|, κ = {SAFETY:g}, "
-                "e = λ(P_p) − λ(P_p+1) on the same cells"
-            ),
-            "notes": list(self.notes),
+            "normalization": self.normalization,
+            "distances": dict(self.distances),
+            "mean_relative_difference": self.mean_relative_difference,
+            "threshold": self.threshold,
+            "verdict": self.verdict,
         }
 
 
-def identify(
-    suspect: Spectrum,
-    store,
+def compare_spectra(
+    a: Spectrum,
+    b: Spectrum,
     *,
-    normalization: str = "first",
+    normalization: str = "slope",
     n: int | None = None,
-    top: int = 5,
-    tolerance: float = 0.0,
-) -> Identification:
-    """Whether ``suspect`` is a copy of a shape in ``store`` (a :class:`shapedna.store.Store`).
+    reweight: bool = False,
+    threshold: float = SAME_SHAPE_THRESHOLD,
+) -> Comparison:
+    """Fingerprint ``a`` and ``b`` alike, measure every distance and say whether they are the same shape.
 
-    The ``top`` nearest stored shapes (Euclidean distance of the fingerprints)
-    each get a threshold ``‖b_suspect + b_stored‖₂`` from the two error budgets
-    (plus ``tolerance`` relative to each value); the nearest one is a match
-    when its distance is within it.  A stored spectrum without error estimates
-    is given the suspect's budget, and a note says so.
-
-    Raises
-    ------
-    ValueError
-        The suspect has no error estimates.
+    Parameters
+    ----------
+    a, b : Spectrum
+    normalization, reweight
+        As for :func:`shapedna.fingerprint.fingerprint`.
+    n : int, optional
+        Values compared (default: all non-zero eigenvalues both have).
+    threshold : float
+        Mean relative difference of the values below which they are the same shape.
     """
-    if suspect.errors is None:
-        raise ValueError(
-            "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
-            "(CLI: --estimate-errors is implied by `shapedna identify`)"
-        )
-    n = n or min(suspect.n_nonzero, store.min_nonzero_count(suspect.problem))
-    if n < 1:
-        raise ValueError(
-            f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "
-            f"({'Dirichlet' if suspect.problem[1] else 'Neumann/closed'}) "
-            "to compare with; add some with `shapedna db add`"
-        )
-    hits = store.query(suspect, top=top, normalization=normalization, n=n)
-    _, bq = fingerprint_budget(suspect, normalization=normalization, n=n)
-    notes = _mesh_note(suspect, "the suspect")
-    candidates = []
-    for d, row in hits:
-        fs, bs = fingerprint_budget(row.spectrum, normalization=normalization, n=n)
-        own = bs is not None
-        if not own:
-            bs = bq
-        threshold = float(np.linalg.norm(bq + bs + tolerance * np.abs(fs)))
-        candidates.append(Candidate(row.id, row.name, row.spectrum.source, d, threshold, d <= threshold, own))
-    if candidates and not candidates[0].stored_budget:
-        notes.append(f"#{candidates[0].id} was stored without error estimates; the suspect's budget stands in")
-    within = [c for c in candidates if c.within]
-    if len(within) > 1:
-        notes.append(
-            "several stored shapes are within their thresholds ("
-            + ", ".join(f"#{c.id}" for c in within)
-            + "): the numerical error is larger than their differences; refine the meshes or raise the degree"
-        )
-    verdict = "no copy" if not within else "copy" if len(within) == 1 and within[0] is candidates[0] else "ambiguous"
-    match = candidates[0] if verdict == "copy" else None
-    return Identification(verdict, match, candidates, normalization, n, tuple(notes))
+    n = n or min(a.n_nonzero, b.n_nonzero)
+    fa = fingerprint(a, normalization=normalization, n=n, reweight=reweight)
+    fb = fingerprint(b, normalization=normalization, n=n, reweight=reweight)
+    mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
+    return Comparison(
+        n=n,
+        normalization=normalization,
+        distances={m: distance(fa, fb, method=m) for m in DISTANCES},
+        mean_relative_difference=mean_rel,
+        threshold=threshold,
+        same=mean_rel < threshold,
+    )
