@@ -52,6 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.mesh import TriangleMesh
+from ..geometry.subdivision import cone_constant_term
 from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
 
@@ -61,7 +63,9 @@ __all__ = [
     "Estimate",
     "SolidInvariants",
     "SurfaceInvariants",
+    "discrete_constant_term",
     "heat_trace_invariants",
+    "is_polygon_source",
     "solid_heat_trace_invariants",
     "weyl_area",
 ]
@@ -144,6 +148,24 @@ class SurfaceInvariants:
         out["n_eigenvalues"] = self.n_eigenvalues
         out["fem_degree"] = self.fem_degree
         return out
+
+
+def is_polygon_source(source: str | object) -> bool:
+    """Whether ``source`` is a plane polygon spec (``polygon:FILE``), whose c₀ is a corner term.
+
+    For such a shape the constant term of the heat trace is the corner term
+    ``Σ (π² − α²)/(24πα)``, not ``χ/6``, so ``6 c₀`` is no Euler characteristic.
+    """
+    return str(source).lower().startswith("polygon:")
+
+
+def discrete_constant_term(shape: object) -> float | None:
+    """The c₀ of the discrete shape itself when it is a triangle mesh (its cone sum), else ``None``.
+
+    See :func:`shapedna.geometry.subdivision.cone_constant_term`; for a
+    polygon's mesh that is its corner term.
+    """
+    return cone_constant_term(shape) if isinstance(shape, TriangleMesh) else None
 
 
 def _robust(values: np.ndarray) -> Estimate:

@@ -1,0 +1,206 @@
+"""``shapedna spectrum``, ``fingerprint`` and ``invariants``: one shape's spectrum and what is read off it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..fingerprint import (
+    SolidInvariants,
+    SurfaceInvariants,
+    discrete_constant_term,
+    fingerprint,
+    heat_trace_invariants,
+    is_polygon_source,
+    solid_heat_trace_invariants,
+)
+from ..geometry.shapes import SHAPES
+from ..pipeline import load_shape, refine_for_eigenvalues
+from ..solve import Spectrum
+from ..solve.spectrum_io import SPECTRUM_FORMATS, read_if_spectrum, write_spectrum
+from .common import add_fingerprint_options, add_spectrum_options, spectrum_of
+
+__all__ = [
+    "add_fingerprint_parser",
+    "add_invariants_parser",
+    "add_spectrum_parser",
+    "cmd_fingerprint",
+    "cmd_invariants",
+    "cmd_spectrum",
+]
+
+
+def _shape_help() -> str:
+    rows = [f"  {name:<10} {info.description}" for name, info in SHAPES.items()]
+    return "built-in shapes (INPUT = NAME or NAME:key=value,...):\n" + "\n".join(rows)
+
+
+def add_spectrum_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``shapedna spectrum``."""
+    sp = sub.add_parser(
+        "spectrum",
+        help="compute the lowest eigenvalues of a shape",
+        description="Compute the k lowest Laplace–Beltrami eigenvalues of a mesh file or a built-in shape.",
+        epilog=_shape_help()
+        + "\n\nmesh files: .off (native), .obj .ply .stl .vtk .vtu ... (via meshio, extra 'io')"
+        + "\nNURBS patches: .json (see shapedna.geometry.nurbs); images: .png .jpg ... (height field, extra 'image')"
+        + "\n\nexamples:\n  shapedna spectrum sphere:radius=2 --degree 2 -k 20\n"
+        "  shapedna spectrum bunny.off -k 50 --output bunny.json\n"
+        "  shapedna spectrum rectangle:a=1,b=2 --bc dirichlet --h 0.05 --output rect.ev",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sp.add_argument("input", metavar="INPUT", help="mesh file or built-in shape spec, e.g. torus:R=2,r=1")
+    add_spectrum_options(sp)
+    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
+    sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
+    sp.add_argument(
+        "--solid",
+        action="store_true",
+        help="fingerprint the solid enclosed by the closed surface INPUT (TetGen mesh, target edge --h; extra 'solid')",
+    )
+    sp.set_defaults(func=cmd_spectrum)
+
+
+def add_fingerprint_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``shapedna fingerprint``."""
+    fp = sub.add_parser(
+        "fingerprint",
+        help="normalized, truncated spectrum as JSON",
+        description="Compute (or read) a spectrum and turn it into a fingerprint. INPUT may also be a spectrum "
+        "JSON written by `shapedna spectrum --output`.",
+    )
+    fp.add_argument("input", metavar="INPUT", help="shape (as for `spectrum`) or spectrum JSON")
+    add_spectrum_options(fp)
+    add_fingerprint_options(fp)
+    fp.add_argument("-o", "--output", help="write the fingerprint JSON to FILE (default: stdout)")
+    fp.set_defaults(func=cmd_fingerprint)
+
+
+def add_invariants_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``shapedna invariants`` (defaults -k 300, P3)."""
+    iv = sub.add_parser(
+        "invariants",
+        help="area, boundary length and Euler characteristic read off the spectrum",
+        description="Estimate geometry from the heat trace of the spectrum (needs many accurate eigenvalues: the "
+        "defaults are -k 300 and P3). Without --h/--resolution the mesh is refined until it has about 20 P-degree "
+        "DOFs per eigenvalue (built-in shapes: smaller h; mesh files: midpoint subdivision, which keeps the "
+        "polyhedral surface). The constant term c0 is chi/6 for smooth surfaces, the corner term "
+        "sum (pi^2 - a^2)/(24 pi a) for polygons, and the cone sum for a mesh (shown as the discrete value). "
+        "INPUT may be a spectrum JSON. The true values are shown when the shape knows them.",
+    )
+    iv.add_argument("input", metavar="INPUT")
+    add_spectrum_options(iv)
+    iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
+    iv.set_defaults(func=cmd_invariants, k=300, degree=3)
+
+
+def cmd_spectrum(args: argparse.Namespace) -> int:
+    """``shapedna spectrum``: print a table or write a file."""
+    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
+        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
+    spec = spectrum_of(args.input, args, vectors=args.vectors)
+    t = spec.timings
+    info = spec.solver
+    print(f"# {spec.source}: P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, area {spec.measure:.10g}")
+    for note in spec.notes:
+        print(f"# note: {note}")
+    if info is not None:
+        print(
+            f"# solver: {info.method} ({info.backend}), check={info.check}, "
+            f"recovered={info.n_recovered}, max backward error {info.max_residual:.1e}"
+        )
+    print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()))
+    if args.output:
+        path = write_spectrum(spec, args.output, eigenvectors=args.vectors)
+        print(f"# wrote {path}")
+    if spec.errors is None:
+        print(f"{'i':>5}  {'eigenvalue':>22}")
+        for i, lam in enumerate(spec.eigenvalues):
+            print(f"{i:>5}  {lam:>22.12g}")
+        return 0
+    print(f"{'i':>5}  {'eigenvalue':>22}  {'estimated error':>16}")
+    for i, (lam, err) in enumerate(zip(spec.eigenvalues, spec.errors, strict=True)):
+        print(f"{i:>5}  {lam:>22.12g}  {err:>16.3g}")
+    return 0
+
+
+def cmd_fingerprint(args: argparse.Namespace) -> int:
+    """``shapedna fingerprint``: JSON to stdout or a file."""
+    fp = fingerprint(spectrum_of(args.input, args), normalization=args.normalization, n=args.n, reweight=args.reweight)
+    text = json.dumps(fp.to_dict(), indent=1)
+    if args.output:
+        Path(args.output).write_text(text + "\n")
+        print(f"wrote {args.output}: {fp.n} values, {fp.normalization} normalization")
+    else:
+        print(text)
+    return 0
+
+
+def _invariants_shape(args: argparse.Namespace) -> tuple[object, str | None]:
+    """The shape for ``invariants``: refined for k accurate eigenvalues unless --h/--resolution is given."""
+    kw = {"repair": args.repair, "height_scale": args.height_scale}
+    if args.h is not None or args.resolution is not None:
+        return load_shape(args.input, h=args.h, resolution=args.resolution, **kw), None
+    return refine_for_eigenvalues(args.input, args.k, args.degree, **kw)
+
+
+def cmd_invariants(args: argparse.Namespace) -> int:
+    """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
+    refined, true_c0 = None, None
+    spec = read_if_spectrum(args.input)
+    if spec is None:
+        shape, refined = _invariants_shape(args)
+        true_c0 = discrete_constant_term(shape)
+        spec = spectrum_of(shape, args)
+    if spec.dim == 3:
+        solid = solid_heat_trace_invariants(spec.eigenvalues, boundary=spec.boundary)
+        _print_solid(spec, solid)
+        out = solid.to_dict()
+    else:
+        inv = heat_trace_invariants(spec)
+        polygon = is_polygon_source(args.input)
+        _print_surface(spec, inv, polygon=polygon, refined=refined, true_c0=true_c0)
+        out = inv.to_dict()
+        out["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"
+        if true_c0 is not None:
+            out["mesh_constant_term"] = true_c0
+    if args.output:
+        Path(args.output).write_text(json.dumps(out, indent=1) + "\n")
+        print(f"# wrote {args.output}")
+    return 0
+
+
+def _print_solid(spec: Spectrum, solid: SolidInvariants) -> None:
+    print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
+    print(f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spec.measure:.8g})")
+    print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}")
+
+
+def _print_surface(
+    spec: Spectrum, inv: SurfaceInvariants, *, polygon: bool, refined: str | None, true_c0: float | None
+) -> None:
+    lo, hi = inv.window
+    print(
+        f"# {spec.source}: {len(spec)} eigenvalues, P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, "
+        f"window t ∈ [{lo:.3g}, {hi:.3g}]"
+    )
+    if refined:
+        print(f"# refined for the heat trace: {refined}")
+    rows = [("area", inv.area, spec.measure)]
+    if inv.boundary_length is not None:
+        rows.append(("boundary length", inv.boundary_length, None))
+    rows.append(("corner term c0" if polygon else "constant term c0", inv.constant_term, true_c0))
+    if not polygon:
+        rows.append(("euler characteristic", inv.euler_characteristic, None if true_c0 is None else 6 * true_c0))
+    print(f"{'invariant':<22} {'estimate':>14} {'± uncertainty':>14} {'discrete shape':>16}")
+    for name, e, true in rows:
+        shown = f"{true:>16.8g}" if true is not None else f"{'':>16}"
+        print(f"{name:<22} {e.value:>14.8g} {e.uncertainty:>14.2g} {shown}")
+    if polygon:
+        print("# a polygon's c0 is its corner term Σ (π² − α²)/(24πα), not χ/6")
+    else:
+        print(
+            f"χ rounded: {inv.chi} ({'confident' if inv.chi_confident else 'not confident'}); "
+            f"Weyl-slope area {inv.weyl_area:.6g}"
+        )
