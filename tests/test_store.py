@@ -140,21 +140,50 @@ def test_vectorized_fingerprints_and_ranking_equal_brute_force(tmp_path):
         assert np.allclose([d for d, _ in hits], np.sort(brute), rtol=1e-12, atol=0)
 
 
-def test_a_version_1_store_is_migrated(tmp_path):  # v2: error estimates, v3: the write counter
+#: The spectra table of store schema 1 (schema 2 added ``errors``, 3 the write counter in ``meta``).
+SPECTRA_V1 = """
+CREATE TABLE spectra (
+    id INTEGER PRIMARY KEY, name TEXT NOT NULL, source TEXT NOT NULL, content_hash TEXT NOT NULL,
+    degree INTEGER NOT NULL, boundary TEXT NOT NULL, k INTEGER NOT NULL, dim INTEGER NOT NULL,
+    n_dofs INTEGER NOT NULL, measure REAL NOT NULL, n_components INTEGER NOT NULL, has_boundary INTEGER NOT NULL,
+    eigenvalues BLOB NOT NULL, solver TEXT NOT NULL, timings TEXT NOT NULL, notes TEXT NOT NULL, tags TEXT NOT NULL,
+    version TEXT NOT NULL, created REAL NOT NULL{errors},
+    UNIQUE (content_hash, degree, boundary, k)
+);
+"""
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_an_old_store_is_migrated(tmp_path, version):
+    import json
     import sqlite3
 
-    from shapedna.store.sqlite import _SCHEMA
-
-    path = tmp_path / "v1.sqlite"
+    path = tmp_path / f"v{version}.sqlite"
     con = sqlite3.connect(path)
-    con.executescript(_SCHEMA.replace("    errors BLOB,\n", ""))
-    con.execute("INSERT INTO meta VALUES ('schema_version', '1')")
+    con.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+    con.execute(SPECTRA_V1.format(errors=",\n    errors BLOB" if version == 2 else ""))
+    con.execute(
+        "CREATE TABLE failures (id INTEGER PRIMARY KEY, source TEXT NOT NULL, error TEXT NOT NULL,"
+        " created REAL NOT NULL)"
+    )
+    con.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(version),))
+    old = np.array([0.0, 2.0, 2.0, 2.0, 6.0])
+    con.execute(
+        "INSERT INTO spectra (name, source, content_hash, degree, boundary, k, dim, n_dofs, measure, n_components,"
+        " has_boundary, eigenvalues, solver, timings, notes, tags, version, created)"
+        " VALUES ('old', 'old', 'h-old', 1, 'neumann', 5, 2, 100, 12.5, 1, 0, ?, 'null', '{}', '[]', ?, '0.0', 0.0)",
+        (old.astype("<f8").tobytes(), json.dumps(["kept"])),
+    )
     con.commit()
     con.close()
     spec = compute_spectrum("torus", k=6, degree=1, resolution=6, estimate_errors=True)
     with Store(path) as db:
+        (row,) = db.all()  # the old row reads back as it was
+        assert row.name == "old" and row.tags == ("kept",) and np.array_equal(row.spectrum.eigenvalues, old)
+        assert row.spectrum.errors is None
         sid = db.add(spec)
         assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
+        assert db.fingerprint_matrix(4)[0].tolist() == [row.id, sid]  # the query cache counts writes from here on
     with sqlite3.connect(path) as con:
         assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "3"
 
