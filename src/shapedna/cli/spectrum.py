@@ -172,6 +172,7 @@ def cmd_invariants(args: argparse.Namespace) -> int:
 
 
 def _print_solid(spec: Spectrum, solid: SolidInvariants) -> None:
+    """Volume and surface area with their uncertainties."""
     print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
     print(f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spec.measure:.8g})")
     print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}")
@@ -180,6 +181,7 @@ def _print_solid(spec: Spectrum, solid: SolidInvariants) -> None:
 def _print_surface(
     spec: Spectrum, inv: SurfaceInvariants, *, polygon: bool, refined: str | None, true_c0: float | None
 ) -> None:
+    """The table of estimates next to the discrete shape's values; a polygon has a corner term, no χ."""
     lo, hi = inv.window
     print(
         f"# {spec.source}: {len(spec)} eigenvalues, P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, "
