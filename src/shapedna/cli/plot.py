@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from ..geometry import ParametricSurface
 from ..pipeline import load_shape
 from .common import add_spectrum_options, spectrum_of
@@ -50,12 +48,8 @@ def cmd_plot_eigenfunction(args: argparse.Namespace) -> int:
     if spec.eigenvectors is None:
         raise ValueError("eigenfunctions need a shape, not a spectrum file without eigenvectors")
     shape = load_shape(args.input, h=args.h, resolution=args.resolution, height_scale=args.height_scale)
-    if isinstance(shape, ParametricSurface):
-        pts = np.vstack(shape.vertex_points())
-        offsets = np.cumsum([0] + [len(p.uv) for p in shape.patches])
-        tris = np.vstack([p.cells + o for p, o in zip(shape.patches, offsets, strict=False)])
-    else:
-        pts, tris = shape.points, shape.cells
+    # TODO(merge): ParametricSurface.stacked_mesh() comes with the geometry step; until then parametric shapes fail
+    pts, tris = shape.stacked_mesh() if isinstance(shape, ParametricSurface) else (shape.points, shape.cells)
     values = spec.eigenvectors[spec.vertex_dofs[: len(pts)], args.index]
     lam = spec.eigenvalues[args.index]
     out = plot_eigenfunction(
