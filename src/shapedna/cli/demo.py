@@ -64,8 +64,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..compute import compute_spectrum
     from ..fingerprint import classical_mds, distance_matrix
     from ..geometry import load_shape
-    from ..identification import identify
-    from ..store import Store
+    from ..store import Store, identify
 
     t0 = time.perf_counter()
     options = {"k": args.k, "degree": args.degree, "estimate_errors": True}

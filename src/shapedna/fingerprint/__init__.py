@@ -1,32 +1,53 @@
-"""Fingerprints: normalized, truncated spectra, their distances and their embedding (MDS)."""
+"""Fingerprints: normalized, truncated spectra, their distances, error budgets and embedding (MDS)."""
 
+from .budget import (
+    ROUNDOFF,
+    SAFETY,
+    SAME_SHAPE_THRESHOLD,
+    Comparison,
+    Verification,
+    compare_spectra,
+    fingerprint_budget,
+    verify,
+)
 from .distance import DISTANCES, distance, distance_matrix
 from .invariants import (
     Estimate,
     SolidInvariants,
     SurfaceInvariants,
+    discrete_constant_term,
     heat_trace_invariants,
+    is_polygon_source,
     solid_heat_trace_invariants,
     weyl_area,
 )
 from .mds import classical_mds
 from .model import Fingerprint
-from .normalize import NORMALIZATIONS, fingerprint, normalized_rows, zero_mode_count
+from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
 
 __all__ = [
     "DISTANCES",
     "NORMALIZATIONS",
+    "ROUNDOFF",
+    "SAFETY",
+    "SAME_SHAPE_THRESHOLD",
+    "Comparison",
     "Estimate",
     "Fingerprint",
     "SolidInvariants",
     "SurfaceInvariants",
+    "Verification",
     "classical_mds",
+    "compare_spectra",
+    "discrete_constant_term",
     "distance",
     "distance_matrix",
     "fingerprint",
+    "fingerprint_budget",
     "heat_trace_invariants",
+    "is_polygon_source",
     "normalized_rows",
     "solid_heat_trace_invariants",
+    "verify",
     "weyl_area",
-    "zero_mode_count",
 ]

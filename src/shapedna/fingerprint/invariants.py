@@ -8,7 +8,7 @@ with only integer powers ``c₀ + c₂t + c₄t² + …`` on a closed surface.  
 constant term is ``c₀ = χ/6`` for closed smooth surfaces and smooth
 boundaries; for a polygon it is the corner term ``Σ (π² − α²)/(24πα)``; for a
 polyhedral mesh it is ``Σ_v (4π² − α_v²)/(24πα_v)`` over the cone angles α_v
-(:func:`shapedna.geometry.subdivision.cone_constant_term`), which tends to
+(:func:`shapedna.geometry.mesh.subdivision.cone_constant_term`), which tends to
 ``χ/6`` as a mesh of a smooth surface is refined (a cube: 7/18, not 1/3).
 
 Only the lowest k eigenvalues are known, so the tail ``Σ_{i>k} e^(−λ_i t)`` is
@@ -52,7 +52,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.mesh.subdivision import cone_constant_term
+from ..geometry.mesh.triangle import TriangleMesh
 from ..solve import Spectrum
+from ..solve.spectrum import problem_kind
 
 logger = logging.getLogger(__name__)
 
@@ -60,7 +63,9 @@ __all__ = [
     "Estimate",
     "SolidInvariants",
     "SurfaceInvariants",
+    "discrete_constant_term",
     "heat_trace_invariants",
+    "is_polygon_source",
     "solid_heat_trace_invariants",
     "weyl_area",
 ]
@@ -145,6 +150,24 @@ class SurfaceInvariants:
         return out
 
 
+def is_polygon_source(source: str | object) -> bool:
+    """Whether ``source`` is a plane polygon spec (``polygon:FILE``), whose c₀ is a corner term.
+
+    For such a shape the constant term of the heat trace is the corner term
+    ``Σ (π² − α²)/(24πα)``, not ``χ/6``, so ``6 c₀`` is no Euler characteristic.
+    """
+    return str(source).lower().startswith("polygon:")
+
+
+def discrete_constant_term(shape: object) -> float | None:
+    """The c₀ of the discrete shape itself when it is a triangle mesh (its cone sum), else ``None``.
+
+    See :func:`shapedna.geometry.mesh.subdivision.cone_constant_term`; for a
+    polygon's mesh that is its corner term.
+    """
+    return cone_constant_term(shape) if isinstance(shape, TriangleMesh) else None
+
+
 def _robust(values: np.ndarray) -> Estimate:
     """Median of the fits with 3 × their MAD-based standard deviation (robust to one over-fitted window)."""
     med = float(np.median(values))
@@ -218,13 +241,14 @@ def heat_trace_invariants(
         lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)
         boundary = spectrum.boundary
         closed = not spectrum.has_boundary
-        n_zero = 0 if (boundary == "dirichlet" and not closed) else spectrum.n_components
+        n_zero = spectrum.n_zero_modes
         fem_degree = spectrum.degree
     else:
         if boundary is None or closed is None:
             raise ValueError("for a bare eigenvalue array give boundary= and closed=")
         lam = np.sort(np.asarray(spectrum, dtype=np.float64))
-        n_zero = int(np.sum(lam < 1e-9 * lam[-1])) if (closed or boundary == "neumann") else 0
+        dirichlet, _ = problem_kind(boundary, not closed, 1)
+        n_zero = 0 if dirichlet else int(np.sum(lam < 1e-9 * lam[-1]))  # components unknown: by threshold
     if len(lam) < 20:
         raise ValueError(f"{len(lam)} eigenvalues are too few to read the heat trace; compute at least 100")
     if fem_degree is not None and not (isinstance(fem_degree, int | np.integer) and fem_degree >= 1):
