@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "SolverInfo", "Spectrum"]
+__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "SolverInfo", "Spectrum", "problem_kind"]
 
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
 

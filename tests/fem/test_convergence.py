@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from helpers import loglog_slope
 from shapedna import compute_spectrum
 from shapedna.geometry.known_spectra import rectangle_eigenvalues, sphere_eigenvalues
+from tests.helpers import loglog_slope
 
 # divisions per side: coarse enough to stay far above round-off, fine enough to be asymptotic
 DIVISIONS = {1: (8, 16, 32), 2: (8, 16, 32), 3: (6, 12, 24)}

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from helpers import rotation
 from shapedna import TriangleMesh, compute_spectrum
 from shapedna.geometry.meshing.polyhedra import torus_mesh
+from tests.helpers import rotation
 
 MESH = torus_mesh(R=2.0, r=0.7, resolution=10)
 K = 25

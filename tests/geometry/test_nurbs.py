@@ -6,12 +6,12 @@ from math import comb, pi
 import numpy as np
 import pytest
 
-from helpers import rotation
 from shapedna import MeshFormatError, compute_spectrum
 from shapedna.errors import NurbsError
 from shapedna.geometry.known_spectra import rectangle_eigenvalues
 from shapedna.geometry.parametric.nurbs import BSplineSurface, bspline_basis, random_bspline_patch
 from shapedna.geometry.parametric.nurbs_files import read_nurbs_json
+from tests.helpers import rotation
 
 UV = np.random.default_rng(11).uniform(0.02, 0.98, (40, 2))
 

@@ -5,7 +5,6 @@ from math import comb
 import numpy as np
 import pytest
 
-from helpers import loglog_slope, rotation
 from shapedna import compute_spectrum
 from shapedna.errors import DegenerateMeshError, MeshError
 from shapedna.fem.discretize import discretize
@@ -13,6 +12,7 @@ from shapedna.geometry.known_spectra import box_eigenvalues
 from shapedna.geometry.mesh.tet import TetMesh
 from shapedna.geometry.mesh.topology import entity_ids, local_entities
 from shapedna.geometry.meshing.polyhedra import box_tet_mesh
+from tests.helpers import loglog_slope, rotation
 
 
 def test_box_mesh_is_valid_and_conforming():

@@ -5,7 +5,6 @@ from math import comb, pi
 import numpy as np
 import pytest
 
-from helpers import loglog_slope, rotation
 from shapedna import compute_spectrum
 from shapedna.fem.discretize import discretize
 from shapedna.geometry import load_shape
@@ -17,6 +16,7 @@ from shapedna.geometry.parametric.surfaces import (
     sphere_surface,
     torus_surface,
 )
+from tests.helpers import loglog_slope, rotation
 
 SURFACES = {
     "sphere": lambda: sphere_surface(radius=1.3, resolution=3),
