@@ -1,6 +1,6 @@
 """The paper's database experiment: 1000 random B-spline patches, each identified by its re-meshed copy.
 
-Every patch (3×3 to 6×6 control points, :func:`shapedna.geometry.nurbs.random_bspline_patch`)
+Every patch (3×3 to 6×6 control points, :func:`shapedna.geometry.parametric.nurbs.random_bspline_patch`)
 enters the database with its spectrum on the surface-sensitive lattice of edge length
 h = side/6.  The query is the same surface in another representation and on another, coarser
 mesh: two knots inserted (a different control net, and lattice rows along the new knot lines),

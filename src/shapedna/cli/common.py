@@ -81,9 +81,9 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
 
 def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool = False) -> Spectrum:
     """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed with ``args``."""
-    spec = read_if_spectrum(source)
-    if spec is not None:
-        return spec
+    spectrum = read_if_spectrum(source)
+    if spectrum is not None:
+        return spectrum
     return compute_spectrum(
         source,
         k=args.k,

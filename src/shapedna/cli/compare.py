@@ -167,13 +167,15 @@ def cmd_identify(args: argparse.Namespace) -> int:
     """``shapedna identify``: copy / ambiguous / no copy, with the evidence."""
     from ..store import Store, identify
 
-    spec = spectrum_of(args.input, args)
+    spectrum = spectrum_of(args.input, args)
     with Store(existing_store(args.db)) as db:
-        result = identify(spec, db, normalization=args.normalization, n=args.n, top=args.top, tolerance=args.tolerance)
+        result = identify(
+            spectrum, db, normalization=args.normalization, n=args.n, top=args.top, tolerance=args.tolerance
+        )
     if args.json:
         print(json.dumps({"suspect": args.input, **result.to_dict()}, indent=1))
     else:
-        print(f"# {args.input}: P{spec.degree}, {spec.n_dofs} DOFs; {result.n} values, {result.normalization}")
+        print(f"# {args.input}: P{spectrum.degree}, {spectrum.n_dofs} DOFs; {result.n} values, {result.normalization}")
         print(f"{'rank':>4}  {'id':>6}  {'name':<44} {'distance':>10} {'threshold':>10}  within")
         for rank, c in enumerate(result.candidates, 1):
             mark = "yes" if c.within else "no"

@@ -94,13 +94,13 @@ def cmd_db_add(args: argparse.Namespace) -> int:
         settings = (args.degree, args.bc, args.k)  # resume: what is stored with these settings is not computed again
         todo = [s for s in sources if not db.has_source(s, *settings, with_errors=args.estimate_errors)]
         progress = _Progress(len(todo))
-        for i, (source, spec, error) in enumerate(_computed(todo, options, jobs=args.jobs), 1):
+        for i, (source, spectrum, error) in enumerate(_computed(todo, options, jobs=args.jobs), 1):
             if error is not None:
                 db.record_failure(source, error)
                 progress.step(f"[{i}/{len(todo)}] failed  {source}: {error}")
                 failed += 1
             else:
-                sid = db.add(spec, name=source, tags=tags)  # each result is committed as it arrives
+                sid = db.add(spectrum, name=source, tags=tags)  # each result is committed as it arrives
                 progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}")
                 stored += 1
         progress.close()
@@ -244,9 +244,9 @@ def cmd_db_query(args: argparse.Namespace) -> int:
     """``shapedna db query``: nearest stored shapes."""
     from ..store import Store
 
-    spec = spectrum_of(args.input, args)
+    spectrum = spectrum_of(args.input, args)
     with Store(existing_store(args.db)) as db:
-        hits = db.query(spec, top=args.top, normalization=args.normalization, n=args.n, method=args.distance)
+        hits = db.query(spectrum, top=args.top, normalization=args.normalization, n=args.n, method=args.distance)
     if args.json:
         print(
             json.dumps(

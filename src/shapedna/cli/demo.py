@@ -79,9 +79,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
                 print(f"   {name:<32} already stored")
                 continue
             t = time.perf_counter()
-            spec = compute_spectrum(shape, **options)
-            sid = db.add(spec, name=name, tags=("demo",))
-            print(f"   {name:<32} #{sid:<3} {spec.n_dofs:>6} DOFs  {time.perf_counter() - t:5.2f} s")
+            spectrum = compute_spectrum(shape, **options)
+            sid = db.add(spectrum, name=name, tags=("demo",))
+            print(f"   {name:<32} #{sid:<3} {spectrum.n_dofs:>6} DOFs  {time.perf_counter() - t:5.2f} s")
 
         rotation = _rotation(0.3, 1.1, -0.4)
         copy = _patch(2).elevate_degree(0).insert_knot(0.37, 1).transformed(3.5 * rotation, np.array([5.0, -2.0, 1.0]))
@@ -102,8 +102,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         ok = True
         for label, shape, expected in suspects:
             degree = 1 if label.startswith("icosphere") else args.degree
-            spec = compute_spectrum(shape, k=args.k, degree=degree, estimate_errors=True)
-            result = identify(spec, db)
+            spectrum = compute_spectrum(shape, k=args.k, degree=degree, estimate_errors=True)
+            result = identify(spectrum, db)
             best = result.candidates[0]
             runner = result.runner_up
             verdict = f"copy of {result.match.name}" if result.match else result.verdict

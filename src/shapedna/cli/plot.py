@@ -43,15 +43,15 @@ def cmd_plot_eigenfunction(args: argparse.Namespace) -> int:
 
     if not 0 <= args.index < args.k:
         raise ValueError(f"--index {args.index} needs -k > {args.index}")
-    spec = spectrum_of(args.input, args, vectors=True)
-    if spec.eigenvectors is None:
+    spectrum = spectrum_of(args.input, args, vectors=True)
+    if spectrum.eigenvectors is None:
         raise ValueError("eigenfunctions need a shape, not a spectrum file without eigenvectors")
     shape = load_shape(args.input, h=args.h, resolution=args.resolution, height_scale=args.height_scale)
     pts, tris = shape.stacked_mesh()  # the vertices that Spectrum.vertex_dofs numbers
-    values = spec.eigenvectors[spec.vertex_dofs[: len(pts)], args.index]
-    lam = spec.eigenvalues[args.index]
+    values = spectrum.eigenvectors[spectrum.vertex_dofs[: len(pts)], args.index]
+    lam = spectrum.eigenvalues[args.index]
     out = plot_eigenfunction(
-        pts, tris, values, args.output, title=f"{spec.source}: eigenfunction {args.index}, λ = {lam:.6g}"
+        pts, tris, values, args.output, title=f"{spectrum.source}: eigenfunction {args.index}, λ = {lam:.6g}"
     )
     print(f"# wrote {out}")
     return 0

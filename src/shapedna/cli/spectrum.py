@@ -101,11 +101,14 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file."""
     if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
         raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
-    spec = spectrum_of(args.input, args, vectors=args.vectors)
-    t = spec.timings
-    info = spec.solver
-    print(f"# {spec.source}: P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, area {spec.measure:.10g}")
-    for note in spec.notes:
+    spectrum = spectrum_of(args.input, args, vectors=args.vectors)
+    t = spectrum.timings
+    info = spectrum.solver
+    print(
+        f"# {spectrum.source}: P{spectrum.degree}, {spectrum.n_dofs} DOFs, {spectrum.boundary}, "
+        f"area {spectrum.measure:.10g}"
+    )
+    for note in spectrum.notes:
         print(f"# note: {note}")
     if info is not None:
         print(
@@ -114,15 +117,15 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
         )
     print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()))
     if args.output:
-        path = write_spectrum(spec, args.output, eigenvectors=args.vectors)
+        path = write_spectrum(spectrum, args.output, eigenvectors=args.vectors)
         print(f"# wrote {path}")
-    if spec.errors is None:
+    if spectrum.errors is None:
         print(f"{'i':>5}  {'eigenvalue':>22}")
-        for i, lam in enumerate(spec.eigenvalues):
+        for i, lam in enumerate(spectrum.eigenvalues):
             print(f"{i:>5}  {lam:>22.12g}")
         return 0
     print(f"{'i':>5}  {'eigenvalue':>22}  {'estimated error':>16}")
-    for i, (lam, err) in enumerate(zip(spec.eigenvalues, spec.errors, strict=True)):
+    for i, (lam, err) in enumerate(zip(spectrum.eigenvalues, spectrum.errors, strict=True)):
         print(f"{i:>5}  {lam:>22.12g}  {err:>16.3g}")
     return 0
 
@@ -150,19 +153,19 @@ def _invariants_shape(args: argparse.Namespace) -> tuple[object, str | None]:
 def cmd_invariants(args: argparse.Namespace) -> int:
     """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
     refined, true_c0 = None, None
-    spec = read_if_spectrum(args.input)
-    if spec is None:
+    spectrum = read_if_spectrum(args.input)
+    if spectrum is None:
         shape, refined = _invariants_shape(args)
         true_c0 = discrete_constant_term(shape)
-        spec = spectrum_of(shape, args)
-    if spec.dim == 3:
-        solid = solid_heat_trace_invariants(spec.eigenvalues, boundary=spec.boundary)
-        _print_solid(spec, solid)
+        spectrum = spectrum_of(shape, args)
+    if spectrum.dim == 3:
+        solid = solid_heat_trace_invariants(spectrum.eigenvalues, boundary=spectrum.boundary)
+        _print_solid(spectrum, solid)
         out = solid.to_dict()
     else:
-        inv = heat_trace_invariants(spec)
+        inv = heat_trace_invariants(spectrum)
         polygon = is_polygon_source(args.input)
-        _print_surface(spec, inv, polygon=polygon, refined=refined, true_c0=true_c0)
+        _print_surface(spectrum, inv, polygon=polygon, refined=refined, true_c0=true_c0)
         out = inv.to_dict()
         out["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"
         if true_c0 is not None:
@@ -173,25 +176,27 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_solid(spec: Spectrum, solid: SolidInvariants) -> None:
+def _print_solid(spectrum: Spectrum, solid: SolidInvariants) -> None:
     """Volume and surface area with their uncertainties."""
-    print(f"# {spec.source}: {len(spec)} eigenvalues of a solid, {spec.boundary}")
-    print(f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spec.measure:.8g})")
+    print(f"# {spectrum.source}: {len(spectrum)} eigenvalues of a solid, {spectrum.boundary}")
+    print(
+        f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spectrum.measure:.8g})"
+    )
     print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}")
 
 
 def _print_surface(
-    spec: Spectrum, inv: SurfaceInvariants, *, polygon: bool, refined: str | None, true_c0: float | None
+    spectrum: Spectrum, inv: SurfaceInvariants, *, polygon: bool, refined: str | None, true_c0: float | None
 ) -> None:
     """The table of estimates next to the discrete shape's values; a polygon has a corner term, no χ."""
     lo, hi = inv.window
     print(
-        f"# {spec.source}: {len(spec)} eigenvalues, P{spec.degree}, {spec.n_dofs} DOFs, {spec.boundary}, "
-        f"window t ∈ [{lo:.3g}, {hi:.3g}]"
+        f"# {spectrum.source}: {len(spectrum)} eigenvalues, P{spectrum.degree}, {spectrum.n_dofs} DOFs, "
+        f"{spectrum.boundary}, window t ∈ [{lo:.3g}, {hi:.3g}]"
     )
     if refined:
         print(f"# refined for the heat trace: {refined}")
-    rows = [("area", inv.area, spec.measure)]
+    rows = [("area", inv.area, spectrum.measure)]
     if inv.boundary_length is not None:
         rows.append(("boundary length", inv.boundary_length, None))
     rows.append(("corner term c0" if polygon else "constant term c0", inv.constant_term, true_c0))

@@ -421,7 +421,7 @@ _COLUMNS = (
 
 def _row(r: tuple) -> StoredShape:
     solver = json.loads(r[12])
-    spec = Spectrum(
+    spectrum = Spectrum(
         eigenvalues=np.frombuffer(r[11], dtype="<f8").astype(np.float64),
         degree=r[4],
         n_dofs=r[7],
@@ -438,4 +438,4 @@ def _row(r: tuple) -> StoredShape:
         version=r[16],
         errors=None if r[17] is None else np.frombuffer(r[17], dtype="<f8").astype(np.float64),
     )
-    return StoredShape(int(r[0]), r[1], tuple(json.loads(r[15])), spec)
+    return StoredShape(int(r[0]), r[1], tuple(json.loads(r[15])), spectrum)

@@ -18,7 +18,7 @@ even p, so for odd p the volume error, ``O(h^(p+1))``, limits the
 eigenvalues.  Extending the boundary displacement harmonically into the
 body (tried: one Laplace solve per coordinate) does not change that — it
 is the boundary, not the interior.  For the built-in ball, cylinder and
-shell use the exact maps (:mod:`shapedna.geometry.solids`) instead.
+shell use the exact maps (:mod:`shapedna.geometry.parametric.solids`) instead.
 
 Projections are functions ``(N, 3) → (N, 3)`` returning the closest point
 (or any point on the surface close to it): :func:`sphere_projection` and

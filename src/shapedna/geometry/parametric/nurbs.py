@@ -188,7 +188,7 @@ class BSplineSurface:
         With ``resolution``: a uniform ``resolution × resolution`` grid of the
         parameter domain.  Otherwise a surface-sensitive lattice with surface
         edges of about ``h`` (default: 1/12 of the longer side measured on the
-        surface), see :func:`shapedna.geometry.surface_mesh.surface_lattice`.
+        surface), see :func:`shapedna.geometry.parametric.lattice.surface_lattice`.
         """
         (u0, u1), (v0, v1) = self.domain
         if resolution is not None:

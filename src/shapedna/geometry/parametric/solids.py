@@ -15,7 +15,7 @@ collapses and the eigenvalue error keeps its ``h^(2p)`` rate: with
   cube's face (``c d``) for the ball or the inner sphere (``r u``) for the shell.
 
 The map is smooth on each of the pieces ``s ≤ a`` and ``|ξ_k| = s`` (one for
-each signed axis k); the Kuhn grid (:func:`~shapedna.geometry.tetmesh.kuhn_grid`)
+each signed axis k); the Kuhn grid (:func:`~shapedna.geometry.meshing.grids.kuhn_grid`)
 respects the planes ``|ξ_i| = |ξ_j|`` and ``s = a``, so every tetrahedron lies
 in one piece and sees a smooth map.  The cylinder applies the 2-D version of
 the map to (x, y) and keeps z.
