@@ -163,6 +163,10 @@ class Spectrum:
         eigenvalue of the discretized geometry and the degree-(p+1) one is
         much closer; the difference is the error of ``λ(P_p)`` up to a factor
         ``1 + O(h²)``.
+    recipe : str
+        How the input was read into the shape (e.g. ``"read-v2;weld"``): spectra of the
+        same source read by another recipe are not the same computation.  Empty for spectra
+        computed before recipes were recorded.
     """
 
     eigenvalues: np.ndarray
@@ -182,6 +186,7 @@ class Spectrum:
     timings: dict[str, float] = field(default_factory=dict)
     version: str = ""
     errors: np.ndarray | None = None
+    recipe: str = ""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eigenvalues", _readonly(self.eigenvalues))
@@ -240,6 +245,7 @@ class Spectrum:
             "timings": dict(self.timings),
             "version": self.version,
             "solver": dataclasses.asdict(self.solver) if self.solver else None,
+            "recipe": self.recipe,
         }
         if self.errors is not None:
             out["errors"] = self.errors.tolist()
@@ -271,4 +277,5 @@ class Spectrum:
             timings=dict(data.get("timings", {})),
             version=str(data.get("version", "")),
             errors=data.get("errors"),
+            recipe=str(data.get("recipe", "")),
         )
