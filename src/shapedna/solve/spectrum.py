@@ -221,6 +221,32 @@ class Spectrum:
         """Number of eigenvalues after the zero modes."""
         return len(self) - self.n_zero_modes
 
+    def vertex_values(self, n_vertices: int | None = None) -> np.ndarray:
+        """The eigenfunctions at the shape's vertices (those of ``stacked_mesh()``), ``(n_vertices, k)``.
+
+        For every degree: ``eigenvectors[vertex_dofs]``, NaN at vertices that no cell uses (and, up to
+        ``n_vertices`` if given, at the unused vertices after the last one ``vertex_dofs`` numbers).
+
+        Raises
+        ------
+        ValueError
+            If the spectrum was computed without eigenvectors (or read from a file without them).
+        """
+        if self.eigenvectors is None or self.vertex_dofs is None:
+            raise ValueError(
+                f"the spectrum of {self.source or 'this shape'} has no eigenvectors and vertex map: "
+                "compute it with vectors=True (CLI: --vectors)"
+            )
+        n = len(self.vertex_dofs) if n_vertices is None else int(n_vertices)
+        if n < len(self.vertex_dofs):
+            raise ValueError(
+                f"{n} vertices, but the vertex map of {self.source or 'the spectrum'} numbers {len(self.vertex_dofs)}"
+            )
+        used = np.flatnonzero(self.vertex_dofs >= 0)
+        out = np.full((n, self.eigenvectors.shape[1]), np.nan)
+        out[used] = self.eigenvectors[self.vertex_dofs[used]]
+        return out
+
     def __repr__(self) -> str:
         head = np.array2string(self.eigenvalues[:5], precision=6, separator=", ")
         return (
@@ -229,7 +255,7 @@ class Spectrum:
         )
 
     def to_dict(self, *, eigenvectors: bool = False) -> dict[str, Any]:
-        """Plain JSON-ready data (eigenvectors only if asked)."""
+        """Plain JSON-ready data (eigenvectors, with the vertex map ``vertex_dofs``, only if asked)."""
         out: dict[str, Any] = {
             "eigenvalues": self.eigenvalues.tolist(),
             "degree": self.degree,
@@ -251,6 +277,8 @@ class Spectrum:
             out["errors"] = self.errors.tolist()
         if eigenvectors and self.eigenvectors is not None:
             out["eigenvectors"] = self.eigenvectors.tolist()
+            if self.vertex_dofs is not None:
+                out["vertex_dofs"] = self.vertex_dofs.tolist()
         return out
 
     @classmethod
@@ -270,6 +298,7 @@ class Spectrum:
             has_boundary=bool(data.get("has_boundary", False)),
             n_components=int(data.get("n_components", 1)),
             eigenvectors=data.get("eigenvectors"),
+            vertex_dofs=data.get("vertex_dofs"),
             solver=SolverInfo(**solver) if solver else None,
             source=str(data.get("source", "")),
             source_hash=str(data.get("source_hash", "")),
