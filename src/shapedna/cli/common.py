@@ -7,6 +7,8 @@ from pathlib import Path
 
 from ..compute import compute_spectrum
 from ..fingerprint import NORMALIZATIONS
+from ..geometry import Shape, load_shape
+from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
 from ..solve.spectrum_io import read_if_spectrum
 
@@ -15,6 +17,7 @@ __all__ = [
     "add_fingerprint_options",
     "add_spectrum_options",
     "existing_store",
+    "shape_of",
     "spectrum_of",
 ]
 
@@ -108,3 +111,17 @@ def existing_store(path: str) -> str:
     if not Path(path).is_file():
         raise FileNotFoundError(f"store not found: {path}")
     return path
+
+
+def shape_of(source: str, args: argparse.Namespace) -> Shape:
+    """The shape that :func:`spectrum_of` computes on for ``args`` (the enclosed solid with ``--solid``), loaded once.
+
+    For commands that need the mesh as well as the spectrum (eigenfunction figures and files): pass the shape
+    to :func:`spectrum_of`, so that its vertices are those that ``Spectrum.vertex_dofs`` numbers.
+    """
+    if read_if_spectrum(source) is not None:
+        raise ValueError(f"{source} is a spectrum file; eigenfunctions need the shape it was computed on")
+    shape = load_shape(source, h=args.h, resolution=args.resolution, repair=args.repair, height_scale=args.height_scale)
+    if getattr(args, "solid", False) and shape.dim == 2:
+        shape = enclosed_solid(shape, h=args.h)
+    return shape

@@ -261,7 +261,7 @@ def cmd_db_query(args: argparse.Namespace) -> int:
 
 def cmd_db_mds(args: argparse.Namespace) -> int:
     """``shapedna db mds``: the store's fingerprints → classical MDS → figure."""
-    from ..plot import plot_distance_matrix, plot_mds
+    from ..plot import plot_distance_matrix, plot_mds, short_names
     from ..store import Store
 
     problem = (args.dim, args.bc == "dirichlet")  # the kind --bc asks for (Spectrum.problem)
@@ -275,7 +275,7 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
         raise ValueError(f"an MDS map needs at least 3 shapes; {args.db} has {len(rows)} of this kind")
     d = distance_matrix(mat, method=args.distance)
     coords, explained = classical_mds(d)
-    labels = [r.name for r in rows]
+    labels = short_names([r.name for r in rows])  # file names, not their folders
     groups = [r.tags[0] if r.tags else "untagged" for r in rows]
     path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
     print(
