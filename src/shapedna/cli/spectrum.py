@@ -19,8 +19,16 @@ from ..fingerprint import (
 from ..geometry import load_shape
 from ..geometry.catalog import SHAPES
 from ..solve import Spectrum
-from ..solve.spectrum_io import SPECTRUM_FORMATS, read_if_spectrum, write_spectrum
-from .common import add_fingerprint_options, add_spectrum_options, spectrum_of
+from ..solve.spectrum_io import (
+    CSV_HAS_NO_VECTORS,
+    EIGENFUNCTION_FORMATS,
+    SPECTRUM_FORMATS,
+    check_eigenfunction_path,
+    read_if_spectrum,
+    write_eigenfunctions,
+    write_spectrum,
+)
+from .common import add_fingerprint_options, add_spectrum_options, shape_of, spectrum_of
 
 __all__ = [
     "add_fingerprint_parser",
@@ -49,13 +57,23 @@ def add_spectrum_parser(sub: argparse._SubParsersAction) -> None:
         "images: .png .jpg ... (height field, extra 'image')"
         + "\n\nexamples:\n  shapedna spectrum sphere:radius=2 --degree 2 -k 20\n"
         "  shapedna spectrum bunny.off -k 50 --output bunny.json\n"
-        "  shapedna spectrum rectangle:a=1,b=2 --bc dirichlet --h 0.05 --output rect.ev",
+        "  shapedna spectrum rectangle:a=1,b=2 --bc dirichlet --h 0.05 --output rect.ev\n"
+        "  shapedna spectrum torus -p 2 -k 10 --vectors --output modes.vtu   # eigenfunctions for ParaView",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sp.add_argument("input", metavar="INPUT", help="mesh file or built-in shape spec, e.g. torus:R=2,r=1")
     add_spectrum_options(sp)
-    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
-    sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
+    sp.add_argument(
+        "-o",
+        "--output",
+        help="write the spectrum to FILE (.json, .csv or .ev by extension), or with --vectors the mesh with its "
+        "eigenfunctions as point data (.vtu, .vtk or .ply; extra 'io')",
+    )
+    sp.add_argument(
+        "--vectors",
+        action="store_true",
+        help="also compute eigenvectors (written to .json with the vertex map, .ev, or a mesh file; not .csv)",
+    )
     sp.add_argument(
         "--solid",
         action="store_true",
@@ -97,11 +115,30 @@ def add_invariants_parser(sub: argparse._SubParsersAction) -> None:
     iv.set_defaults(func=cmd_invariants, k=300, degree=3)
 
 
+def _writes_mesh(args: argparse.Namespace) -> bool:
+    """Whether ``--output`` is a mesh file for the eigenfunctions; refuses outputs that cannot be written."""
+    if not args.output:
+        return False
+    ext = Path(args.output).suffix.lower()
+    if ext in EIGENFUNCTION_FORMATS:
+        if not args.vectors:
+            raise ValueError(f"--output {args.output} writes the mesh with its eigenfunctions: add --vectors")
+        return True
+    if ext not in SPECTRUM_FORMATS:
+        formats = ", ".join(SPECTRUM_FORMATS + EIGENFUNCTION_FORMATS)
+        raise ValueError(f"--output must end in one of {formats}, got {args.output!r}")
+    if ext == ".csv" and args.vectors:
+        raise ValueError(CSV_HAS_NO_VECTORS.format(path=args.output))
+    return False
+
+
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file."""
-    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
-        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
-    spectrum = spectrum_of(args.input, args, vectors=args.vectors)
+    mesh_out = _writes_mesh(args)
+    shape = shape_of(args.input, args) if mesh_out else args.input
+    if mesh_out:
+        check_eigenfunction_path(args.output, dim=shape.dim)  # before computing
+    spectrum = spectrum_of(shape, args, vectors=args.vectors)
     t = spectrum.timings
     info = spectrum.solver
     print(
@@ -117,7 +154,10 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
         )
     print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()))
     if args.output:
-        path = write_spectrum(spectrum, args.output, eigenvectors=args.vectors)
+        if mesh_out:
+            path = write_eigenfunctions(spectrum, shape, args.output)
+        else:
+            path = write_spectrum(spectrum, args.output, eigenvectors=args.vectors)
         print(f"# wrote {path}")
     if spectrum.errors is None:
         print(f"{'i':>5}  {'eigenvalue':>22}")
