@@ -118,7 +118,9 @@ def _gouraud_artist(verts: np.ndarray, colors: np.ndarray):
     return GouraudTriangles()
 
 
-def _draw_view(ax, tri: np.ndarray, rgba: np.ndarray, basis: np.ndarray, *, closed: bool, half: float) -> None:
+def _draw_view(
+    ax, tri: np.ndarray, rgba: np.ndarray, basis: np.ndarray, *, closed: bool, half: float, rasterized: bool | None
+) -> None:
     """One view: triangles ``(m, 3, 3)`` with corner colours ``(m, 3, 4)``, projected, far to near, lit per face.
 
     On a closed surface (outward triangles) the triangles facing away are hidden and not drawn.
@@ -133,7 +135,7 @@ def _draw_view(ax, tri: np.ndarray, rgba: np.ndarray, basis: np.ndarray, *, clos
     lit = rgba.copy()
     lit[..., :3] *= shade[:, None, None]
     artist = _gouraud_artist(np.ascontiguousarray(proj[order, :, :2]), np.ascontiguousarray(lit[order]))
-    artist.set_rasterized(len(tri) > _RASTER_ABOVE)
+    artist.set_rasterized(len(tri) > _RASTER_ABOVE if rasterized is None else rasterized)
     ax.add_artist(artist)
     ax.set_xlim(-half, half)
     ax.set_ylim(-half, half)
@@ -148,6 +150,7 @@ def eigenfunction_figure(
     *,
     title: str = "",
     views: Sequence[tuple[float, float]] = VIEWS,
+    rasterized: bool | None = None,
 ):
     """A scalar field given at the vertices, drawn on the surface (or a solid's boundary) from several views.
 
@@ -161,6 +164,9 @@ def eigenfunction_figure(
     title : str
     views : sequence of (elevation, azimuth)
         In degrees, matplotlib's convention.
+    rasterized : bool, optional
+        Draw the surface as an image inside vector files (PDF, SVG); default: above
+        20,000 triangles.
 
     Returns
     -------
@@ -179,7 +185,7 @@ def eigenfunction_figure(
     tri = points[tris] - center
     fig, axes = plt.subplots(1, len(views), figsize=(3.8 * len(views) + 1.2, 4.2), squeeze=False)
     for ax, (elev, azim) in zip(axes[0], views, strict=True):
-        _draw_view(ax, tri, rgba, view_basis(elev, azim), closed=closed, half=half)
+        _draw_view(ax, tri, rgba, view_basis(elev, azim), closed=closed, half=half, rasterized=rasterized)
         ax.set_title(f"elev {elev:g}°, azim {azim:g}°", fontsize=8)
     sm = plt.cm.ScalarMappable(cmap=cmap, norm=norm)
     fig.colorbar(sm, ax=list(axes[0]), shrink=0.7, label="eigenfunction value")
@@ -196,5 +202,9 @@ def plot_eigenfunction(
     title: str = "",
     views: Sequence[tuple[float, float]] = VIEWS,
 ) -> Path:
-    """:func:`eigenfunction_figure` written to ``path`` (.png, .svg or .pdf)."""
-    return save(eigenfunction_figure(points, cells, values, title=title, views=views), path)
+    """:func:`eigenfunction_figure` written to ``path`` (.png, .svg or .pdf).
+
+    In SVG the surface is an image (SVG has no smooth-shaded triangles: each would take kilobytes).
+    """
+    rasterized = True if Path(path).suffix.lower() == ".svg" else None
+    return save(eigenfunction_figure(points, cells, values, title=title, views=views, rasterized=rasterized), path)
