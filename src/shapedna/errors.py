@@ -17,11 +17,13 @@ __all__ = [
     "MissingDependencyError",
     "NonConformingError",
     "NonManifoldError",
+    "NotInStoreError",
     "NurbsError",
     "SelfIntersectionError",
     "ShapeDNAError",
     "ShapeSpecError",
     "SpectrumFormatError",
+    "StoreError",
     "SurfaceNotClosedError",
 ]
 
@@ -143,3 +145,17 @@ class EigenNoConvergence(ShapeDNAError, RuntimeError):
 
 class MissingDependencyError(ShapeDNAError, ImportError):
     """An optional dependency is needed but not installed."""
+
+
+class StoreError(ShapeDNAError, OSError):
+    """A store file cannot be used: damaged, truncated, not a shapedna store, read-only, or of a newer schema.
+
+    The message names the file (and the row, for a damaged row) and what to do.
+    """
+
+
+class NotInStoreError(ShapeDNAError, KeyError):
+    """The store holds no shape with the requested id."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""

@@ -140,7 +140,7 @@ def test_vectorized_fingerprints_and_ranking_equal_brute_force(tmp_path):
         assert np.allclose([d for d, _ in hits], np.sort(brute), rtol=1e-12, atol=0)
 
 
-#: The spectra table of store schema 1 (schema 2 added ``errors``, 3 the write counter in ``meta``).
+#: The spectra table of store schema 1 (schema 2 added ``errors``, 3 the write counter in ``meta``, 4 ``recipe``).
 SPECTRA_V1 = """
 CREATE TABLE spectra (
     id INTEGER PRIMARY KEY, name TEXT NOT NULL, source TEXT NOT NULL, content_hash TEXT NOT NULL,
@@ -153,15 +153,14 @@ CREATE TABLE spectra (
 """
 
 
-@pytest.mark.parametrize("version", [1, 2])
-def test_an_old_store_is_migrated(tmp_path, version):
+def _old_store(path, version):
+    """A store of schema ``version`` (1–3) with one row, built with plain SQL."""
     import json
     import sqlite3
 
-    path = tmp_path / f"v{version}.sqlite"
     con = sqlite3.connect(path)
     con.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
-    con.execute(SPECTRA_V1.format(errors=",\n    errors BLOB" if version == 2 else ""))
+    con.execute(SPECTRA_V1.format(errors=",\n    errors BLOB" if version >= 2 else ""))
     con.execute(
         "CREATE TABLE failures (id INTEGER PRIMARY KEY, source TEXT NOT NULL, error TEXT NOT NULL,"
         " created REAL NOT NULL)"
@@ -174,18 +173,29 @@ def test_an_old_store_is_migrated(tmp_path, version):
         " VALUES ('old', 'old', 'h-old', 1, 'neumann', 5, 2, 100, 12.5, 1, 0, ?, 'null', '{}', '[]', ?, '0.0', 0.0)",
         (old.astype("<f8").tobytes(), json.dumps(["kept"])),
     )
+    if version == 3:
+        con.execute("INSERT INTO meta VALUES ('generation', '1')")
     con.commit()
     con.close()
+    return old
+
+
+@pytest.mark.parametrize("version", [1, 2, 3])
+def test_an_old_store_is_migrated(tmp_path, version):
+    import sqlite3
+
+    path = tmp_path / f"v{version}.sqlite"
+    old = _old_store(path, version)
     spec = compute_spectrum("torus", k=6, degree=1, resolution=6, estimate_errors=True)
     with Store(path) as db:
-        (row,) = db.all()  # the old row reads back as it was
+        (row,) = db.all()  # the old row reads back as it was, with no recipe
         assert row.name == "old" and row.tags == ("kept",) and np.array_equal(row.spectrum.eigenvalues, old)
-        assert row.spectrum.errors is None
+        assert row.spectrum.errors is None and row.spectrum.recipe == ""
         sid = db.add(spec)
         assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
         assert db.fingerprint_matrix(4)[0].tolist() == [row.id, sid]  # the query cache counts writes from here on
     with sqlite3.connect(path) as con:
-        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "3"
+        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "4"
 
 
 def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):

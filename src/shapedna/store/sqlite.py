@@ -3,11 +3,14 @@
 Each shape keeps its source (name, path or spec, content hash,
 representation, parameters), its spectrum (float64 eigenvalues stored as
 little-endian bytes — bit-identical round trip —, degree, DOFs, boundary
-condition, measure, solver details, timings) and free tags.  Normalized
-fingerprints are derived at query time, so one stored spectrum serves every
-normalization and n.  Writes are transactions; the database runs in WAL mode
-with a busy timeout so that several processes can add at once; a unique key
-(content hash, degree, boundary, number of eigenvalues) prevents duplicate work.
+condition, measure, solver details, timings), the recipe its input was read
+with, and free tags.  Normalized fingerprints are derived at query time, so one
+stored spectrum serves every normalization and n.  Writes are transactions; the
+database runs in WAL mode with a busy timeout so that several processes can add
+at once; a unique key (content hash, degree, boundary, number of eigenvalues)
+prevents duplicate work.  The file format and its migrations are in
+:mod:`.schema`, the decoding of rows in :mod:`.rows`, the exports in :mod:`.export`.
+Every SQLite failure surfaces as one :class:`~shapedna.errors.StoreError` naming the file.
 """
 
 from __future__ import annotations
@@ -17,89 +20,57 @@ import json
 import logging
 import sqlite3
 import time
-from collections.abc import Iterable
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from ..solve import SolverInfo, Spectrum
+from ..errors import NotInStoreError
+from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
+from .export import export_format, write_export
+from .rows import StoredShape, decode_row, pack_rows, select_list
+from .schema import SCHEMA_VERSION, connect, spectra_columns, store_error
 
 __all__ = ["SCHEMA_VERSION", "Store", "StoredShape"]
 
-SCHEMA_VERSION = 3
-
 logger = logging.getLogger(__name__)
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS spectra (
-    id INTEGER PRIMARY KEY,
-    name TEXT NOT NULL,
-    source TEXT NOT NULL,
-    content_hash TEXT NOT NULL,
-    degree INTEGER NOT NULL,
-    boundary TEXT NOT NULL,
-    k INTEGER NOT NULL,
-    dim INTEGER NOT NULL,
-    n_dofs INTEGER NOT NULL,
-    measure REAL NOT NULL,
-    n_components INTEGER NOT NULL,
-    has_boundary INTEGER NOT NULL,
-    eigenvalues BLOB NOT NULL,
-    solver TEXT NOT NULL,
-    timings TEXT NOT NULL,
-    notes TEXT NOT NULL,
-    tags TEXT NOT NULL,
-    version TEXT NOT NULL,
-    created REAL NOT NULL,
-    errors BLOB,
-    UNIQUE (content_hash, degree, boundary, k)
-);
-CREATE TABLE IF NOT EXISTS failures (
-    id INTEGER PRIMARY KEY, source TEXT NOT NULL, error TEXT NOT NULL, created REAL NOT NULL
-);
-"""
-
-
-@dataclass(frozen=True)
-class StoredShape:
-    """A row of the store: its id, name, tags and spectrum."""
-
-    id: int
-    name: str
-    tags: tuple[str, ...]
-    spectrum: Spectrum
+#: The columns written for a spectrum (all but ``id``).
+_WRITTEN = (
+    "name, source, content_hash, degree, boundary, k, dim, n_dofs, measure, n_components, has_boundary, "
+    "eigenvalues, solver, timings, notes, tags, version, created, errors, recipe"
+)
 
 
 class Store:
-    """A spectrum store in the SQLite file ``path`` (created if missing).
+    """A spectrum store in the SQLite file ``path`` (created if missing, unless ``readonly``).
+
+    Parameters
+    ----------
+    path : str or Path
+    timeout : float
+        Seconds to wait for another process's write.
+    readonly : bool
+        Open without writing anything (``mode=ro``): no schema, no migration —
+        an older store is read as it is —, and every write raises
+        :class:`~shapedna.errors.StoreError`.
 
     Use as a context manager or call :meth:`close`.
     """
 
-    def __init__(self, path: str | Path, *, timeout: float = 60.0) -> None:
+    def __init__(self, path: str | Path, *, timeout: float = 60.0, readonly: bool = False) -> None:
         self.path = Path(path)
+        self.readonly = readonly
         self._cache: tuple[int, list] | None = None  # (generation, per-k matrices) for queries
-        self._db = sqlite3.connect(self.path, timeout=timeout, isolation_level=None)
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute(f"PRAGMA busy_timeout={int(timeout * 1000)}")
-        with self._transaction():
-            for statement in filter(str.strip, _SCHEMA.split(";")):
-                self._db.execute(statement)
-            row = self._db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
-            if row is None:
-                self._db.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
-            elif int(row[0]) in (1, 2):  # 2 added the error estimates, 3 the write counter ('generation')
-                if int(row[0]) == 1:
-                    self._db.execute("ALTER TABLE spectra ADD COLUMN errors BLOB")
-                self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
-            elif int(row[0]) != SCHEMA_VERSION:
-                raise ValueError(
-                    f"{self.path} has store schema {row[0]}, this shapedna reads {SCHEMA_VERSION}; "
-                    "export it with the matching version"
-                )
+        self._db, self.schema_version = connect(self.path, readonly=readonly, timeout=timeout)
+        try:
+            columns = spectra_columns(self._db)
+        except sqlite3.Error as err:
+            self._db.close()
+            raise store_error(self.path, err, "reading its tables") from None
+        self._select = select_list(columns)
+        self._recipe = "recipe" if "recipe" in columns else "''"
 
     def __enter__(self) -> Store:
         return self
@@ -111,88 +82,114 @@ class Store:
         """Close the connection."""
         self._db.close()
 
+    def _sql(self, sql: str, params: Sequence = (), *, doing: str = "reading it") -> sqlite3.Cursor:
+        """Execute one statement; SQLite's errors become a :class:`StoreError` naming the store."""
+        try:
+            return self._db.execute(sql, params)
+        except sqlite3.Error as err:
+            raise store_error(self.path, err, doing) from None
+
+    def _rows(self, sql: str, params: Sequence = ()) -> list[tuple]:
+        """All rows of a query (fetched inside the error translation)."""
+        try:
+            return self._db.execute(sql, params).fetchall()
+        except sqlite3.Error as err:
+            raise store_error(self.path, err, "reading it") from None
+
     @contextlib.contextmanager
-    def _transaction(self):
+    def _transaction(self) -> Iterator[None]:
         """``BEGIN IMMEDIATE`` … ``COMMIT`` (``ROLLBACK`` on error): writers queue instead of failing."""
-        self._db.execute("BEGIN IMMEDIATE")
+        self._sql("BEGIN IMMEDIATE", doing="writing to it")
         try:
             yield
         except BaseException:
-            self._db.execute("ROLLBACK")
+            with contextlib.suppress(sqlite3.Error):
+                self._db.execute("ROLLBACK")
             raise
-        self._db.execute("COMMIT")
+        self._sql("COMMIT", doing="writing to it")
 
     # -- writing -------------------------------------------------------------
-    def add(self, spectrum: Spectrum, *, name: str | None = None, tags: tuple[str, ...] = ()) -> int:
+    def add(
+        self,
+        spectrum: Spectrum,
+        *,
+        name: str | None = None,
+        tags: tuple[str, ...] = (),
+        replaces: Sequence[int] = (),
+    ) -> int:
         """Store ``spectrum``; returns its id (the existing one if the same computation is stored).
 
-        Error estimates of a spectrum already stored without them are added to it.
+        The same computation (content hash, degree, boundary, k) is stored once:
+        error estimates it lacked are added to it, and a recipe to a row stored
+        without one.  ``replaces`` names rows that ``spectrum`` supersedes (say,
+        computed before the input was read as it is now, see :meth:`stored_for`):
+        the first is overwritten in place — it keeps its id and tags —, the others
+        are deleted.
         """
         with self._transaction():
-            return self._insert(spectrum, name, tags)
+            return self._insert(spectrum, name, tags, replaces)
 
     def add_many(self, spectra: Iterable[Spectrum], *, tags: tuple[str, ...] = ()) -> list[int]:
         """Store many spectra in one transaction (named by their source); returns their ids."""
         with self._transaction():
-            return [self._insert(s, None, tags) for s in spectra]
+            return [self._insert(s, None, tags, ()) for s in spectra]
 
-    def _insert(self, spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> int:
+    def _insert(self, spectrum: Spectrum, name: str | None, tags: tuple[str, ...], replaces: Sequence[int]) -> int:
         key = (spectrum.source_hash or spectrum.source, spectrum.degree, spectrum.boundary, len(spectrum))
-        errors = None if spectrum.errors is None else np.ascontiguousarray(spectrum.errors, dtype="<f8").tobytes()
-        existing = self.find(*key)
-        if existing is not None:
-            if errors is not None:
-                self._db.execute("UPDATE spectra SET errors = ? WHERE id = ? AND errors IS NULL", (errors, existing))
-            return existing
-        lam = np.ascontiguousarray(spectrum.eigenvalues, dtype="<f8")
-        solver = json.dumps(spectrum.to_dict()["solver"])
-        cur = self._db.execute(
-            "INSERT INTO spectra (name, source, content_hash, degree, boundary, k, dim, n_dofs, measure,"
-            " n_components, has_boundary, eigenvalues, solver, timings, notes, tags, version, created, errors)"
-            " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            (
-                name or spectrum.source,
-                spectrum.source,
-                key[0],
-                spectrum.degree,
-                spectrum.boundary,
-                len(spectrum),
-                spectrum.dim,
-                spectrum.n_dofs,
-                float(spectrum.measure),
-                spectrum.n_components,
-                int(spectrum.has_boundary),
-                lam.tobytes(),
-                solver,
-                json.dumps(spectrum.timings),
-                json.dumps(list(spectrum.notes)),
-                json.dumps(list(tags)),
-                spectrum.version,
-                time.time(),
-                errors,
-            ),
-        )
-        self._bump_generation()
-        return int(cur.lastrowid)
+        values = _values(spectrum, name, tags, key[0])
+        existing, changed = self.find(*key), True
+        if existing is not None:  # errors and recipe are not in the query cache: no generation bump for them
+            self._complete(existing, values["errors"], spectrum.recipe)
+            stale, changed = [i for i in replaces if i != existing], False
+        elif replaces:
+            existing, stale = replaces[0], list(replaces[1:])
+            old_tags = self._rows("SELECT tags FROM spectra WHERE id = ?", (existing,))
+            if old_tags:
+                values["tags"] = json.dumps(list(dict.fromkeys([*json.loads(old_tags[0][0]), *tags])))
+            assignments = ", ".join(f"{col} = :{col}" for col in values)
+            self._sql(f"UPDATE spectra SET {assignments} WHERE id = :id", {**values, "id": existing}, doing="writing")
+            logger.info("store %s: row #%d replaced by a spectrum of %s", self.path, existing, spectrum.source)
+        else:
+            placeholders = ", ".join(f":{col}" for col in values)
+            cur = self._sql(f"INSERT INTO spectra ({_WRITTEN}) VALUES ({placeholders})", values, doing="writing")
+            existing = int(cur.lastrowid)
+            stale = []
+        for sid in stale:
+            self._sql("DELETE FROM spectra WHERE id = ?", (sid,), doing="writing")
+        if changed or stale:
+            self._bump_generation()
+        return existing
+
+    def _complete(self, row_id: int, errors: bytes | None, recipe: str) -> None:
+        """Add the error estimates and the recipe that the stored row ``row_id`` lacks."""
+        if errors is not None:
+            self._sql(
+                "UPDATE spectra SET errors = ? WHERE id = ? AND errors IS NULL", (errors, row_id), doing="writing"
+            )
+        if recipe:
+            self._sql("UPDATE spectra SET recipe = ? WHERE id = ? AND recipe = ''", (recipe, row_id), doing="writing")
 
     def _bump_generation(self) -> None:
         """Count a change of ``spectra``, inside its write transaction: every connection's query cache is stale."""
-        self._db.execute(
+        self._sql(
             "INSERT INTO meta VALUES ('generation', '1') "
-            "ON CONFLICT(key) DO UPDATE SET value = CAST(value AS INTEGER) + 1"
+            "ON CONFLICT(key) DO UPDATE SET value = CAST(value AS INTEGER) + 1",
+            doing="writing",
         )
 
     def record_failure(self, source: str, error: str) -> None:
         """Remember that ``source`` could not be computed, and why."""
         with self._transaction():
-            self._db.execute(
-                "INSERT INTO failures (source, error, created) VALUES (?, ?, ?)", (source, error, time.time())
+            self._sql(
+                "INSERT INTO failures (source, error, created) VALUES (?, ?, ?)",
+                (source, error, time.time()),
+                doing="writing",
             )
 
     def remove(self, shape_id: int) -> bool:
         """Delete a stored spectrum; returns whether it existed."""
         with self._transaction():
-            gone = self._db.execute("DELETE FROM spectra WHERE id = ?", (shape_id,)).rowcount > 0
+            gone = self._sql("DELETE FROM spectra WHERE id = ?", (shape_id,), doing="writing").rowcount > 0
             if gone:
                 self._bump_generation()
             return gone
@@ -200,77 +197,76 @@ class Store:
     # -- reading -------------------------------------------------------------
     def find(self, content_hash: str, degree: int, boundary: str, k: int) -> int | None:
         """Id of the stored computation with this key, if any."""
-        row = self._db.execute(
+        rows = self._rows(
             "SELECT id FROM spectra WHERE content_hash = ? AND degree = ? AND boundary = ? AND k = ?",
             (content_hash, degree, boundary, k),
-        ).fetchone()
-        return None if row is None else int(row[0])
+        )
+        return int(rows[0][0]) if rows else None
 
-    def has_source(self, source: str, degree: int, boundary: str, k: int, *, with_errors: bool = False) -> bool:
+    def stored_for(
+        self, source: str, degree: int, boundary: str, k: int, *, with_errors: bool = False
+    ) -> list[tuple[int, str, str]]:
+        """``(id, content_hash, recipe)`` of the rows of ``source`` (a stored source or name) with these settings.
+
+        An empty recipe marks a row computed before recipes were recorded.
+        """
+        rows = self._rows(
+            f"SELECT id, content_hash, {self._recipe} FROM spectra WHERE (source = ? OR name = ?) AND degree = ?"
+            " AND boundary = ? AND k = ?" + (" AND errors IS NOT NULL" if with_errors else "") + " ORDER BY id",
+            (source, source, degree, boundary, k),
+        )
+        return [(int(i), h, r) for i, h, r in rows]
+
+    def has_source(
+        self, source: str, degree: int, boundary: str, k: int, *, with_errors: bool = False, recipe: str | None = None
+    ) -> bool:
         """Whether ``source`` (a stored source or name) is stored with these settings (and error estimates).
 
-        ``shapedna db add`` resumes with it: what is stored is not computed again.
+        With ``recipe``, only a row read by that recipe counts (``""``: rows
+        computed before recipes were recorded).  ``shapedna db add`` and
+        ``shapedna demo`` resume with it: what is stored is not computed again.
         """
-        row = self._db.execute(
-            "SELECT 1 FROM spectra WHERE (source = ? OR name = ?) AND degree = ? AND boundary = ? AND k = ?"
-            + (" AND errors IS NOT NULL" if with_errors else "")
-            + " LIMIT 1",
-            (source, source, degree, boundary, k),
-        ).fetchone()
-        return row is not None
+        rows = self.stored_for(source, degree, boundary, k, with_errors=with_errors)
+        return any(recipe is None or r == recipe for _, _, r in rows)
 
-    def export(self, path: str | Path) -> Path:
-        """Write every stored spectrum to ``.json`` (full records) or ``.csv`` (one row per shape)."""
+    def settings_of(self, problem: tuple[int, bool]) -> list[tuple[int, int, int]]:
+        """``(degree, k, count)`` of the stored spectra of kind ``problem`` (``Spectrum.problem``), commonest first."""
+        counts: dict[tuple[int, int], int] = {}
+        for degree, k, dim, boundary, has_boundary, n_components in self._rows(
+            "SELECT degree, k, dim, boundary, has_boundary, n_components FROM spectra"
+        ):
+            dirichlet, _ = problem_kind(boundary, bool(has_boundary), n_components)
+            if (dim, bool(dirichlet)) == tuple(problem):
+                counts[degree, k] = counts.get((degree, k), 0) + 1
+        ranked = sorted(counts.items(), key=lambda item: (-item[1], -item[0][0], -item[0][1]))
+        return [(degree, k, n) for (degree, k), n in ranked]
+
+    def export(self, path: str | Path, *, long: bool = False) -> Path:
+        """Write every stored spectrum to ``.json`` (full records) or tidy ``.csv`` (see :mod:`.export`)."""
         path = Path(path)
+        fmt, long = export_format(path, long=long)
         rows = self.all()
-        if path.suffix.lower() == ".json":
-            path.write_text(
-                json.dumps(
-                    [{"id": r.id, "name": r.name, "tags": list(r.tags), **r.spectrum.to_dict()} for r in rows], indent=1
-                )
-            )
-        elif path.suffix.lower() == ".csv":
-            import csv
-
-            with path.open("w", newline="") as fh:
-                w = csv.writer(fh)
-                w.writerow(["id", "name", "source", "degree", "boundary", "dim", "n_dofs", "measure", "eigenvalues"])
-                for r in rows:
-                    s = r.spectrum
-                    w.writerow(
-                        [
-                            r.id,
-                            r.name,
-                            s.source,
-                            s.degree,
-                            s.boundary,
-                            s.dim,
-                            s.n_dofs,
-                            repr(s.measure),
-                            " ".join(repr(float(x)) for x in s.eigenvalues),
-                        ]
-                    )
-        else:
-            raise ValueError(f"export to .json or .csv, not {path.suffix or 'a file without extension'}")
+        with path.open("w", newline="") as fh:
+            write_export(rows, fh, fmt=fmt, long=long)
         return path
 
     def __len__(self) -> int:
-        return int(self._db.execute("SELECT COUNT(*) FROM spectra").fetchone()[0])
+        return int(self._rows("SELECT COUNT(*) FROM spectra")[0][0])
 
     def get(self, shape_id: int) -> StoredShape:
-        """The stored shape with this id (``KeyError`` if absent)."""
-        row = self._db.execute(f"SELECT {_COLUMNS} FROM spectra WHERE id = ?", (shape_id,)).fetchone()
-        if row is None:
-            raise KeyError(f"no stored shape with id {shape_id}")
-        return _row(row)
+        """The stored shape with this id (:class:`~shapedna.errors.NotInStoreError`, a ``KeyError``, if absent)."""
+        rows = self._rows(f"SELECT {self._select} FROM spectra WHERE id = ?", (shape_id,))
+        if not rows:
+            raise NotInStoreError(f"no stored shape with id {shape_id} in {self.path} (see `shapedna db list`)")
+        return decode_row(rows[0], self.path)
 
     def all(self) -> list[StoredShape]:
         """Every stored shape, by id."""
-        return [_row(r) for r in self._db.execute(f"SELECT {_COLUMNS} FROM spectra ORDER BY id")]
+        return [decode_row(r, self.path) for r in self._rows(f"SELECT {self._select} FROM spectra ORDER BY id")]
 
     def failures(self) -> list[tuple[str, str]]:
         """``(source, error)`` of every recorded failure."""
-        return [(s, e) for s, e in self._db.execute("SELECT source, error FROM failures ORDER BY id")]
+        return [(s, e) for s, e in self._rows("SELECT source, error FROM failures ORDER BY id")]
 
     def fingerprint_matrix(
         self,
@@ -320,8 +316,8 @@ class Store:
         return ids_all[order], mat[order]
 
     def _generation(self) -> int:
-        row = self._db.execute("SELECT value FROM meta WHERE key = 'generation'").fetchone()
-        return 0 if row is None else int(row[0])
+        rows = self._rows("SELECT value FROM meta WHERE key = 'generation'")
+        return int(rows[0][0]) if rows else 0
 
     def _packed(self) -> list[tuple[np.ndarray, ...]]:
         """Per k: ids, zero-mode counts, Dirichlet flags, dims, measures and the eigenvalue matrix of all spectra.
@@ -331,35 +327,11 @@ class Store:
         """
         generation = self._generation()
         if self._cache is None or self._cache[0] != generation:
-            self._cache = (generation, self._pack_from_rows())
+            data = self._rows(
+                "SELECT id, k, eigenvalues, boundary, has_boundary, n_components, dim, measure FROM spectra ORDER BY id"
+            )
+            self._cache = (generation, pack_rows(data, self.path))
         return self._cache[1]
-
-    def _pack_from_rows(self) -> list[tuple[np.ndarray, ...]]:
-        data = self._db.execute(
-            "SELECT id, k, eigenvalues, boundary, has_boundary, n_components, dim, measure FROM spectra"
-        ).fetchall()
-        if not data:
-            return []
-        ids, ks, blobs, boundary, has_boundary, n_components, dims, measures = zip(*data, strict=True)
-        dirichlet, zeros = problem_kind(np.asarray(boundary), np.asarray(has_boundary), np.asarray(n_components))
-        ks = np.asarray(ks)
-        order = np.argsort(ks, kind="stable")  # rows come in id order; group equal k
-        if np.any(np.diff(ks) < 0):
-            blobs = [blobs[i] for i in order]
-        ks = ks[order]
-        columns = [
-            np.asarray(ids, dtype=np.int64)[order],
-            np.asarray(zeros, dtype=np.int64)[order],
-            np.asarray(dirichlet, dtype=bool)[order],
-            np.asarray(dims, dtype=np.int64)[order],
-            np.asarray(measures, dtype=np.float64)[order],
-        ]
-        starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
-        groups = []
-        for lo, hi in zip(starts, np.r_[starts[1:], len(ks)], strict=True):
-            lam = np.frombuffer(b"".join(blobs[lo:hi]), dtype="<f8").reshape(hi - lo, int(ks[lo]))
-            groups.append((*(c[lo:hi] for c in columns), lam))
-        return groups
 
     def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
@@ -406,36 +378,35 @@ class Store:
         return [(float(d[i]), self.get(int(ids[i]))) for i in best]
 
 
+def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...], content_hash: str) -> dict:
+    """The columns written for ``spectrum`` (see :data:`_WRITTEN`)."""
+    errors = None if spectrum.errors is None else np.ascontiguousarray(spectrum.errors, dtype="<f8").tobytes()
+    return {
+        "name": name or spectrum.source,
+        "source": spectrum.source,
+        "content_hash": content_hash,
+        "degree": spectrum.degree,
+        "boundary": spectrum.boundary,
+        "k": len(spectrum),
+        "dim": spectrum.dim,
+        "n_dofs": spectrum.n_dofs,
+        "measure": float(spectrum.measure),
+        "n_components": spectrum.n_components,
+        "has_boundary": int(spectrum.has_boundary),
+        "eigenvalues": np.ascontiguousarray(spectrum.eigenvalues, dtype="<f8").tobytes(),
+        "solver": json.dumps(spectrum.to_dict()["solver"]),
+        "timings": json.dumps(spectrum.timings),
+        "notes": json.dumps(list(spectrum.notes)),
+        "tags": json.dumps(list(tags)),
+        "version": spectrum.version,
+        "created": time.time(),
+        "errors": errors,
+        "recipe": spectrum.recipe,
+    }
+
+
 def _of_problem(dims: np.ndarray, dirichlet: np.ndarray, problem: tuple[int, bool] | None) -> np.ndarray:
     """Mask of the spectra of kind ``problem`` (all if None), see :attr:`Spectrum.problem`."""
     if problem is None:
         return np.ones(len(dims), dtype=bool)
     return (dims == problem[0]) & (dirichlet == problem[1])
-
-
-_COLUMNS = (
-    "id, name, source, content_hash, degree, boundary, dim, n_dofs, measure, n_components, has_boundary, "
-    "eigenvalues, solver, timings, notes, tags, version, errors"
-)
-
-
-def _row(r: tuple) -> StoredShape:
-    solver = json.loads(r[12])
-    spectrum = Spectrum(
-        eigenvalues=np.frombuffer(r[11], dtype="<f8").astype(np.float64),
-        degree=r[4],
-        n_dofs=r[7],
-        boundary=r[5],
-        measure=r[8],
-        dim=r[6],
-        has_boundary=bool(r[10]),
-        n_components=r[9],
-        solver=SolverInfo(**solver) if solver else None,
-        source=r[2],
-        source_hash=r[3],
-        notes=tuple(json.loads(r[14])),
-        timings=json.loads(r[13]),
-        version=r[16],
-        errors=None if r[17] is None else np.frombuffer(r[17], dtype="<f8").astype(np.float64),
-    )
-    return StoredShape(int(r[0]), r[1], tuple(json.loads(r[15])), spectrum)
