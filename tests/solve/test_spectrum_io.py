@@ -1,0 +1,57 @@
+"""Spectrum files: LaPy reads shapedna's .ev and shapedna reads LaPy's, to the last digit; gaps in JSON filled right."""
+
+import json
+
+import numpy as np
+import pytest
+
+from shapedna.errors import SpectrumFormatError
+from shapedna.solve import Spectrum
+from shapedna.solve.spectrum_io import file_degree, read_if_spectrum, read_spectrum, spectrum_text, write_spectrum
+
+
+def _spectrum(k: int = 7, n: int = 12, *, vectors: int = 0) -> Spectrum:
+    rng = np.random.default_rng(7)
+    lam = np.r_[1e-15, np.sort(rng.uniform(0.1, 50.0, k - 1))]  # full-precision values, no short decimals
+    vecs = rng.standard_normal((n, vectors)) if vectors else None
+    return Spectrum(lam, 2, n, "neumann", np.pi, has_boundary=True, n_components=1, eigenvectors=vecs, source="s")
+
+
+@pytest.mark.parametrize("vectors", [0, 1, 3])  # one column: LaPy strips the brackets only on separate lines
+def test_lapy_reads_the_ev_that_shapedna_writes(tmp_path, vectors):
+    lapy_io = pytest.importorskip("lapy.io")
+    spectrum = _spectrum(vectors=vectors)
+    path = write_spectrum(spectrum, tmp_path / "s.ev", eigenvectors=bool(vectors))
+    data = lapy_io.read_ev(str(path))
+    assert np.array_equal(data["Eigenvalues"], spectrum.eigenvalues)  # to the last digit
+    assert (data["Degree"], data["DoF"], data["Dimension"], data["NumEW"]) == (2, 12, 2, 7)
+    assert data["Area"] == np.pi
+    if vectors:
+        assert np.array_equal(data["Eigenvectors"], spectrum.eigenvectors)
+    back = read_spectrum(path)  # and shapedna reads its own file back, provenance included
+    assert np.array_equal(back.eigenvalues, spectrum.eigenvalues) and back.has_boundary and back.source == "s"
+
+
+def test_shapedna_reads_the_ev_that_lapy_writes(tmp_path):
+    lapy_io = pytest.importorskip("lapy.io")
+    lam = _spectrum().eigenvalues
+    path = tmp_path / "lapy.ev"
+    header = {"Refine": 0, "Degree": 1, "Dimension": 2, "Elements": 20, "DoF": 12, "NumEW": 7, "Area": 2.5}
+    lapy_io.write_ev(str(path), {**header, "Eigenvalues": lam, "TimePre": 0.1, "TimeCalcAB": 0.2, "TimeCalcEW": 0.3})
+    spectrum = read_if_spectrum(path)
+    assert np.array_equal(spectrum.eigenvalues, lam)
+    assert (spectrum.degree, spectrum.n_dofs, spectrum.dim, spectrum.measure) == (1, 12, 2, 2.5)
+    assert spectrum.boundary == "neumann" and spectrum.source == str(path) and file_degree(path) == 1
+
+
+def test_json_gaps_are_filled_as_documented(tmp_path):
+    exact = tmp_path / "exact.json"
+    exact.write_text(json.dumps({"eigenvalues": [1.0, 2.0], "boundary": "Dirichlet", "degree": None}))
+    spectrum = read_if_spectrum(exact)
+    assert spectrum.boundary == "dirichlet" and spectrum.has_boundary  # Dirichlet conditions need a boundary
+    assert file_degree(exact) is None and spectrum.source == str(exact)
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"eigenvalues": [1.0, "x"], "boundary": "neumann"}))
+    with pytest.raises(SpectrumFormatError, match=r"bad\.json"):
+        read_if_spectrum(bad)
+    assert spectrum_text(spectrum, "csv").splitlines() == ["index,eigenvalue", "0,1.0", "1,2.0"]
