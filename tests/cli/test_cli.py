@@ -82,7 +82,6 @@ def test_a_json_input_is_a_spectrum_only_with_eigenvalues(tmp_path):
         (["spectrum", "sphere:radius=two"], "not a number"),
         (["spectrum", "square:side=2"], "no parameter"),
         (["spectrum", "square", "--resolution", "2", "-k", "50"], "at most"),
-        (["spectrum", "square", "-o", "x.txt"], ".json"),
     ],
 )
 def test_errors_are_one_line_and_exit_1(argv, words, capsys, tmp_path, monkeypatch):
@@ -138,7 +137,7 @@ def test_compare_gives_distances_and_a_verdict(capsys):
     assert res["verdict"] == "same shape" and res["mean_relative_difference"] < 1e-8
     assert set(res["distances"]) == {"euclidean", "p-norm", "hausdorff", "correlation", "wesd"}
     diff = ["compare", "sphere", "ellipsoid:a=1,b=1,c=1.4", "-p", "2", "-k", "20", "--resolution", "4"]
-    assert main(diff) == 0
+    assert main(diff) == 3  # a negative verdict, like identify's and verify's
     text = capsys.readouterr().out
     assert "different shapes" in text and "threshold 0.01" in text
 
@@ -164,7 +163,7 @@ def test_invariants_from_a_spectrum_json(tmp_path, capsys):
 def test_compare_keeps_every_dirichlet_eigenvalue(capsys):
     """Dirichlet spectra have no zero mode: all k values are compared (one per component is dropped otherwise)."""
     argv = ["compare", "disk", "square", "-k", "10", "--resolution", "6", "--json"]
-    assert main([*argv, "--bc", "dirichlet"]) == 0
+    assert main([*argv, "--bc", "dirichlet"]) == 3  # different shapes
     assert json.loads(capsys.readouterr().out)["n"] == 10
-    assert main(argv) == 0
+    assert main(argv) == 3
     assert json.loads(capsys.readouterr().out)["n"] == 9

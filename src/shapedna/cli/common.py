@@ -1,21 +1,35 @@
-"""What the subcommands share: the spectrum and fingerprint options, reading or computing a spectrum, exit codes."""
+"""What the subcommands share: the spectrum and fingerprint options, reading or computing a spectrum, opening a
+store, the one-line error texts and exit codes."""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
+
+import numpy as np
 
 from ..compute import compute_spectrum
+from ..errors import ShapeDNAError, StoreError
 from ..fingerprint import NORMALIZATIONS
 from ..solve import Spectrum
 from ..solve.spectrum_io import read_if_spectrum
+
+if TYPE_CHECKING:
+    from ..store import Store
 
 __all__ = [
     "NEGATIVE_VERDICT",
     "add_fingerprint_options",
     "add_spectrum_options",
-    "existing_store",
+    "error_text",
+    "open_store",
+    "set_help",
     "spectrum_of",
+    "write_matrix",
 ]
 
 #: Exit status of identify/verify when the verdict is negative (1 is an error, 2 a usage error).
@@ -103,8 +117,62 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
     )
 
 
-def existing_store(path: str) -> str:
-    """``path`` if the store file exists (commands that only read do not create one)."""
-    if not Path(path).is_file():
-        raise FileNotFoundError(f"store not found: {path}")
+def open_store(path: str, *, readonly: bool) -> Store:
+    """The store ``path``; for reading it must exist (none is created) and is opened read-only, without writing."""
+    from ..store import Store  # lazy: only the store commands open one
+
+    if readonly and not Path(path).is_file():
+        what = "is a folder, not a store" if Path(path).is_dir() else "does not exist"
+        raise StoreError(f"store {path} {what}: give --db a store file, or create one with `shapedna db add ... --db`")
+    return Store(path, readonly=readonly)
+
+
+def error_text(err: BaseException) -> str:
+    """The one-line text of a refusal or a failure (also what ``db add`` records as a failure)."""
+    message = " ".join(str(err).split())
+    if isinstance(err, SystemExit):
+        return (
+            f"a third-party library stopped the program (sys.exit({err.code!r})): the file is malformed or of a kind "
+            "it cannot read; convert it to another format"
+        )
+    if isinstance(err, MemoryError):
+        return "out of memory: use a coarser mesh (--h/--resolution), a lower --degree or a smaller -k"
+    if isinstance(err, ShapeDNAError | ValueError | OSError | ImportError):
+        return message or type(err).__name__
+    return (
+        f"unexpected {type(err).__name__}: {message} (a bug of shapedna: run with -vv for the traceback and report it)"
+    )
+
+
+def set_help(parser: argparse.ArgumentParser, dest: str, text: str) -> None:
+    """Replace the help of ``parser``'s option ``dest`` (a command whose default differs from the shared one)."""
+    for action in parser._actions:
+        if action.dest == dest:
+            action.help = text
+
+
+def write_matrix(d: np.ndarray, labels: Sequence[str], target: str) -> Path | None:
+    """Write a distance matrix: heat map (figure ending), CSV with the labels (``pandas.read_csv(f, index_col=0)``),
+    ``.npy`` (the bare array, in the order of ``labels``), or CSV on standard output for ``-`` (returns ``None``).
+    """
+    if target == "-":
+        _matrix_csv(d, labels, sys.stdout)
+        return None
+    path = Path(target)
+    if path.suffix.lower() == ".npy":
+        np.save(path, np.asarray(d, dtype=np.float64))
+    elif path.suffix.lower() == ".csv":
+        with path.open("w", newline="") as fh:
+            _matrix_csv(d, labels, fh)
+    else:
+        from ..plot import plot_distance_matrix
+
+        return plot_distance_matrix(d, labels, path)
     return path
+
+
+def _matrix_csv(d: np.ndarray, labels: Sequence[str], fh: TextIO) -> None:
+    w = csv.writer(fh, lineterminator="\n")
+    w.writerow(["name", *labels])
+    for label, row in zip(labels, d, strict=True):
+        w.writerow([label, *(float(x) for x in row)])

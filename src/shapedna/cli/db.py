@@ -1,21 +1,20 @@
-"""``shapedna db ...``: the fingerprint store — add (a batch run, in parallel with --jobs), list, show, query, map."""
+"""``shapedna db ...``: the fingerprint store — add (a batch run, in parallel with --jobs), list, show, query, map.
+
+The commands that only read (list, show, export, query, mds; identify too) open
+the store read-only and write nothing to it.
+"""
 
 from __future__ import annotations
 
 import argparse
-import glob
-import json
-import os
 import sys
-import time
-from collections.abc import Iterable, Iterator, Sequence
-from pathlib import Path
+from collections.abc import Sequence
 
-from ..errors import ShapeDNAError
 from ..fingerprint import DISTANCES, classical_mds, distance_matrix
-from ..geometry.io import SHAPE_FILE_SUFFIXES
-from ..solve import Spectrum
-from .common import add_fingerprint_options, add_spectrum_options, existing_store, spectrum_of
+from ..geometry import load_shape
+from ..solve.spectrum_io import read_if_spectrum
+from .batch import Progress, computed
+from .common import add_fingerprint_options, add_spectrum_options, open_store, spectrum_of, write_matrix
 
 __all__ = [
     "add_db_parser",
@@ -35,7 +34,9 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     dbs = db.add_subparsers(dest="db_command", metavar="ACTION")
     dbs.required = True
     da = dbs.add_parser("add", help="compute and store spectra (failures are recorded, not fatal)")
-    da.add_argument("inputs", metavar="INPUT", nargs="+", help="shapes, mesh files or spectrum JSON files")
+    da.add_argument(
+        "inputs", metavar="INPUT", nargs="+", help="shapes, mesh files, spectrum files (.json, .ev), folders, globs"
+    )
     add_spectrum_options(da)
     da.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
     da.add_argument("--tags", default="", help="comma-separated tags")
@@ -49,9 +50,17 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     drm.add_argument("ids", type=int, nargs="+")
     drm.add_argument("--db", default="shapedna.sqlite")
     drm.set_defaults(func=cmd_db_remove)
-    dex = dbs.add_parser("export", help="write the store to .json or .csv")
-    dex.add_argument("file")
+    dex = dbs.add_parser(
+        "export",
+        help="write the store to .json or tidy .csv",
+        description="Write every stored spectrum: .json (full records) or tidy CSV that pandas reads directly — "
+        "wide (.csv: one row per spectrum, one column per eigenvalue lambda_0, lambda_1, ...) or long (.long.csv or "
+        "--long: one row per eigenvalue). FILE '-' writes to standard output (--format, default json).",
+    )
+    dex.add_argument("file", metavar="FILE")
     dex.add_argument("--db", default="shapedna.sqlite")
+    dex.add_argument("--long", action="store_true", help="CSV with one row per eigenvalue (as FILE.long.csv does)")
+    dex.add_argument("--format", choices=("json", "csv"), help="format of FILE '-' (default json)")
     dex.set_defaults(func=cmd_db_export)
     dl = dbs.add_parser("list", help="stored shapes")
     dl.add_argument("--db", default="shapedna.sqlite")
@@ -77,163 +86,129 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     dm.add_argument("--distance", default="euclidean", choices=DISTANCES, help="distance (default euclidean)")
     dm.add_argument("--bc", choices=("neumann", "dirichlet"), default="neumann", help="which spectra (default neumann)")
     dm.add_argument("--dim", type=int, choices=(2, 3), default=2, help="surfaces (2, default) or solids (3)")
-    dm.add_argument("--matrix", help="also write the distance matrix as a heat map to this file")
+    dm.add_argument(
+        "--matrix",
+        help="also write the distance matrix: a heat map (.png, .svg, .pdf) or the numbers (.csv with the names, "
+        ".npy; '-': CSV on standard output)",
+    )
     dm.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
     dm.set_defaults(func=cmd_db_mds)
 
 
 def cmd_db_add(args: argparse.Namespace) -> int:
     """``shapedna db add``: compute what is missing (in parallel with --jobs), record failures and go on."""
-    from ..store import Store  # lazy here and below: only the db commands open a store
-
     tags = tuple(t for t in args.tags.split(",") if t)
     options = {k: v for k, v in vars(args).items() if k != "func"}
-    stored = failed = 0
-    with Store(args.db) as db:
-        sources = _expand_inputs(args.inputs)
-        settings = (args.degree, args.bc, args.k)  # resume: what is stored with these settings is not computed again
-        todo = [s for s in sources if not db.has_source(s, *settings, with_errors=args.estimate_errors)]
-        progress = _Progress(len(todo))
-        for i, (source, spectrum, error) in enumerate(_computed(todo, options, jobs=args.jobs), 1):
+    stored = failed = replaced = 0
+    with open_store(args.db, readonly=False) as db:
+        sources = args.inputs  # folders and globs expanded before (cli.arguments.prepare)
+        todo, stale = _resume_plan(db, sources, args)
+        progress = Progress(len(todo))
+        for i, (source, spectrum, error) in enumerate(computed(todo, options, jobs=args.jobs), 1):
             if error is not None:
                 db.record_failure(source, error)
                 progress.step(f"[{i}/{len(todo)}] failed  {source}: {error}")
                 failed += 1
-            else:
-                sid = db.add(spectrum, name=source, tags=tags)  # each result is committed as it arrives
-                progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}")
-                stored += 1
+                continue
+            old = stale.get(source, [])
+            sid = db.add(spectrum, name=source, tags=tags, replaces=old)  # each result is committed as it arrives
+            note = f" (replacing a stale row: {' '.join(f'#{j}' for j in old)})" if old else ""
+            progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}{note}")
+            stored += 1
+            replaced += bool(old)
         progress.close()
         skipped = len(sources) - len(todo)
-        print(f"# {stored} stored, {failed} failed, {skipped} already there; {len(db)} shapes in {args.db}")
+        also = f" ({replaced} replacing stale rows)" if replaced else ""
+        print(f"# {stored} stored{also}, {failed} failed, {skipped} already there; {len(db)} shapes in {args.db}")
     return 0 if failed == 0 else 1
 
 
-def _expand_inputs(items: Sequence[str]) -> list[str]:
-    """Files, folders (their mesh/NURBS files) and glob patterns; anything else is a shape spec."""
-    out: list[str] = []
-    for item in items:
-        path = Path(item)
-        if path.is_dir():
-            out += sorted(str(p) for p in path.iterdir() if p.suffix.lower() in SHAPE_FILE_SUFFIXES)
-        elif any(c in item for c in "*?[") and not path.exists():
-            out += sorted(glob.glob(item))
-        else:
-            out.append(item)
-    return out
+def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[list[str], dict[str, list[int]]]:
+    """The inputs to compute, and the stale rows each one replaces.
 
-
-def _computed(sources: Iterable[str], options: dict, *, jobs: int) -> Iterator[tuple[str, Spectrum | None, str | None]]:
-    """``(source, spectrum, error)`` of every source as it is computed: in order with one job, else as finished."""
-    todo = [(source, options) for source in sources]
-    if jobs <= 1:
-        yield from map(_compute_for_store, todo)
-        return
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    with ProcessPoolExecutor(max_workers=jobs, initializer=_single_blas_thread) as pool:
-        for future in as_completed([pool.submit(_compute_for_store, job) for job in todo]):
-            yield future.result()
-
-
-def _compute_for_store(job: tuple[str, dict]) -> tuple[str, Spectrum | None, str | None]:
-    """Worker: the spectrum of one input, or the one-line error (run in a separate process)."""
-    source, options = job
-    try:
-        return source, spectrum_of(source, argparse.Namespace(**options)), None
-    except (ShapeDNAError, ValueError, OSError) as err:
-        return source, None, " ".join(str(err).split())
-
-
-_WORKER_LIMITS: list = []
-
-
-def _single_blas_thread() -> None:
-    """Worker initializer: one BLAS thread per process (N workers on N cores, no oversubscription).
-
-    Environment variables cover BLAS libraries loaded later; threadpoolctl (extra
-    ``fast``) those already loaded, including SciPy's own OpenBLAS, imported first.
+    An input is already there when a row of it with these settings was read by a
+    recorded recipe, or — for rows stored before recipes were recorded (recipe
+    ``''``) — when such a row holds the geometry the input reads as now (its
+    content hash, from reading it again: no solve).  Rows of an input that
+    predate recipes and hold other geometry (a mesh read before welding, say)
+    are stale: the input is recomputed and its spectrum replaces them.
     """
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"
-    import scipy.linalg  # noqa: F401  (load SciPy's LAPACK/BLAS now, so that the limit reaches it)
+    todo, stale = [], {}
+    for source in sources:
+        rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
+        if any(recipe for _, _, recipe in rows):
+            continue
+        if rows:
+            current = _reading_hash(source, args)
+            if current in {h for _, h, _ in rows}:
+                continue
+            stale[source] = [i for i, h, _ in rows if h != current]
+        todo.append(source)
+    return todo, stale
 
+
+def _reading_hash(source: str, args: argparse.Namespace) -> str | None:
+    """The content hash that computing ``source`` would store (read, not solved); ``None`` if it cannot be read.
+
+    TODO(merge): pass the reading options that the input engineer adds (e.g. --no-weld), as spectrum_of does.
+    """
     try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        return
-    _WORKER_LIMITS.append(threadpool_limits(1))
-
-
-class _Progress:
-    """A progress bar on stderr (when it is a terminal) under the per-item lines printed on stdout."""
-
-    def __init__(self, total: int, *, width: int = 30) -> None:
-        self.total, self.width, self.done = total, width, 0
-        self.start = time.perf_counter()
-        self.live = sys.stderr.isatty() and total > 0
-
-    def step(self, line: str) -> None:
-        """Print ``line`` and advance the bar by one."""
-        self.done += 1
-        if self.live:
-            sys.stderr.write("\r\033[K")
-        print(line, flush=True)
-        if not self.live:
-            return
-        elapsed = time.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done)
-        filled = int(self.width * self.done / self.total)
-        bar = "#" * filled + "." * (self.width - filled)
-        sys.stderr.write(f"[{bar}] {self.done}/{self.total}  {elapsed:.0f} s elapsed, ~{eta:.0f} s left")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        """End the bar's line."""
-        if self.live:
-            sys.stderr.write("\r\033[K")
-            sys.stderr.flush()
+        spectrum = read_if_spectrum(source)
+        if spectrum is not None:
+            return spectrum.source_hash or spectrum.source
+        kw = {"h": args.h, "resolution": args.resolution, "repair": args.repair, "height_scale": args.height_scale}
+        return load_shape(source, **kw).content_hash()
+    except (Exception, SystemExit):  # whatever it is, computing it will record it
+        return None
 
 
 def cmd_db_show(args: argparse.Namespace) -> int:
     """``shapedna db show``."""
-    from ..store import Store
-
-    with Store(existing_store(args.db)) as db:
+    with open_store(args.db, readonly=True) as db:
         row = db.get(args.id)
     s = row.spectrum
     print(f"#{row.id} {row.name} ({s.source}); tags: {' '.join(row.tags) or '-'}")
     print(
         f"P{s.degree}, {s.n_dofs} DOFs, {s.boundary}, dim {s.dim}, measure {s.measure:.10g}, hash {s.source_hash[:16]}"
     )
+    if s.recipe:
+        print(f"read by: {s.recipe}")
     print("eigenvalues: " + " ".join(f"{x:.8g}" for x in s.eigenvalues))
     return 0
 
 
 def cmd_db_remove(args: argparse.Namespace) -> int:
-    """``shapedna db remove``."""
-    from ..store import Store
-
-    with Store(existing_store(args.db)) as db:
+    """``shapedna db remove``: exit 1 (one line naming them) when ids are not in the store."""
+    with open_store(args.db, readonly=False) as db:
         gone = [i for i in args.ids if db.remove(i)]
     print(f"removed {len(gone)} of {len(args.ids)}")
-    return 0 if len(gone) == len(args.ids) else 1
+    missing = [f"#{i}" for i in args.ids if i not in gone]
+    if missing:
+        print(
+            f"shapedna: error: no stored shape {' '.join(missing)} in {args.db} (see `shapedna db list`)",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
 
 
 def cmd_db_export(args: argparse.Namespace) -> int:
-    """``shapedna db export``."""
-    from ..store import Store
+    """``shapedna db export``: JSON or tidy CSV (wide or long), to a file or standard output."""
+    from ..store.export import export_format, write_export
 
-    with Store(existing_store(args.db)) as db:
-        print(f"wrote {db.export(args.file)} ({len(db)} shapes)")
+    with open_store(args.db, readonly=True) as db:
+        if args.file == "-":
+            fmt = args.format or "json"
+            write_export(db.all(), sys.stdout, fmt=fmt, long=args.long and fmt == "csv")
+            return 0
+        export_format(args.file, long=args.long)  # refuse --long with JSON before writing
+        print(f"wrote {db.export(args.file, long=args.long)} ({len(db)} shapes)")
     return 0
 
 
 def cmd_db_list(args: argparse.Namespace) -> int:
     """``shapedna db list``."""
-    from ..store import Store
-
-    with Store(existing_store(args.db)) as db:
+    with open_store(args.db, readonly=True) as db:
         for row in db.all():
             s = row.spectrum
             print(f"#{row.id:<5} {row.name:<40} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
@@ -242,10 +217,10 @@ def cmd_db_list(args: argparse.Namespace) -> int:
 
 def cmd_db_query(args: argparse.Namespace) -> int:
     """``shapedna db query``: nearest stored shapes."""
-    from ..store import Store
+    import json
 
-    spectrum = spectrum_of(args.input, args)
-    with Store(existing_store(args.db)) as db:
+    with open_store(args.db, readonly=True) as db:  # opened first: a bad store is refused before the computation
+        spectrum = spectrum_of(args.input, args)
         hits = db.query(spectrum, top=args.top, normalization=args.normalization, n=args.n, method=args.distance)
     if args.json:
         print(
@@ -260,12 +235,11 @@ def cmd_db_query(args: argparse.Namespace) -> int:
 
 
 def cmd_db_mds(args: argparse.Namespace) -> int:
-    """``shapedna db mds``: the store's fingerprints → classical MDS → figure."""
-    from ..plot import plot_distance_matrix, plot_mds
-    from ..store import Store
+    """``shapedna db mds``: the store's fingerprints → classical MDS → figure (and the matrix)."""
+    from ..plot import plot_mds
 
     problem = (args.dim, args.bc == "dirichlet")  # the kind --bc asks for (Spectrum.problem)
-    with Store(existing_store(args.db)) as db:
+    with open_store(args.db, readonly=True) as db:
         n = args.n or db.min_nonzero_count(problem)
         if n < 1:
             raise ValueError(f"{args.db} holds no {args.dim}-D {args.bc} spectra (see --bc, --dim)")
@@ -278,11 +252,15 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
     labels = [r.name for r in rows]
     groups = [r.tags[0] if r.tags else "untagged" for r in rows]
     path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
+    out = sys.stderr if args.matrix == "-" else sys.stdout
     print(
         f"# {len(rows)} stored shapes, n = {n}, {args.normalization}, {args.distance}; "
-        f"{100 * explained:.1f} % of the variance in 2-D"
+        f"{100 * explained:.1f} % of the variance in 2-D",
+        file=out,
     )
-    print(f"# wrote {path}")
+    print(f"# wrote {path}", file=out)
     if args.matrix:
-        print(f"# wrote {plot_distance_matrix(d, labels, args.matrix)}")
+        written = write_matrix(d, labels, args.matrix)
+        if written is not None:
+            print(f"# wrote {written}", file=out)
     return 0

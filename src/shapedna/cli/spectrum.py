@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
+from typing import TextIO
 
 from ..fem.discretize import refine_for_eigenvalues
 from ..fingerprint import (
@@ -19,7 +21,7 @@ from ..fingerprint import (
 from ..geometry import load_shape
 from ..geometry.catalog import SHAPES
 from ..solve import Spectrum
-from ..solve.spectrum_io import SPECTRUM_FORMATS, read_if_spectrum, write_spectrum
+from ..solve.spectrum_io import file_degree, read_if_spectrum, spectrum_text, write_spectrum
 from .common import add_fingerprint_options, add_spectrum_options, spectrum_of
 
 __all__ = [
@@ -54,7 +56,12 @@ def add_spectrum_parser(sub: argparse._SubParsersAction) -> None:
     )
     sp.add_argument("input", metavar="INPUT", help="mesh file or built-in shape spec, e.g. torus:R=2,r=1")
     add_spectrum_options(sp)
-    sp.add_argument("-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension)")
+    sp.add_argument(
+        "-o", "--output", help="write the spectrum to FILE (.json, .csv or .ev by extension; '-': standard output)"
+    )
+    sp.add_argument(
+        "--format", choices=("json", "csv", "ev"), help="format of -o - (default json); a file's follows its ending"
+    )
     sp.add_argument("--vectors", action="store_true", help="also compute eigenvectors (written to .json/.ev)")
     sp.add_argument(
         "--solid",
@@ -75,7 +82,7 @@ def add_fingerprint_parser(sub: argparse._SubParsersAction) -> None:
     fp.add_argument("input", metavar="INPUT", help="shape (as for `spectrum`) or spectrum JSON")
     add_spectrum_options(fp)
     add_fingerprint_options(fp)
-    fp.add_argument("-o", "--output", help="write the fingerprint JSON to FILE (default: stdout)")
+    fp.add_argument("-o", "--output", help="write the fingerprint JSON to FILE (default, or '-': standard output)")
     fp.set_defaults(func=cmd_fingerprint)
 
 
@@ -89,52 +96,65 @@ def add_invariants_parser(sub: argparse._SubParsersAction) -> None:
         "DOFs per eigenvalue (built-in shapes: smaller h; mesh files: midpoint subdivision, which keeps the "
         "polyhedral surface). The constant term c0 is chi/6 for smooth surfaces, the corner term "
         "sum (pi^2 - a^2)/(24 pi a) for polygons, and the cone sum for a mesh (shown as the discrete value). "
-        "INPUT may be a spectrum JSON. The true values are shown when the shape knows them.",
+        "INPUT may be a spectrum file (.json, .ev); one that states no element degree holds exact eigenvalues (no "
+        "error column is fitted). The true values are shown when the shape knows them.",
     )
     iv.add_argument("input", metavar="INPUT")
     add_spectrum_options(iv)
-    iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE")
+    iv.add_argument("-o", "--output", help="write the estimates as JSON to FILE ('-': standard output)")
     iv.set_defaults(func=cmd_invariants, k=300, degree=3)
 
 
+def _components(n: int) -> str:
+    return f"{n} component" + ("" if n == 1 else "s")
+
+
 def cmd_spectrum(args: argparse.Namespace) -> int:
-    """``shapedna spectrum``: print a table or write a file."""
-    if args.output and Path(args.output).suffix.lower() not in SPECTRUM_FORMATS:
-        raise ValueError(f"--output must end in one of {', '.join(SPECTRUM_FORMATS)}, got {args.output!r}")
+    """``shapedna spectrum``: print a table or write a file (``-o -``: the file on stdout, the table on stderr)."""
     spectrum = spectrum_of(args.input, args, vectors=args.vectors)
+    out = sys.stderr if args.output == "-" else sys.stdout
     t = spectrum.timings
     info = spectrum.solver
     print(
         f"# {spectrum.source}: P{spectrum.degree}, {spectrum.n_dofs} DOFs, {spectrum.boundary}, "
-        f"area {spectrum.measure:.10g}"
+        f"area {spectrum.measure:.10g}, {_components(spectrum.n_components)}",
+        file=out,
     )
     for note in spectrum.notes:
-        print(f"# note: {note}")
+        print(f"# note: {note}", file=out)
     if info is not None:
         print(
             f"# solver: {info.method} ({info.backend}), check={info.check}, "
-            f"recovered={info.n_recovered}, max backward error {info.max_residual:.1e}"
+            f"recovered={info.n_recovered}, max backward error {info.max_residual:.1e}",
+            file=out,
         )
-    print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()))
-    if args.output:
+    print("# time: " + ", ".join(f"{key} {val:.3f} s" for key, val in t.items()), file=out)
+    if args.output == "-":
+        sys.stdout.write(spectrum_text(spectrum, args.format or "json", eigenvectors=args.vectors))
+    elif args.output:
         path = write_spectrum(spectrum, args.output, eigenvectors=args.vectors)
-        print(f"# wrote {path}")
-    if spectrum.errors is None:
-        print(f"{'i':>5}  {'eigenvalue':>22}")
-        for i, lam in enumerate(spectrum.eigenvalues):
-            print(f"{i:>5}  {lam:>22.12g}")
-        return 0
-    print(f"{'i':>5}  {'eigenvalue':>22}  {'estimated error':>16}")
-    for i, (lam, err) in enumerate(zip(spectrum.eigenvalues, spectrum.errors, strict=True)):
-        print(f"{i:>5}  {lam:>22.12g}  {err:>16.3g}")
+        print(f"# wrote {path}", file=out)
+    _print_table(spectrum, out)
     return 0
+
+
+def _print_table(spectrum: Spectrum, out: TextIO) -> None:
+    """The eigenvalues (and their estimated errors) as a table."""
+    if spectrum.errors is None:
+        print(f"{'i':>5}  {'eigenvalue':>22}", file=out)
+        for i, lam in enumerate(spectrum.eigenvalues):
+            print(f"{i:>5}  {lam:>22.12g}", file=out)
+        return
+    print(f"{'i':>5}  {'eigenvalue':>22}  {'estimated error':>16}", file=out)
+    for i, (lam, err) in enumerate(zip(spectrum.eigenvalues, spectrum.errors, strict=True)):
+        print(f"{i:>5}  {lam:>22.12g}  {err:>16.3g}", file=out)
 
 
 def cmd_fingerprint(args: argparse.Namespace) -> int:
     """``shapedna fingerprint``: JSON to stdout or a file."""
     fp = fingerprint(spectrum_of(args.input, args), normalization=args.normalization, n=args.n, reweight=args.reweight)
     text = json.dumps(fp.to_dict(), indent=1)
-    if args.output:
+    if args.output and args.output != "-":
         Path(args.output).write_text(text + "\n")
         print(f"wrote {args.output}: {fp.n} values, {fp.normalization} normalization")
     else:
@@ -154,62 +174,79 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
     refined, true_c0 = None, None
     spectrum = read_if_spectrum(args.input)
+    exact = spectrum is not None and file_degree(args.input) is None  # no degree stated: exact eigenvalues
     if spectrum is None:
         shape, refined = _invariants_shape(args)
         true_c0 = discrete_constant_term(shape)
         spectrum = spectrum_of(shape, args)
+    out = sys.stderr if args.output == "-" else sys.stdout
     if spectrum.dim == 3:
         solid = solid_heat_trace_invariants(spectrum.eigenvalues, boundary=spectrum.boundary)
-        _print_solid(spectrum, solid)
-        out = solid.to_dict()
+        _print_solid(spectrum, solid, out)
+        result = solid.to_dict()
     else:
-        inv = heat_trace_invariants(spectrum)
+        if exact:  # a bare array is taken as exact: no finite-element error column
+            closed = not spectrum.has_boundary
+            inv = heat_trace_invariants(spectrum.eigenvalues, boundary=spectrum.boundary, closed=closed)
+        else:
+            inv = heat_trace_invariants(spectrum)
         polygon = is_polygon_source(args.input)
-        _print_surface(spectrum, inv, polygon=polygon, refined=refined, true_c0=true_c0)
-        out = inv.to_dict()
-        out["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"
+        _print_surface(spectrum, inv, polygon=polygon, refined=refined, true_c0=true_c0, exact=exact, out=out)
+        result = inv.to_dict()
+        result["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"
         if true_c0 is not None:
-            out["mesh_constant_term"] = true_c0
-    if args.output:
-        Path(args.output).write_text(json.dumps(out, indent=1) + "\n")
-        print(f"# wrote {args.output}")
+            result["mesh_constant_term"] = true_c0
+    text = json.dumps(result, indent=1) + "\n"
+    if args.output == "-":
+        sys.stdout.write(text)
+    elif args.output:
+        Path(args.output).write_text(text)
+        print(f"# wrote {args.output}", file=out)
     return 0
 
 
-def _print_solid(spectrum: Spectrum, solid: SolidInvariants) -> None:
+def _print_solid(spectrum: Spectrum, solid: SolidInvariants, out: TextIO) -> None:
     """Volume and surface area with their uncertainties."""
-    print(f"# {spectrum.source}: {len(spectrum)} eigenvalues of a solid, {spectrum.boundary}")
+    print(f"# {spectrum.source}: {len(spectrum)} eigenvalues of a solid, {spectrum.boundary}", file=out)
     print(
-        f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spectrum.measure:.8g})"
+        f"volume        {solid.volume.value:.8g} ± {solid.volume.uncertainty:.2g}   (discrete: {spectrum.measure:.8g})",
+        file=out,
     )
-    print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}")
+    print(f"surface area  {solid.surface_area.value:.8g} ± {solid.surface_area.uncertainty:.2g}", file=out)
 
 
 def _print_surface(
-    spectrum: Spectrum, inv: SurfaceInvariants, *, polygon: bool, refined: str | None, true_c0: float | None
+    spectrum: Spectrum,
+    inv: SurfaceInvariants,
+    *,
+    polygon: bool,
+    refined: str | None,
+    true_c0: float | None,
+    exact: bool,
+    out: TextIO,
 ) -> None:
     """The table of estimates next to the discrete shape's values; a polygon has a corner term, no χ."""
     lo, hi = inv.window
-    print(
-        f"# {spectrum.source}: {len(spectrum)} eigenvalues, P{spectrum.degree}, {spectrum.n_dofs} DOFs, "
-        f"{spectrum.boundary}, window t ∈ [{lo:.3g}, {hi:.3g}]"
-    )
+    kind = "exact (no element degree stated)" if exact else f"P{spectrum.degree}, {spectrum.n_dofs} DOFs"
+    window = f"window t ∈ [{lo:.3g}, {hi:.3g}]"
+    print(f"# {spectrum.source}: {len(spectrum)} eigenvalues, {kind}, {spectrum.boundary}, {window}", file=out)
     if refined:
-        print(f"# refined for the heat trace: {refined}")
+        print(f"# refined for the heat trace: {refined}", file=out)
     rows = [("area", inv.area, spectrum.measure)]
     if inv.boundary_length is not None:
         rows.append(("boundary length", inv.boundary_length, None))
     rows.append(("corner term c0" if polygon else "constant term c0", inv.constant_term, true_c0))
     if not polygon:
         rows.append(("euler characteristic", inv.euler_characteristic, None if true_c0 is None else 6 * true_c0))
-    print(f"{'invariant':<22} {'estimate':>14} {'± uncertainty':>14} {'discrete shape':>16}")
+    print(f"{'invariant':<22} {'estimate':>14} {'± uncertainty':>14} {'discrete shape':>16}", file=out)
     for name, e, true in rows:
-        shown = f"{true:>16.8g}" if true is not None else f"{'':>16}"
-        print(f"{name:<22} {e.value:>14.8g} {e.uncertainty:>14.2g} {shown}")
+        shown = f"{true:>16.8g}" if true is not None and true == true else f"{'':>16}"
+        print(f"{name:<22} {e.value:>14.8g} {e.uncertainty:>14.2g} {shown}", file=out)
     if polygon:
-        print("# a polygon's c0 is its corner term Σ (π² − α²)/(24πα), not χ/6")
+        print("# a polygon's c0 is its corner term Σ (π² − α²)/(24πα), not χ/6", file=out)
     else:
         print(
             f"χ rounded: {inv.chi} ({'confident' if inv.chi_confident else 'not confident'}); "
-            f"Weyl-slope area {inv.weyl_area:.6g}"
+            f"Weyl-slope area {inv.weyl_area:.6g}",
+            file=out,
         )

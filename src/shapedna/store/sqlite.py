@@ -242,10 +242,14 @@ class Store:
         return [(degree, k, n) for (degree, k), n in ranked]
 
     def export(self, path: str | Path, *, long: bool = False) -> Path:
-        """Write every stored spectrum to ``.json`` (full records) or tidy ``.csv`` (see :mod:`.export`)."""
+        """Write every stored spectrum to ``.json`` (full records) or tidy ``.csv`` (see :mod:`.export`).
+
+        A missing folder of ``path`` is created.
+        """
         path = Path(path)
         fmt, long = export_format(path, long=long)
         rows = self.all()
+        path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w", newline="") as fh:
             write_export(rows, fh, fmt=fmt, long=long)
         return path

@@ -1,0 +1,162 @@
+"""The batch runner of ``db add``: spectra computed in worker processes that fail alone and die with their parent.
+
+Every failure of an input — a shapedna error, a third-party ``sys.exit``,
+``MemoryError``, an unexpected exception, even a worker killed under it — is a
+one-line error for that input, and the batch goes on.  Workers end when the
+``db add`` process ends, however it ends (``kill -9`` included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+
+from ..solve import Spectrum
+from .common import error_text, spectrum_of
+
+__all__ = ["Progress", "computed"]
+
+#: What ``db add`` records when a worker process dies under an input (killed for memory, a crash).
+_WORKER_DIED = (
+    "the worker process computing it died (killed by the system, e.g. for want of memory, or crashed); "
+    "try it alone with --jobs 1, or with a coarser mesh"
+)
+
+
+def computed(sources: Sequence[str], options: dict, *, jobs: int) -> Iterator[tuple[str, Spectrum | None, str | None]]:
+    """``(source, spectrum, error)`` of every source as it is computed: in order with one job, else as finished."""
+    if jobs <= 1:
+        yield from (_compute_for_store((source, options)) for source in sources)
+        return
+    yield from _in_workers(sources, options, jobs)
+
+
+def _in_workers(sources: Sequence[str], options: dict, jobs: int) -> Iterator[tuple[str, Spectrum | None, str | None]]:
+    """Compute in ``jobs`` worker processes; a worker that dies fails only its own input.
+
+    After a worker died, the inputs left are computed one process each, so that
+    the input that kills its worker is known (and recorded as failed).
+    """
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    left, alone = list(enumerate(sources)), False
+    while left:
+        batch, done = (left[:1] if alone else left), set()
+        try:
+            with ProcessPoolExecutor(
+                max_workers=1 if alone else jobs, initializer=_init_worker, initargs=(os.getpid(),)
+            ) as pool:
+                futures = {pool.submit(_compute_for_store, (source, options)): i for i, source in batch}
+                for future in as_completed(futures):
+                    result = future.result()
+                    done.add(futures[future])
+                    yield result
+        except BrokenProcessPool:
+            if alone:
+                done.add(batch[0][0])
+                yield batch[0][1], None, _WORKER_DIED
+            alone = True
+        left = [(i, source) for i, source in left if i not in done]
+
+
+def _compute_for_store(job: tuple[str, dict]) -> tuple[str, Spectrum | None, str | None]:
+    """Worker: the spectrum of one input, or the one-line error (run in a separate process).
+
+    Every failure is an error line — a third-party ``sys.exit``, ``MemoryError``
+    and unexpected exceptions included —, never the end of the batch;
+    ``KeyboardInterrupt`` still stops it.
+    """
+    source, options = job
+    try:
+        return source, spectrum_of(source, argparse.Namespace(**options)), None
+    except (Exception, SystemExit) as err:
+        return source, None, error_text(err)
+
+
+def _init_worker(parent: int) -> None:
+    """Worker initializer: end with the ``db add`` process, whatever ends it; one BLAS thread."""
+    _die_with_parent(parent)
+    _single_blas_thread()
+
+
+def _die_with_parent(parent: int) -> None:
+    """Make the kernel kill this worker when its parent dies (Linux: ``PR_SET_PDEATHSIG``; elsewhere a watcher).
+
+    ``kill -9`` of the parent gives it no chance to stop its workers, which would
+    otherwise compute on, orphaned.
+    """
+    armed = False
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        try:
+            armed = ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # 1: PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            armed = False
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    if not armed:
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="watch-parent").start()
+
+
+def _watch_parent(parent: int) -> None:
+    """End this process once its parent is gone (it is re-parented)."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os._exit(1)
+
+
+_WORKER_LIMITS: list = []
+
+
+def _single_blas_thread() -> None:
+    """Worker initializer: one BLAS thread per process (N workers on N cores, no oversubscription).
+
+    Environment variables cover BLAS libraries loaded later; threadpoolctl (extra
+    ``fast``) those already loaded, including SciPy's own OpenBLAS, imported first.
+    """
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    import scipy.linalg  # noqa: F401  (load SciPy's LAPACK/BLAS now, so that the limit reaches it)
+
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    _WORKER_LIMITS.append(threadpool_limits(1))
+
+
+class Progress:
+    """A progress bar on stderr (when it is a terminal) under the per-item lines printed on stdout."""
+
+    def __init__(self, total: int, *, width: int = 30) -> None:
+        self.total, self.width, self.done = total, width, 0
+        self.start = time.perf_counter()
+        self.live = sys.stderr.isatty() and total > 0
+
+    def step(self, line: str) -> None:
+        """Print ``line`` and advance the bar by one."""
+        self.done += 1
+        if self.live:
+            sys.stderr.write("\r\033[K")
+        print(line, flush=True)
+        if not self.live:
+            return
+        elapsed = time.perf_counter() - self.start
+        eta = elapsed / self.done * (self.total - self.done)
+        filled = int(self.width * self.done / self.total)
+        bar = "#" * filled + "." * (self.width - filled)
+        sys.stderr.write(f"[{bar}] {self.done}/{self.total}  {elapsed:.0f} s elapsed, ~{eta:.0f} s left")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        """End the bar's line."""
+        if self.live:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()

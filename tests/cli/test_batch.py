@@ -1,0 +1,116 @@
+"""``db add`` as a batch: every failure recorded and the batch goes on; workers die with it; stale rows replaced."""
+
+import multiprocessing
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from shapedna.cli.main import main
+from shapedna.solve import Spectrum
+from shapedna.store import Store
+
+
+def _fake_compute(source, **kwargs):
+    """Stands in for compute_spectrum in the workers (inherited by fork): fails as told by the source's name."""
+    if source == "exits":
+        sys.exit(1)  # as meshio does on some files
+    if source == "eats-memory":
+        raise MemoryError
+    if source == "kills-its-worker":
+        os.kill(os.getpid(), signal.SIGKILL)
+    i = len(source)
+    return Spectrum(np.arange(kwargs["k"]) * (1.0 + i / 10), 1, 10, "neumann", 1.0, source=source, source_hash=source)
+
+
+@pytest.mark.skipif(multiprocessing.get_start_method() != "fork", reason="the workers inherit the patch by fork")
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_every_failure_is_recorded_and_the_batch_goes_on(jobs, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("shapedna.cli.common.compute_spectrum", _fake_compute)
+    db = str(tmp_path / "b.sqlite")
+    sources = ["good", "exits", "eats-memory", "also-good"] + (["kills-its-worker", "last"] if jobs == "2" else [])
+    assert main(["db", "add", *sources, "--db", db, "-k", "5", "--jobs", jobs]) == 1
+    out = capsys.readouterr().out
+    good = len(sources) - (3 if jobs == "2" else 2)
+    assert f"# {good} stored, {len(sources) - good} failed" in out
+    with Store(db) as store:
+        failures = dict(store.failures())
+        assert sorted(r.name for r in store.all()) == sorted(s for s in sources if s not in failures)
+    assert "sys.exit(1)" in failures["exits"] and "out of memory" in failures["eats-memory"]
+    if jobs == "2":
+        assert "worker process computing it died" in failures["kills-its-worker"]
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_the_workers_die_when_db_add_is_killed(tmp_path):
+    shapes = [f"sphere:radius={1 + i / 10}" for i in range(8)]
+    argv = [sys.executable, "-m", "shapedna", "db", "add", *shapes, "--db", str(tmp_path / "k.sqlite")]
+    argv += ["-p", "3", "-k", "40", "--resolution", "5", "--jobs", "2"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2] / "src")}
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    try:
+        deadline = time.time() + 60
+        while len(workers := _children(proc.pid)) < 2 and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert len(workers) >= 2, "the workers did not start"
+        time.sleep(0.3)  # past the initializer, computing
+        proc.send_signal(signal.SIGKILL)  # no clean-up of any kind
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.time() + 5
+    while any(map(_alive, workers)) and time.time() < deadline:
+        time.sleep(0.05)
+    alive = [w for w in workers if _alive(w)]
+    for w in alive:  # do not leave them behind, whatever the result
+        os.kill(w, signal.SIGKILL)
+    assert not alive, f"workers {alive} outlived their killed parent"
+
+
+def test_rows_computed_before_recipes_are_recomputed_only_when_the_input_reads_as_other_geometry(tmp_path, capsys):
+    mesh = tmp_path / "two.off"
+    mesh.write_text("OFF\n5 4 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0.5 0.5 0\n3 0 1 4\n3 1 2 4\n3 2 3 4\n3 3 0 4\n")
+    db = str(tmp_path / "r.sqlite")
+    argv = ["db", "add", str(mesh), "--db", db, "-k", "3", "--tags", "mine"]
+    assert main(argv) == 0
+    with Store(db) as store:
+        (row,) = store.all()
+    right = row.spectrum.source_hash
+    assert main(argv) == 0 and "0 stored, 0 failed, 1 already there" in capsys.readouterr().out  # same geometry
+    with sqlite3.connect(db) as con:  # as if stored before the reading changed (welding), without a recipe
+        con.execute("UPDATE spectra SET content_hash = 'read-the-old-way', recipe = ''")
+    assert main(argv) == 0
+    assert f"stored  {mesh} as #{row.id} (replacing a stale row: #{row.id})" in capsys.readouterr().out
+    with Store(db) as store:
+        (again,) = store.all()
+    assert (again.id, again.tags, again.spectrum.source_hash) == (row.id, ("mine",), right)  # in place
+    with sqlite3.connect(db) as con:  # a row read by a recorded recipe is trusted as it is
+        con.execute("UPDATE spectra SET content_hash = 'other', recipe = 'read-v2'")
+    assert main(argv) == 0 and "1 already there" in capsys.readouterr().out
