@@ -71,5 +71,6 @@ def test_cli_eigenfunction_of_a_solid_and_spectrum_labels(tmp_path, capsys):
     capsys.readouterr()
     assert main([*args[:-1], "a,b,c", "-o", str(svg)]) == 1
     assert "3 spectra for 2 inputs" in capsys.readouterr().err
-    assert main(["plot", "eigenfunction", "sphere", "-o", str(tmp_path / "x.txt")]) == 1  # refused before computing
-    assert "figure file must end in" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as usage:  # refused before computing, as a usage error
+        main(["plot", "eigenfunction", "sphere", "-o", str(tmp_path / "x.txt")])
+    assert usage.value.code == 2 and "must end in one of .png" in capsys.readouterr().err

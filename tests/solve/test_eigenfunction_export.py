@@ -72,10 +72,12 @@ def test_cli_writes_a_solid_to_vtu_and_refuses_before_computing(tmp_path, capsys
     for argv, message in (
         (["--vectors", "-o", str(tmp_path / "s.csv")], "CSV holds eigenvalues only"),
         (["-o", str(out)], "add --vectors"),
-        (["--vectors", "-o", str(tmp_path / "s.txt")], ".vtu, .vtk, .ply"),
     ):
         assert main(["spectrum", "sphere", "-k", "4", *argv]) == 1
         captured = capsys.readouterr()
         assert message in captured.err and "DOFs" not in captured.out  # nothing was computed
+    with pytest.raises(SystemExit) as usage:  # a file ending no writer takes is a usage error (exit 2)
+        main(["spectrum", "sphere", "-k", "4", "--vectors", "-o", str(tmp_path / "s.txt")])
+    assert usage.value.code == 2 and ".vtu, .vtk, .ply" in capsys.readouterr().err
     assert main(["spectrum", "cube", "--vectors", "-o", str(tmp_path / "c.ply")]) == 1
     assert "PLY holds surfaces" in capsys.readouterr().err
