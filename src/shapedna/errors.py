@@ -10,6 +10,7 @@ from typing import Any
 
 __all__ = [
     "DegenerateMeshError",
+    "DuplicateCellError",
     "EigenNoConvergence",
     "EmptyMeshError",
     "MeshError",
@@ -20,9 +21,12 @@ __all__ = [
     "NurbsError",
     "SelfIntersectionError",
     "ShapeDNAError",
+    "ShapeFileNotFoundError",
     "ShapeSpecError",
     "SpectrumFormatError",
     "SurfaceNotClosedError",
+    "UnsupportedFormatError",
+    "UnsupportedShapeError",
 ]
 
 
@@ -49,6 +53,24 @@ class DegenerateMeshError(MeshError):
     ----------
     cells : numpy.ndarray
         Indices of the offending cells.
+    """
+
+    def __init__(self, message: str, cells: Any = None) -> None:
+        super().__init__(message)
+        self.cells = cells
+
+
+class UnsupportedFormatError(MeshFormatError):
+    """A file of a kind shapedna does not read (CAD models, point clouds, unknown suffixes)."""
+
+
+class DuplicateCellError(MeshError):
+    """A mesh lists the same cell (the same vertices) more than once.
+
+    Attributes
+    ----------
+    cells : numpy.ndarray
+        The repeated cells' indices, each with the index of its first occurrence, shape ``(n, 2)``.
     """
 
     def __init__(self, message: str, cells: Any = None) -> None:
@@ -114,6 +136,14 @@ class NonConformingError(MeshError):
 
 class ShapeSpecError(ShapeDNAError, ValueError):
     """A built-in shape specification such as ``torus:R=2,r=1`` is malformed."""
+
+
+class ShapeFileNotFoundError(ShapeDNAError, FileNotFoundError):
+    """An input path names no shape file: it does not exist, or it is a folder."""
+
+
+class UnsupportedShapeError(ShapeDNAError, TypeError):
+    """An object that is neither a shape, a path, a shape spec nor an in-memory mesh shapedna can take."""
 
 
 class NurbsError(ShapeDNAError, ValueError):

@@ -6,9 +6,9 @@ from functools import cached_property
 
 import numpy as np
 
-from ...errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ...errors import DegenerateMeshError, DuplicateCellError, EmptyMeshError, MeshError
 from ..shape import CellGeometry, Shape, mesh_hash
-from . import topology
+from . import quality, topology
 
 __all__ = ["TetMesh"]
 
@@ -26,10 +26,10 @@ class TetMesh(Shape):
     Raises
     ------
     EmptyMeshError, MeshError
-        Empty input, wrong shapes, non-finite points, indices out of range, a
-        cell repeating a vertex.
+        Empty input, wrong shapes, complex or non-finite points, indices out of
+        range, a size outside :data:`~.quality.SIZE_RANGE`.
     DegenerateMeshError
-        Cells of (numerically) zero volume.
+        Cells of (numerically) zero volume, including those that repeat a vertex.
 
     Notes
     -----
@@ -41,6 +41,7 @@ class TetMesh(Shape):
     dim = 3
 
     def __init__(self, points, cells, *, source: str = "", notes: tuple[str, ...] = ()) -> None:
+        quality.check_coordinates(points, source=source)
         pts = np.asarray(points, dtype=np.float64)
         tet = np.asarray(cells)
         if pts.size == 0 or tet.size == 0:
@@ -54,14 +55,22 @@ class TetMesh(Shape):
         tet = tet.astype(np.intp)
         if tet.min() < 0 or tet.max() >= len(pts):
             raise MeshError(f"cell vertex indices must lie in [0, {len(pts) - 1}]")
-        if np.any(np.sort(tet, axis=1)[:, 1:] == np.sort(tet, axis=1)[:, :-1]):
-            raise MeshError("a tetrahedron repeats a vertex; remove it")
+        quality.check_size(pts[np.unique(tet)], source=source)
         vol = self._signed_volumes(pts, tet)
         scale = np.max(np.abs(pts[tet] - pts[tet[:, :1]]), axis=(1, 2)) ** 3
-        bad = np.flatnonzero(np.abs(vol) <= 1e-12 * scale)
-        if len(bad):
+        bad = np.abs(vol) <= 1e-12 * scale  # a repeated vertex gives zero volume too
+        bad |= quality.relative_size_too_small(pts, tet, 6.0 * np.abs(vol))
+        if bad.any():
+            idx = np.flatnonzero(bad)
+            shown = ", ".join(str(i) for i in idx[:5]) + (", ..." if len(idx) > 5 else "")
+            where = f" in {source}" if source else ""
+            srt = np.sort(tet[idx], axis=1)
+            n_rep = int(np.count_nonzero(np.any(srt[:, 1:] == srt[:, :-1], axis=1)))
+            rep = f"; {n_rep} repeat{'s' if n_rep == 1 else ''} a vertex" if n_rep else ""
             raise DegenerateMeshError(
-                f"{len(bad)} of {len(tet)} tetrahedra have zero volume (first: {bad[0]})", cells=bad
+                f"{len(idx)} of {len(tet)} tetrahedra{where} have zero volume (tetrahedra {shown}{rep}); "
+                "fix the mesh (re-mesh the solid, e.g. with TetGen or gmsh)",
+                cells=idx,
             )
         neg = vol < 0
         notes = tuple(notes)
@@ -117,6 +126,18 @@ class TetMesh(Shape):
     def has_boundary(self) -> bool:
         """Whether some face belongs to one tetrahedron only (always, for a finite mesh)."""
         return len(self.boundary_faces) > 0
+
+    def validate(self, *, allow_nonmanifold: bool = False) -> tuple[str, ...]:
+        """A tetrahedron listed twice is an error (its volume would count twice)."""
+        dup = quality.duplicate_cells(self.cells)
+        if len(dup):
+            where = f" in {self.source}" if self.source else ""
+            raise DuplicateCellError(
+                f"{len(dup)} tetrahedra{where} repeat another tetrahedron's vertices (first: tetrahedron "
+                f"{dup[0, 0]} = tetrahedron {dup[0, 1]}), which would count their volume twice; delete the copies",
+                cells=dup,
+            )
+        return ()
 
     def content_hash(self) -> str:
         """SHA-256 of the points and tetrahedra."""

@@ -9,9 +9,10 @@ from functools import cached_property
 
 import numpy as np
 
-from ...errors import DegenerateMeshError, EmptyMeshError, MeshError
+from ...errors import DegenerateMeshError, DuplicateCellError, EmptyMeshError, MeshError
 from ..shape import CellGeometry, Rebuild, Shape, mesh_hash, rebuilt_finer
-from . import topology
+from . import quality, topology
+from .weld import WELD_NOTE_PREFIX
 
 __all__ = ["DEGENERACY_TOLERANCE", "REPAIRS", "RepairReport", "TriangleMesh", "remove_degenerate_triangles"]
 
@@ -23,8 +24,10 @@ logger = logging.getLogger(__name__)
 #: A triangle is degenerate when ``2 * area / longest_edge**2`` (the sine of
 #: its largest angle times the ratio of the other two edges, ≈ the sine of the
 #: smallest angle) is below this value.  Such triangles make the stiffness
-#: matrix singular or meaningless.
-DEGENERACY_TOLERANCE = 1e-10
+#: matrix singular or meaningless: the assembly's Gram determinant
+#: ``|a|²|b|² − (a·b)²`` is rounded to about ``ε|a|²|b|²``, so below ~1e-8 it
+#: has no correct digit (slivers of 4e-9 on a 40×40 grid fail there as "singular map").
+DEGENERACY_TOLERANCE = 1e-8
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -56,10 +59,10 @@ class TriangleMesh(Shape):
     EmptyMeshError
         No points or no triangles.
     MeshError
-        Wrong array shapes, non-finite coordinates, indices out of range, or a
-        triangle that repeats a vertex.
+        Wrong array shapes, complex or non-finite coordinates, indices out of
+        range, a size outside :data:`~.quality.SIZE_RANGE`.
     DegenerateMeshError
-        Triangles of zero area (unless ``allow_degenerate``).
+        Triangles of zero area, including those that repeat a vertex (unless ``allow_degenerate``).
 
     Notes
     -----
@@ -80,6 +83,7 @@ class TriangleMesh(Shape):
         notes: tuple[str, ...] = (),
         allow_degenerate: bool = False,
     ) -> None:
+        quality.check_coordinates(points, source=source)
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] not in (2, 3):
             raise MeshError(f"points must have shape (n, 3) (or (n, 2)), got {pts.shape}")
@@ -108,16 +112,11 @@ class TriangleMesh(Shape):
             raise MeshError(
                 f"triangle vertex indices must lie in [0, {len(pts) - 1}], found range [{tri.min()}, {tri.max()}]"
             )
-        rep = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 0] == tri[:, 2])
-        if rep.any():
-            idx = np.flatnonzero(rep)
-            raise MeshError(
-                f"{len(idx)} triangles repeat a vertex (first: triangle {idx[0]} = {tri[idx[0]].tolist()}); remove them"
-            )
         object.__setattr__(self, "points", _frozen(pts))
         object.__setattr__(self, "cells", _frozen(tri))
         object.__setattr__(self, "source", str(source))
         object.__setattr__(self, "notes", tuple(notes))
+        quality.check_size(self.points[self.used_vertices], source=self.source)
         if not allow_degenerate:
             self.check_degenerate()
 
@@ -168,15 +167,11 @@ class TriangleMesh(Shape):
         return float(self.edge_lengths.mean())
 
     def degenerate_triangles(self, tolerance: float = DEGENERACY_TOLERANCE) -> np.ndarray:
-        """Indices of triangles with ``2·area / longest_edge² < tolerance``."""
-        p = self.points[self.cells]
-        lmax2 = np.max(
-            [np.sum((p[:, i] - p[:, j]) ** 2, axis=1) for i, j in ((0, 1), (1, 2), (2, 0))],
-            axis=0,
-        )
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = np.where(lmax2 > 0, 2.0 * self.triangle_areas / lmax2, 0.0)
-        return np.flatnonzero(ratio < tolerance)
+        """Triangles of zero area: ``2·area / longest_edge² < tolerance``, a repeated vertex, or tiny against the rest.
+
+        See :func:`~.quality.degenerate_triangles`.
+        """
+        return quality.degenerate_triangles(self.points, self.cells, tolerance)
 
     def check_degenerate(self, tolerance: float = DEGENERACY_TOLERANCE) -> None:
         """Raise :class:`DegenerateMeshError` if any triangle has (numerically) zero area."""
@@ -184,10 +179,14 @@ class TriangleMesh(Shape):
         if len(bad):
             shown = ", ".join(str(i) for i in bad[:5]) + (", ..." if len(bad) > 5 else "")
             where = f" in {self.source}" if self.source else ""
+            tri = self.cells[bad]
+            n_rep = int(
+                np.count_nonzero((tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 0] == tri[:, 2]))
+            )
+            rep = f"; {n_rep} repeat{'s' if n_rep == 1 else ''} a vertex" if n_rep else ""
             raise DegenerateMeshError(
-                f"{len(bad)} of {self.n_cells} triangles{where} have zero area "
-                f"(triangles {shown}); remove them with repair='drop-degenerate' "
-                "(shapedna.geometry.remove_degenerate_triangles) or fix the mesh",
+                f"{len(bad)} of {self.n_cells} triangles{where} have zero area (triangles {shown}{rep}); "
+                "drop them with --repair drop-degenerate (Python: repair='drop-degenerate') or fix the mesh",
                 cells=bad,
             )
 
@@ -267,11 +266,26 @@ class TriangleMesh(Shape):
         bad = self.nonmanifold_edges
         if len(bad):
             where = f" in {self.source}" if self.source else ""
+            welded = any(note.startswith(WELD_NOTE_PREFIX) for note in self.notes)
+            weld = " (after welding coincident vertices; --no-weld, Python: weld=False, keeps them apart)"
             raise NonManifoldError(
-                f"{len(bad)} edges{where} are shared by more than two triangles (first: vertices "
-                f"{bad[0].tolist()}); the Laplace–Beltrami operator needs a manifold surface: "
-                "split the sheets or pass allow_nonmanifold=True to accept the graph-like result",
+                f"{len(bad)} edges{where} are shared by more than two triangles{weld if welded else ''} (first: "
+                f"vertices {bad[0].tolist()}); the Laplace–Beltrami operator needs a manifold surface: split the "
+                "sheets, or accept the graph-like result with --allow-nonmanifold (Python: allow_nonmanifold=True)",
                 edges=bad,
+            )
+
+    def check_duplicates(self) -> None:
+        """Raise :class:`~shapedna.errors.DuplicateCellError` if a triangle is listed twice (it would count twice)."""
+        dup = quality.duplicate_cells(self.cells)
+        if len(dup):
+            where = f" in {self.source}" if self.source else ""
+            i, j = dup[0]
+            raise DuplicateCellError(
+                f"{len(dup)} triangles{where} repeat another triangle's vertices (first: triangle {i} = "
+                f"triangle {j} = {self.cells[j].tolist()}), which would count their area twice; delete the "
+                "copies (e.g. MeshLab's 'Remove Duplicate Faces'), or give a second sheet its own vertices",
+                cells=dup,
             )
 
     # -- the shape protocol --------------------------------------------------
@@ -293,7 +307,8 @@ class TriangleMesh(Shape):
         return self.points, self.cells
 
     def validate(self, *, allow_nonmanifold: bool = False) -> tuple[str, ...]:
-        """Non-manifold edges are an error (unless allowed); bow-tie vertices are a note."""
+        """Repeated triangles and non-manifold edges (unless allowed) are errors; bow-tie vertices are a note."""
+        self.check_duplicates()
         if not allow_nonmanifold:
             self.check_manifold_edges()
         if not len(self.nonmanifold_vertices):

@@ -1,0 +1,144 @@
+"""What makes a straight simplicial mesh unusable for finite elements, found before assembly.
+
+Each check works on plain arrays and answers with the offending cells, so that
+:class:`~shapedna.geometry.TriangleMesh` and :class:`~shapedna.geometry.TetMesh`
+refuse them with a message that names the file and the remedy, rather than the
+assembly failing later with "singular map" or the spectrum being quietly wrong.
+
+- **Coordinates**: complex numbers (numpy would drop the imaginary part) and
+  sizes outside :data:`SIZE_RANGE` (squared and cubed lengths of the metric
+  would overflow or underflow float64).
+- **Zero area**: :func:`degenerate_triangles` — the shape test ``2·area /
+  longest_edge² < tolerance`` and the size test of the assembly (area below
+  1e-12 of the typical cell's), both computed without overflow.
+- **Repeated cells**: :func:`duplicate_cells`, the same vertices listed twice
+  (which doubles their area or volume).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import MeshError
+from .topology import entity_ids
+
+__all__ = [
+    "RELATIVE_SIZE_TOLERANCE",
+    "SIZE_RANGE",
+    "check_coordinates",
+    "check_size",
+    "degenerate_triangles",
+    "duplicate_cells",
+    "relative_size_too_small",
+    "triangle_shape_ratio",
+]
+
+#: The bounding-box diagonal of a mesh must lie in this range: the finite-element metric
+#: squares (triangles) or cubes (tetrahedra) lengths, so sizes beyond ~1e±50 leave float64
+#: (1e-80 already gives wrong eigenvalues, 1e80 "zero area"); every physical size in SI
+#: units lies well inside.
+SIZE_RANGE = (1e-30, 1e30)
+
+#: A cell whose measure is below this fraction of the typical cell's (``|J|^d``, the
+#: median over the cells) is numerically zero: the same test as the assembly's.
+RELATIVE_SIZE_TOLERANCE = 1e-12
+
+
+def _where(source: str) -> str:
+    return f" of {source}" if source else ""
+
+
+def check_coordinates(points: object, *, source: str = "") -> None:
+    """Raise :class:`MeshError` if ``points`` holds complex numbers (numpy would silently drop their imaginary part)."""
+    if np.iscomplexobj(points):
+        raise MeshError(
+            f"the vertex coordinates{_where(source)} are complex numbers; a mesh needs real coordinates "
+            "(pass the real part explicitly, e.g. points.real, if the imaginary part is rounding noise)"
+        )
+
+
+def check_size(points: np.ndarray, *, source: str = "") -> None:
+    """Raise :class:`MeshError` if the bounding-box diagonal of ``points`` lies outside :data:`SIZE_RANGE`.
+
+    Zero extent (all points equal) is left to the degeneracy checks.
+    """
+    if len(points) == 0:
+        return
+    lo, hi = SIZE_RANGE
+    # scaled by the largest coordinate difference first, so that the norm itself cannot overflow
+    extent = points.max(axis=0) - points.min(axis=0)
+    top = float(np.max(extent))
+    if top == 0.0 or not np.isfinite(top):
+        return
+    diag = top * float(np.linalg.norm(extent / top))
+    if lo <= diag <= hi:
+        return
+    raise MeshError(
+        f"the mesh{_where(source)} measures {diag:.3g} across (bounding-box diagonal); float64 finite elements "
+        f"need sizes between {lo:g} and {hi:g} (the metric squares and cubes lengths): rescale the coordinates "
+        f"(e.g. multiply them by {10.0 ** -round(np.log10(diag)):g}); eigenvalues scale like 1/size²"
+    )
+
+
+def triangle_shape_ratio(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """``2·area / longest_edge²`` of each triangle (about the sine of its smallest angle; 0 if all corners coincide).
+
+    Edge vectors are divided by a power of two per triangle before squaring, which is
+    exact, so the ratios are those of the plain formula wherever that does not overflow.
+    """
+    return _shape_ratio_and_measure(points, cells)[0]
+
+
+def _shape_ratio_and_measure(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p = points[cells]
+    e = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]], axis=1)  # (m, 3 edges, 3)
+    big = np.max(np.abs(e), axis=(1, 2)) if len(cells) else np.zeros(0)
+    with np.errstate(divide="ignore"):
+        scale = np.where(big > 0, np.exp2(np.ceil(np.log2(np.where(big > 0, big, 1.0)))), 1.0)
+    e = e / scale[:, None, None]
+    lmax2 = np.max(np.sum(e**2, axis=2), axis=1)
+    twice_area = np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(lmax2 > 0, twice_area / lmax2, 0.0)
+    return ratio, twice_area * scale**2
+
+
+def degenerate_triangles(points: np.ndarray, cells: np.ndarray, tolerance: float) -> np.ndarray:
+    """Indices of triangles of (numerically) zero area, sorted.
+
+    A triangle is degenerate when it repeats a vertex, when :func:`triangle_shape_ratio`
+    is below ``tolerance``, or when :func:`relative_size_too_small` says the assembly
+    would find its map singular.
+    """
+    ratio, twice_area = _shape_ratio_and_measure(points, cells)
+    bad = ~(ratio >= tolerance)
+    bad |= (cells[:, 0] == cells[:, 1]) | (cells[:, 1] == cells[:, 2]) | (cells[:, 0] == cells[:, 2])
+    bad |= relative_size_too_small(points, cells, twice_area)
+    return np.flatnonzero(bad)
+
+
+def relative_size_too_small(points: np.ndarray, cells: np.ndarray, measure_scaled: np.ndarray) -> np.ndarray:
+    """Cells whose ``measure_scaled`` (``d!`` times the measure) is below 1e-12 of ``median |J|^d``.
+
+    ``J`` is the Jacobian of the map from the reference simplex with the cell's
+    vertices in ascending order (as the assembly builds it).
+    """
+    if len(cells) == 0:
+        return np.zeros(0, dtype=bool)
+    srt = np.sort(cells, axis=1)
+    jac = points[srt[:, 1:]] - points[srt[:, :1]]  # (m, d, 3)
+    d = cells.shape[1] - 1
+    with np.errstate(over="ignore"):
+        typical = float(np.median(np.linalg.norm(jac.reshape(len(cells), -1), axis=1)) ** d) or 1.0
+    return ~(measure_scaled > RELATIVE_SIZE_TOLERANCE * typical)
+
+
+def duplicate_cells(cells: np.ndarray) -> np.ndarray:
+    """Cells that repeat an earlier cell's vertex set: ``(n, 2)`` rows ``(cell, first cell with the same vertices)``."""
+    if len(cells) < 2:
+        return np.zeros((0, 2), dtype=np.intp)
+    _unique, inverse = entity_ids(cells)
+    first = np.full(inverse.max() + 1, len(cells), dtype=np.intp)
+    np.minimum.at(first, inverse, np.arange(len(cells)))
+    dup = np.flatnonzero(first[inverse] != np.arange(len(cells)))
+    return np.column_stack([dup, first[inverse[dup]]]).astype(np.intp)
