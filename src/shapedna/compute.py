@@ -17,6 +17,7 @@ from .fem.discretize import discretize
 from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
 from .geometry import Shape, load_shape
+from .geometry.io import read_recipe
 from .geometry.meshing.tetrahedralize import enclosed_solid
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
@@ -46,6 +47,7 @@ def compute_spectrum(
     height_scale: float = 0.1,
     estimate_errors: bool = False,
     solid: bool = False,
+    weld: bool = True,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
 
@@ -88,10 +90,14 @@ def compute_spectrum(
         Fingerprint the solid enclosed by the (closed) surface instead of the
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
+    weld : bool
+        Weld the coincident vertices of a mesh read from a file (default; reported
+        in ``Spectrum.notes``); ``False`` keeps the cut they make.  ``Spectrum.recipe`` records
+        it, with the repair (see :func:`shapedna.geometry.io.read_recipe`).
     """
     _check_options(bc=bc, degree=degree, estimate_errors=estimate_errors)
     t0 = time.perf_counter()
-    shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
+    shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale, weld=weld)
     if solid and shape.dim == 2:
         shape = enclosed_solid(shape, h=h)
     notes = [*shape.notes, *shape.validate(allow_nonmanifold=allow_nonmanifold)]
@@ -143,6 +149,7 @@ def compute_spectrum(
         timings=timings,
         version=__version__,
         errors=errors,
+        recipe=read_recipe(weld=weld, repair=repair),
     )
 
 

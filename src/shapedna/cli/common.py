@@ -50,6 +50,11 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         choices=("drop-degenerate",),
         help="repair on request: drop zero-area triangles (changes the mesh; reported)",
     )
+    sp.add_argument(
+        "--no-weld",
+        action="store_true",
+        help="keep coincident vertices of a mesh apart (default: weld them, reported; apart, they cut the surface)",
+    )
     sp.add_argument("--allow-nonmanifold", action="store_true", help="accept edges shared by >2 triangles")
     sp.add_argument(
         "--backend",
@@ -100,6 +105,7 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         height_scale=args.height_scale,
         estimate_errors=getattr(args, "estimate_errors", False),
         solid=getattr(args, "solid", False),
+        weld=not getattr(args, "no_weld", False),
     )
 
 

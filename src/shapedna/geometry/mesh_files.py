@@ -3,13 +3,20 @@
 OFF (including comments, ``COFF``/``NOFF``/``CNOFF`` headers, colours and
 polygonal faces) is read by shapedna itself; OBJ, PLY, STL, VTK, VTU and the
 other formats meshio knows go through meshio (extra ``io``).  Quads and
-polygons are triangulated — quads along their shorter diagonal, larger
-polygons by ear clipping in their best-fit plane — and the mesh's ``notes``
-say so.
+polygons are triangulated — quads along their shorter diagonal (the other one
+where the shorter leaves a zero-area triangle), larger polygons by ear clipping
+in their best-fit plane — and coincident vertices are welded
+(:mod:`~shapedna.geometry.mesh.weld`); the mesh's ``notes`` say so.
+
+A file that cannot be read gives a :class:`~shapedna.errors.MeshFormatError`
+naming it and what to do, whatever the parser did (meshio calls ``sys.exit``
+on some files; that is caught too).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import re
 import warnings
@@ -18,19 +25,39 @@ from pathlib import Path
 import numpy as np
 
 from .._optional import require
-from ..errors import MeshError, MeshFormatError
+from ..errors import EmptyMeshError, MeshError, MeshFormatError, ShapeFileNotFoundError, UnsupportedFormatError
+from .mesh import quality
 from .mesh.tet import TetMesh
-from .mesh.triangle import TriangleMesh
+from .mesh.triangle import DEGENERACY_TOLERANCE, TriangleMesh
+from .mesh.weld import welded_cells
 
-__all__ = ["MESHIO_SURFACE_TYPES", "read_mesh", "read_off", "triangulate_faces", "write_off"]
+__all__ = [
+    "MESHIO_SURFACE_TYPES",
+    "POINT_CLOUD_REMEDY",
+    "check_input_file",
+    "mesh_from_cells",
+    "mesh_from_faces",
+    "meshio_cells",
+    "meshio_knows",
+    "read_mesh",
+    "read_off",
+    "triangulate_faces",
+    "write_off",
+]
 
 logger = logging.getLogger(__name__)
 
 MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
 _COMMENT = re.compile(r"#[^\n]*")
 
+#: What to do with a point cloud (points without faces).
+POINT_CLOUD_REMEDY = (
+    "a spectrum needs a surface or a solid: reconstruct a mesh from the points first (e.g. screened Poisson "
+    "or ball pivoting in MeshLab, Open3D or CGAL) and give that mesh"
+)
 
-def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMesh | TetMesh:
+
+def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool = True) -> TriangleMesh | TetMesh:
     """Read a mesh file: a :class:`TriangleMesh` for surfaces, a :class:`TetMesh` for volume meshes.
 
     Parameters
@@ -39,29 +66,102 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False) -> TriangleMe
         ``.off`` is read natively; other extensions via meshio.
     allow_degenerate : bool
         Passed to :class:`TriangleMesh`.
+    weld : bool
+        Weld coincident vertices (see :mod:`~shapedna.geometry.mesh.weld`); ``False`` keeps the cut.
 
     Raises
     ------
-    FileNotFoundError
-        The file does not exist.
+    ShapeFileNotFoundError
+        The file does not exist, or is a folder.
     MeshFormatError
-        The file is not a readable surface mesh.
+        The file is not a readable mesh (:class:`UnsupportedFormatError`: a point cloud).
     MeshError
         The mesh it holds is invalid.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"mesh file not found: {path}")
+    path = check_input_file(path)
     if path.suffix.lower() == ".off":
         points, faces = read_off(path)
+        tets = None
     else:
-        points, faces, tets = _read_meshio(path)
-        if not faces:
-            return TetMesh(points, tets, source=str(path))
-    tris, notes = triangulate_faces(points, faces)
+        points, faces, tets = meshio_cells(_meshio_read(path), str(path))
+    return mesh_from_faces(points, faces, tets, source=str(path), weld=weld, allow_degenerate=allow_degenerate)
+
+
+def mesh_from_faces(
+    points: np.ndarray,
+    faces: list[np.ndarray],
+    tets: np.ndarray | None = None,
+    *,
+    source: str = "",
+    weld: bool = True,
+    allow_degenerate: bool = False,
+) -> TriangleMesh | TetMesh:
+    """The :class:`TetMesh` of ``tets`` if given, else the :class:`TriangleMesh` of ``faces`` (grouped by size)."""
+    if tets is not None:
+        return mesh_from_cells(points, tets, source=source, weld=weld)
+    try:
+        tris, notes = triangulate_faces(np.asarray(points, dtype=np.float64), faces)
+    except MeshError as err:
+        raise type(err)(f"{source}: {err}" if source else str(err)) from None
     for note in notes:
-        logger.info("%s: %s", path.name, note)
-    return TriangleMesh(points, tris, source=str(path), notes=tuple(notes), allow_degenerate=allow_degenerate)
+        logger.info("%s: %s", source, note)
+    return mesh_from_cells(
+        points, tris, source=source, notes=tuple(notes), weld=weld, allow_degenerate=allow_degenerate
+    )
+
+
+def check_input_file(path: str | Path) -> Path:
+    """``path`` as a :class:`~pathlib.Path` if it is a file; :class:`ShapeFileNotFoundError` if missing or a folder."""
+    path = Path(path)
+    if path.is_dir():
+        raise ShapeFileNotFoundError(
+            f"{path} is a folder, not a shape file; give one mesh file (or use 'shapedna db add FOLDER', "
+            "which takes every shape file in a folder)"
+        )
+    if not path.is_file():
+        raise ShapeFileNotFoundError(f"mesh file not found: {path}")
+    return path
+
+
+def mesh_from_cells(
+    points: np.ndarray,
+    cells: np.ndarray,
+    *,
+    source: str = "",
+    notes: tuple[str, ...] = (),
+    weld: bool = True,
+    allow_degenerate: bool = False,
+) -> TriangleMesh | TetMesh:
+    """A :class:`TriangleMesh` (cells of 3 vertices) or :class:`TetMesh` (4) with coincident vertices welded.
+
+    ``points`` are checked (real, finite, in range) before welding; welding
+    renumbers the cells only and adds a note (see :func:`~.mesh.weld.welded_cells`).
+    """
+    quality.check_coordinates(points, source=source)
+    pts = np.asarray(points, dtype=np.float64)
+    cells = np.asarray(cells)
+    if cells.dtype.kind == "f" and cells.size and np.all(np.mod(cells, 1) == 0):
+        cells = cells.astype(np.intp)  # integral floats (as some libraries store them) are indices
+    if cells.ndim != 2 or cells.shape[1] not in (3, 4):
+        raise MeshError(
+            f"cells{f' of {source}' if source else ''} must be triangles (m, 3) or tetrahedra (m, 4), got {cells.shape}"
+        )
+    if len(pts) == 0 or len(cells) == 0:
+        kind = "triangles" if cells.shape[1] == 3 else "tetrahedra"
+        raise EmptyMeshError(f"{source or 'the mesh'} is empty ({len(pts)} points, {len(cells)} {kind})")
+    if (
+        weld
+        and np.issubdtype(cells.dtype, np.integer)
+        and pts.ndim == 2
+        and np.isfinite(pts).all()
+        and cells.min() >= 0
+        and cells.max() < len(pts)
+    ):
+        cells, weld_notes = welded_cells(pts, cells, source=source)
+        notes = (*notes, *weld_notes)
+    if cells.shape[1] == 4:
+        return TetMesh(pts, cells, source=source, notes=notes)
+    return TriangleMesh(pts, cells, source=source, notes=notes, allow_degenerate=allow_degenerate)
 
 
 def write_off(mesh: TriangleMesh, path: str | Path) -> Path:
@@ -85,7 +185,7 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        text = path.read_text(encoding="utf-8-sig", errors="replace")  # -sig: a byte-order mark is not data
     except OSError as err:
         raise MeshFormatError(f"cannot read {path}: {err}") from err
     if "#" in text:
@@ -115,6 +215,10 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
         raise MeshFormatError(
             f"{path}: bad counts line {' '.join(counts)!r}; expected 'n_vertices n_faces n_edges'"
         ) from None
+    if nv < 0 or nf < 0:
+        raise MeshFormatError(f"{path}: negative counts ({nv} vertices, {nf} faces) in the OFF header; fix the header")
+    if nf == 0 and nv > 0:
+        raise UnsupportedFormatError(f"{path} holds {nv} vertices and no faces: a point cloud; {POINT_CLOUD_REMEDY}")
     if len(rest) < nv + nf:
         raise MeshFormatError(
             f"{path} is truncated: header promises {nv} vertices and {nf} faces, file has {len(rest)} data lines"
@@ -142,12 +246,12 @@ def _read_plain_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] |
     except ValueError:
         return None
     data = tokens[4:]
-    if len(data) != 3 * nv + 4 * nf:
+    if nv < 0 or nf <= 0 or len(data) != 3 * nv + 4 * nf:
         return None
     try:
         points = np.array(data[: 3 * nv], dtype=np.float64).reshape(nv, 3)
         faces = np.array(data[3 * nv :], dtype=np.intp).reshape(nf, 4)
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: an index beyond int64; the general parser says so
         return None
     if not np.all(faces[:, 0] == 3):
         return None
@@ -182,17 +286,42 @@ def _parse_faces(lines: list[str], path: Path) -> list[np.ndarray]:
         return [np.array(g, dtype=np.intp) for _, g in sorted(groups.items())]
     except ValueError:
         raise MeshFormatError(f"{path}: a face line holds something that is not a vertex index") from None
+    except OverflowError:
+        raise MeshFormatError(
+            f"{path}: a face line holds a vertex index beyond {np.iinfo(np.intp).max} (the file has far fewer "
+            "vertices); fix the face list"
+        ) from None
 
 
-def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray], np.ndarray | None]:
-    """Points, surface faces grouped by size, and tetrahedra (or None) of a file meshio reads."""
+def meshio_knows(path: Path) -> bool:
+    """Whether meshio (extra ``io``) has a format for the suffix of ``path`` (raises if meshio is missing)."""
     meshio = require("meshio", extra="io", purpose=f"reading {path.suffix or 'this'} files")
+    table = meshio.extension_to_filetypes
+    suffixes = [s.lower() for s in path.suffixes]
+    return any("".join(suffixes[i:]) in table for i in range(len(suffixes)))
+
+
+def _meshio_read(path: Path) -> object:
+    """``meshio.read(path)``; whatever meshio prints and raises (even ``SystemExit``) becomes one MeshFormatError."""
+    meshio = require("meshio", extra="io", purpose=f"reading {path.suffix or 'this'} files")
+    said = io.StringIO()
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
             warnings.simplefilter("ignore", RuntimeWarning)
-            m = meshio.read(path)
-    except Exception as err:  # meshio raises many types; turn them into one
-        raise MeshFormatError(f"cannot read {path}: {type(err).__name__}: {err}") from err
+            return meshio.read(path)
+    except (Exception, SystemExit) as err:  # meshio raises many types and calls sys.exit on some files
+        reason = said.getvalue() if isinstance(err, SystemExit) else f"{said.getvalue()} {type(err).__name__}: {err}"
+        reason = " ".join(reason.split()) or type(err).__name__
+        kind = path.suffix.lstrip(".").upper() or "a mesh"
+        raise MeshFormatError(
+            f"cannot read {path} as {kind} (meshio: {reason}); the file may be truncated, corrupt or use a "
+            "feature meshio does not read: check it, or convert it to OFF or binary PLY (e.g. with MeshLab)"
+        ) from None
+
+
+def meshio_cells(m: object, source: str) -> tuple[np.ndarray, list[np.ndarray], np.ndarray | None]:
+    """Points, surface faces grouped by size, and tetrahedra (or None) of a ``meshio.Mesh`` (``source`` names it)."""
+    path = source
     points = np.asarray(m.points, dtype=np.float64)
     tets = [np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type == "tetra"]
     if any(c.type.startswith("tetra") and c.type != "tetra" for c in m.cells):
@@ -204,8 +333,15 @@ def _read_meshio(path: Path) -> tuple[np.ndarray, list[np.ndarray], np.ndarray |
         np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type.startswith("polygon") and c.type != "polygon"
     ]
     if not faces:
-        kinds = ", ".join(sorted({c.type for c in m.cells})) or "none"
-        raise MeshFormatError(f"{path} holds neither surface triangles nor tetrahedra (cell types: {kinds})")
+        if not any(len(c.data) for c in m.cells) and len(points):
+            raise UnsupportedFormatError(
+                f"{path} holds {len(points)} points and no faces: a point cloud; {POINT_CLOUD_REMEDY}"
+            )
+        kinds = ", ".join(sorted({c.type for c in m.cells}))
+        raise MeshFormatError(
+            f"{path} holds neither surface triangles nor tetrahedra (cell types: {kinds}); a spectrum needs a "
+            "surface (triangles, quads, polygons) or a solid (tetrahedra)"
+        )
     return points, faces, None
 
 
@@ -229,14 +365,7 @@ def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.n
         if k == 3:
             tris.append(group)
         elif k == 4:
-            p = points[group]
-            d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
-            d13 = np.linalg.norm(p[:, 3] - p[:, 1], axis=1)
-            use02 = d02 <= d13
-            a = np.where(use02[:, None], group[:, [0, 1, 2]], group[:, [0, 1, 3]])
-            b = np.where(use02[:, None], group[:, [0, 2, 3]], group[:, [1, 2, 3]])
-            tris += [a, b]
-            notes.append(f"triangulated {len(group)} quads along their shorter diagonal")
+            tris += _split_quads(points, group, notes)
         else:
             out = [_ear_clip(points, f) for f in group]
             tris.append(np.vstack(out))
@@ -244,6 +373,32 @@ def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.n
     if not tris:
         return np.zeros((0, 3), dtype=np.intp), notes
     return np.vstack(tris), notes
+
+
+def _split_quads(points: np.ndarray, quads: np.ndarray, notes: list[str]) -> list[np.ndarray]:
+    """Two triangles per quad, along the shorter diagonal unless only the other one gives two of non-zero area.
+
+    A quad with three corners on a line (CGAL's ``mpi.off``) has one good diagonal.
+    """
+    p = points[quads]
+    d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
+    d13 = np.linalg.norm(p[:, 3] - p[:, 1], axis=1)
+    use02 = d02 <= d13
+    splits = {True: (quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]), False: (quads[:, [0, 1, 3]], quads[:, [1, 2, 3]])}
+    good = {
+        key: (quality.triangle_shape_ratio(points, a) >= DEGENERACY_TOLERANCE)
+        & (quality.triangle_shape_ratio(points, b) >= DEGENERACY_TOLERANCE)
+        for key, (a, b) in splits.items()
+    }
+    other = np.where(use02, ~good[True] & good[False], ~good[False] & good[True])
+    use02 ^= other
+    a = np.where(use02[:, None], splits[True][0], splits[False][0])
+    b = np.where(use02[:, None], splits[True][1], splits[False][1])
+    note = f"triangulated {len(quads)} quads along their shorter diagonal"
+    if other.any():
+        note += f" ({int(other.sum())} along the longer one, where the shorter leaves a zero-area triangle)"
+    notes.append(note)
+    return [a, b]
 
 
 def _ear_clip(points: np.ndarray, face: np.ndarray) -> np.ndarray:
