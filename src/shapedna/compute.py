@@ -53,9 +53,10 @@ def compute_spectrum(
 
     Parameters
     ----------
-    shape : Shape, path, or shape spec
-        See :func:`shapedna.load_shape`.  A parametric surface is discretized on its
-        parameter triangles with the integrals taken on the true surface.
+    shape : Shape, path, shape spec, or in-memory mesh
+        See :func:`shapedna.load_shape` (``(vertices, faces)`` arrays, ``trimesh``,
+        ``lapy``, ``meshio`` and ``pyvista`` meshes are taken too).  A parametric surface
+        is discretized on its parameter triangles with the integrals taken on the true surface.
     k : int
         Number of eigenvalues.
     degree : int
@@ -91,7 +92,7 @@ def compute_spectrum(
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
     weld : bool
-        Weld the coincident vertices of a mesh read from a file (default; reported
+        Weld the coincident vertices of a mesh read from a file or memory (default; reported
         in ``Spectrum.notes``); ``False`` keeps the cut they make.  ``Spectrum.recipe`` records
         it, with the repair (see :func:`shapedna.geometry.io.read_recipe`).
     """

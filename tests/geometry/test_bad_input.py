@@ -163,6 +163,11 @@ def test_quad_with_three_corners_on_a_line_is_split_along_its_good_diagonal(tmp_
     assert any("1 along the longer one" in n for n in mesh.notes)
 
 
+def test_complex_coordinates_in_arrays_are_refused_not_truncated():
+    with pytest.raises(MeshError, match="complex"):
+        compute_spectrum((np.array([[0, 0, 0], [1, 0, 0], [0, 1j, 0]]), np.array([[0, 1, 2]])), k=2)
+
+
 def test_stl_with_a_collapsed_facet_is_repaired_on_request(tmp_path):
     # as OCCT writes them: a facet whose corners coincide after the STL's copies are merged
     facets = [((0, 0, 0), (1, 0, 0), (1, 1, 0)), ((0, 0, 0), (1, 1, 0), (0, 1, 0)), ((0, 0, 0), (1, 1, 0), (1, 1, 0))]

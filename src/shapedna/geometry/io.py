@@ -12,22 +12,32 @@ Readers (each returns a :class:`~shapedna.geometry.Shape`):
   refused, with what to do.
 
 A new file format is one function ``reader(path, options) -> Shape`` and one
-:func:`register_reader` call.
+:func:`register_reader` call.  In-memory meshes (arrays, ``trimesh``, ``lapy``,
+``meshio``, ``pyvista`` objects) are made shapes by the coercions registered with
+:func:`register_coercion`, which never import a library that is not already imported.
 """
 
 from __future__ import annotations
 
+import os
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from .._optional import available
-from ..errors import ShapeSpecError, UnsupportedFormatError
+from ..errors import ShapeSpecError, UnsupportedFormatError, UnsupportedShapeError
 from .catalog import shape_from_spec
 from .mesh.triangle import REPAIRS
 from .mesh_files import (
     POINT_CLOUD_REMEDY,
     check_input_file,
+    mesh_from_cells,
+    mesh_from_faces,
+    meshio_cells,
     meshio_knows,
     read_mesh,
 )
@@ -39,16 +49,18 @@ __all__ = [
     "READ_RECIPE_VERSION",
     "SHAPE_FILE_SUFFIXES",
     "ReadOptions",
+    "instance_of",
     "load_shape",
     "read_recipe",
     "read_shape",
+    "register_coercion",
     "register_reader",
 ]
 
 #: Files that hold a shape: meshes (surface or volume) and NURBS patches (what a folder given to ``db add`` offers).
 SHAPE_FILE_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh", ".json", ".3dm")
 
-#: How files are read (welding, checks, quad splits); a change of reading
+#: How files and in-memory meshes are read (welding, checks, quad splits); a change of reading
 #: that changes the meshes it gives bumps it, so that spectra read the old way are not mixed in.
 READ_RECIPE_VERSION = "read-v2"
 
@@ -157,8 +169,123 @@ def _supported() -> str:
     )
 
 
+# -- in-memory shapes ----------------------------------------------------------------------------------
+
+Coercion = Callable[[Any, ReadOptions], Shape]
+_COERCIONS: list[tuple[Callable[[object], bool], Coercion, str]] = []
+
+
+def register_coercion(accepts: Callable[[object], bool], coerce: Coercion, *, describe: str) -> None:
+    """Objects for which ``accepts(obj)`` is true become shapes by ``coerce(obj, options)``.
+
+    ``describe`` names what is accepted (for the error on anything else).  Use
+    :func:`instance_of` as ``accepts`` for classes of optional libraries.
+    """
+    _COERCIONS.append((accepts, coerce, describe))
+
+
+def instance_of(module: str, *names: str) -> Callable[[object], bool]:
+    """A test for instances of ``module.<name>`` that never imports ``module``.
+
+    An object of a library's class can only exist once the library is imported,
+    so the test looks the classes up in :data:`sys.modules` and is false while
+    ``module`` is not there.
+    """
+
+    def accepts(obj: object) -> bool:
+        mod = sys.modules.get(module)
+        if mod is None:
+            return False
+        types = tuple(t for t in (getattr(mod, name, None) for name in names) if isinstance(t, type))
+        return bool(types) and isinstance(obj, types)
+
+    return accepts
+
+
+def _coerced(obj: object, options: ReadOptions) -> Shape:
+    for accepts, coerce, _ in _COERCIONS:
+        if accepts(obj):
+            return coerce(obj, options).repaired(options.repair)
+    accepted = ", ".join(describe for _, _, describe in _COERCIONS)
+    raise UnsupportedShapeError(
+        f"cannot make a shape of a {type(obj).__module__}.{type(obj).__qualname__}; accepted: a Shape, a path "
+        f"or shape spec (str or os.PathLike), {accepted}"
+    )
+
+
+def _from_cells(points: object, cells: object, source: str, options: ReadOptions) -> Shape:
+    return mesh_from_cells(
+        points, cells, source=source, weld=options.weld, allow_degenerate=options.repair == "drop-degenerate"
+    )
+
+
+def _is_array_pair(obj: object) -> bool:
+    return isinstance(obj, (tuple, list)) and len(obj) == 2 and not any(isinstance(a, (str, bytes)) for a in obj)
+
+
+def _from_arrays(obj: Any, options: ReadOptions) -> Shape:
+    points, cells = np.asarray(obj[0]), np.asarray(obj[1])
+    if points.ndim != 2 or cells.ndim != 2 or cells.shape[1] not in (3, 4):
+        raise UnsupportedShapeError(
+            f"(vertices, faces) arrays must be (n, 3) points and (m, 3) triangles or (m, 4) tetrahedra, "
+            f"got {points.shape} and {cells.shape}"
+        )
+    return _from_cells(points, cells, "(vertices, faces) arrays", options)
+
+
+def _from_meshio(obj: Any, options: ReadOptions) -> Shape:
+    allow = options.repair == "drop-degenerate"
+    return mesh_from_faces(
+        *meshio_cells(obj, "meshio.Mesh"), source="meshio.Mesh", weld=options.weld, allow_degenerate=allow
+    )
+
+
+def _from_pyvista(obj: Any, options: ReadOptions) -> Shape:
+    faces = padded_faces(np.asarray(obj.faces))
+    allow = options.repair == "drop-degenerate"
+    return mesh_from_faces(
+        np.asarray(obj.points), faces, source="pyvista.PolyData", weld=options.weld, allow_degenerate=allow
+    )
+
+
+def padded_faces(flat: np.ndarray) -> list[np.ndarray]:
+    """Faces grouped by size from VTK's flat ``[n0, i…, n1, j…, …]`` array (``pyvista.PolyData.faces``)."""
+    flat = np.asarray(flat, dtype=np.intp).ravel()
+    if len(flat) == 0:
+        return []
+    k = int(flat[0])
+    if k > 0 and len(flat) % (k + 1) == 0 and np.all(flat[:: k + 1] == k):  # one face size: one reshape
+        return [flat.reshape(-1, k + 1)[:, 1:]]
+    starts, pos = [], 0
+    while pos < len(flat):
+        if flat[pos] <= 0:
+            raise UnsupportedShapeError(f"a face of {flat[pos]} vertices in a VTK face array (at position {pos})")
+        starts.append(pos)
+        pos += int(flat[pos]) + 1
+    if pos != len(flat):
+        raise UnsupportedShapeError("a VTK face array whose last face runs past its end")
+    first = np.array(starts)
+    sizes = flat[first]
+    return [flat[first[sizes == n, None] + 1 + np.arange(n)] for n in np.unique(sizes)]
+
+
+register_coercion(_is_array_pair, _from_arrays, describe="(vertices, faces) arrays (triangles or tetrahedra)")
+register_coercion(
+    instance_of("trimesh", "Trimesh"),
+    lambda m, o: _from_cells(np.asarray(m.vertices), np.asarray(m.faces), "trimesh.Trimesh", o),
+    describe="trimesh.Trimesh",
+)
+register_coercion(
+    instance_of("lapy", "TriaMesh", "TetMesh"),
+    lambda m, o: _from_cells(np.asarray(m.v), np.asarray(m.t), f"lapy.{type(m).__name__}", o),
+    describe="lapy.TriaMesh or lapy.TetMesh",
+)
+register_coercion(instance_of("meshio", "Mesh"), _from_meshio, describe="meshio.Mesh")
+register_coercion(instance_of("pyvista", "PolyData"), _from_pyvista, describe="pyvista.PolyData")
+
+
 def load_shape(
-    shape: Shape | str | Path,
+    shape: Shape | str | Path | object,
     *,
     h: float | None = None,
     resolution: int | None = None,
@@ -166,22 +293,27 @@ def load_shape(
     height_scale: float = 0.1,
     weld: bool = True,
 ) -> Shape:
-    """A shape from a shape object, a file path, or a built-in shape spec (``"torus:R=2,r=1"``).
+    """A shape from a shape object, a file path, a built-in shape spec (``"torus:R=2,r=1"``) or an in-memory mesh.
 
     A string names a file if such a file exists, else a built-in shape (see
     :mod:`shapedna.geometry.catalog`).  ``repair="drop-degenerate"`` removes
     zero-area triangles (and says so in the mesh's notes); without it they are
     an error.  An image file becomes the height field ``z = height_scale ·
     luminance`` over ``[0, 1] × [0, aspect]``; a ``.json`` file is read as a
-    NURBS patch.  Meshes read from files have their coincident vertices welded
-    unless ``weld=False`` (see :mod:`shapedna.geometry.mesh.weld`); a
-    :class:`Shape` is taken as it is.
+    NURBS patch.  In-memory meshes: ``(vertices, faces)`` arrays (faces of 3
+    vertices: a surface, of 4: a solid), ``trimesh.Trimesh``, ``lapy.TriaMesh``
+    and ``lapy.TetMesh``, ``meshio.Mesh``, ``pyvista.PolyData`` (see
+    :func:`register_coercion`).  Meshes read from files or memory have their
+    coincident vertices welded unless ``weld=False`` (see
+    :mod:`shapedna.geometry.mesh.weld`); a :class:`Shape` is taken as it is.
     """
     if repair is not None and repair not in REPAIRS:
         raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
     if isinstance(shape, Shape):
         return shape.repaired(repair)
     options = ReadOptions(h=h, resolution=resolution, repair=repair, height_scale=height_scale, weld=weld)
+    if not isinstance(shape, (str, os.PathLike)):
+        return _coerced(shape, options)
     path = Path(shape)
     if path.is_file() or path.is_dir():
         return read_shape(path, options)
