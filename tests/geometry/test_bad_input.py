@@ -154,13 +154,16 @@ def test_byte_order_mark_is_not_data(tmp_path):
     assert load_shape(path).area == pytest.approx(1.0)
 
 
-def test_quad_with_three_corners_on_a_line_is_split_along_its_good_diagonal(tmp_path):
+def test_quads_are_split_along_a_good_diagonal(tmp_path):
     # corners 0, 1, 2 on a line (CGAL's mpi.off): the shorter diagonal 0–2 would give a zero-area triangle
     path = tmp_path / "quad.off"
     path.write_text("OFF\n4 1 0\n0 0 0\n1 0 0\n1.5 0 0\n0.5 2 0\n4 0 1 2 3\n")
     mesh = load_shape(path)
     assert mesh.area == pytest.approx(1.5) and len(mesh.degenerate_triangles()) == 0
     assert any("1 along the longer one" in n for n in mesh.notes)
+    # a dart: the shorter diagonal 0–2 runs outside it and would fold the triangles over each other
+    path.write_text("OFF\n4 1 0\n0 0 0\n4 1 0\n0 2 0\n0.5 1 0\n4 0 1 2 3\n")
+    assert load_shape(path).area == pytest.approx(3.5)
 
 
 def test_complex_coordinates_in_arrays_are_refused_not_truncated():

@@ -333,7 +333,11 @@ def meshio_cells(m: object, source: str) -> tuple[np.ndarray, list[np.ndarray], 
         np.asarray(c.data, dtype=np.intp) for c in m.cells if c.type.startswith("polygon") and c.type != "polygon"
     ]
     if not faces:
-        if not any(len(c.data) for c in m.cells) and len(points):
+        if not len(points):
+            raise MeshFormatError(
+                f"{path} holds no vertices and no cells: it is empty, or not a mesh file meshio can parse; check it"
+            )
+        if not any(len(c.data) for c in m.cells):
             raise UnsupportedFormatError(
                 f"{path} holds {len(points)} points and no faces: a point cloud; {POINT_CLOUD_REMEDY}"
             )
@@ -376,29 +380,38 @@ def triangulate_faces(points: np.ndarray, faces: list[np.ndarray]) -> tuple[np.n
 
 
 def _split_quads(points: np.ndarray, quads: np.ndarray, notes: list[str]) -> list[np.ndarray]:
-    """Two triangles per quad, along the shorter diagonal unless only the other one gives two of non-zero area.
+    """Two triangles per quad, along the shorter diagonal unless only the other one gives two good triangles.
 
-    A quad with three corners on a line (CGAL's ``mpi.off``) has one good diagonal.
+    Good: of non-zero area, facing the same side.  A quad with three corners on a
+    line (CGAL's ``mpi.off``) has one diagonal without a zero-area triangle; a
+    non-convex (dart) quad has one inside it, the other folds the triangles over.
     """
     p = points[quads]
     d02 = np.linalg.norm(p[:, 2] - p[:, 0], axis=1)
     d13 = np.linalg.norm(p[:, 3] - p[:, 1], axis=1)
     use02 = d02 <= d13
     splits = {True: (quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]), False: (quads[:, [0, 1, 3]], quads[:, [1, 2, 3]])}
-    good = {
-        key: (quality.triangle_shape_ratio(points, a) >= DEGENERACY_TOLERANCE)
-        & (quality.triangle_shape_ratio(points, b) >= DEGENERACY_TOLERANCE)
-        for key, (a, b) in splits.items()
-    }
+    good = {key: _good_pair(points, a, b) for key, (a, b) in splits.items()}
     other = np.where(use02, ~good[True] & good[False], ~good[False] & good[True])
     use02 ^= other
     a = np.where(use02[:, None], splits[True][0], splits[False][0])
     b = np.where(use02[:, None], splits[True][1], splits[False][1])
     note = f"triangulated {len(quads)} quads along their shorter diagonal"
     if other.any():
-        note += f" ({int(other.sum())} along the longer one, where the shorter leaves a zero-area triangle)"
+        note += f" ({int(other.sum())} along the longer one, where the shorter gives a zero-area or folded triangle)"
     notes.append(note)
     return [a, b]
+
+
+def _good_pair(points: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whether triangles ``a[i]`` and ``b[i]`` both have non-zero area and face the same side."""
+    pa, pb = points[a], points[b]
+    na = np.cross(pa[:, 1] - pa[:, 0], pa[:, 2] - pa[:, 0])
+    nb = np.cross(pb[:, 1] - pb[:, 0], pb[:, 2] - pb[:, 0])
+    nondegenerate = (quality.triangle_shape_ratio(points, a) >= DEGENERACY_TOLERANCE) & (
+        quality.triangle_shape_ratio(points, b) >= DEGENERACY_TOLERANCE
+    )
+    return nondegenerate & (np.einsum("ij,ij->i", na, nb) > 0)
 
 
 def _ear_clip(points: np.ndarray, face: np.ndarray) -> np.ndarray:
