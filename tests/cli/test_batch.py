@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from shapedna.cli.main import main
+from shapedna.geometry.io import read_recipe
 from shapedna.solve import Spectrum
 from shapedna.store import Store
 
@@ -111,6 +112,12 @@ def test_rows_computed_before_recipes_are_recomputed_only_when_the_input_reads_a
     with Store(db) as store:
         (again,) = store.all()
     assert (again.id, again.tags, again.spectrum.source_hash) == (row.id, ("mine",), right)  # in place
-    with sqlite3.connect(db) as con:  # a row read by a recorded recipe is trusted as it is
-        con.execute("UPDATE spectra SET content_hash = 'other', recipe = 'read-v2'")
+    with sqlite3.connect(db) as con:  # a row read by the recipe these options read by is trusted as it is
+        con.execute("UPDATE spectra SET content_hash = 'other', recipe = ?", (read_recipe(),))
     assert main(argv) == 0 and "1 already there" in capsys.readouterr().out
+    with sqlite3.connect(db) as con:  # read by another recipe (an older reader), other geometry: recomputed
+        con.execute("UPDATE spectra SET content_hash = 'other', recipe = 'read-v1;weld'")
+    assert main(argv) == 0 and "replacing a stale row" in capsys.readouterr().out
+    with Store(db) as store:
+        (again,) = store.all()
+    assert (again.spectrum.source_hash, again.spectrum.recipe) == (right, read_recipe())

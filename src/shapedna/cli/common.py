@@ -67,6 +67,11 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         choices=("drop-degenerate",),
         help="repair on request: drop zero-area triangles (changes the mesh; reported)",
     )
+    sp.add_argument(
+        "--no-weld",
+        action="store_true",
+        help="keep coincident vertices of a mesh apart (default: weld them, reported; apart, they cut the surface)",
+    )
     sp.add_argument("--allow-nonmanifold", action="store_true", help="accept edges shared by >2 triangles")
     sp.add_argument(
         "--backend",
@@ -117,6 +122,7 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         height_scale=args.height_scale,
         estimate_errors=getattr(args, "estimate_errors", False),
         solid=getattr(args, "solid", False),
+        weld=not getattr(args, "no_weld", False),
     )
 
 
@@ -182,7 +188,14 @@ def shape_of(source: str, args: argparse.Namespace) -> Shape:
     """
     if read_if_spectrum(source) is not None:
         raise ValueError(f"{source} is a spectrum file; eigenfunctions need the shape it was computed on")
-    shape = load_shape(source, h=args.h, resolution=args.resolution, repair=args.repair, height_scale=args.height_scale)
+    shape = load_shape(
+        source,
+        h=args.h,
+        resolution=args.resolution,
+        repair=args.repair,
+        height_scale=args.height_scale,
+        weld=not getattr(args, "no_weld", False),
+    )
     if getattr(args, "solid", False) and shape.dim == 2:
         shape = enclosed_solid(shape, h=args.h)
     return shape

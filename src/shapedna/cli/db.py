@@ -12,6 +12,7 @@ from collections.abc import Sequence
 
 from ..fingerprint import DISTANCES, classical_mds, distance_matrix
 from ..geometry import load_shape
+from ..geometry.io import read_recipe
 from ..solve.spectrum_io import read_if_spectrum
 from .batch import Progress, computed
 from .common import add_fingerprint_options, add_spectrum_options, open_store, spectrum_of, write_matrix
@@ -126,17 +127,19 @@ def cmd_db_add(args: argparse.Namespace) -> int:
 def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[list[str], dict[str, list[int]]]:
     """The inputs to compute, and the stale rows each one replaces.
 
-    An input is already there when a row of it with these settings was read by a
-    recorded recipe, or — for rows stored before recipes were recorded (recipe
-    ``''``) — when such a row holds the geometry the input reads as now (its
-    content hash, from reading it again: no solve).  Rows of an input that
-    predate recipes and hold other geometry (a mesh read before welding, say)
-    are stale: the input is recomputed and its spectrum replaces them.
+    An input is already there when a row of it with these settings was read by
+    the recipe these options read it by (:func:`shapedna.geometry.io.read_recipe`),
+    or — for rows read by another recipe, or stored before recipes were recorded —
+    when such a row holds the geometry the input reads as now (its content hash,
+    from reading it again: no solve).  Rows of an input that hold other geometry (a
+    mesh read before welding, say) are stale: the input is recomputed and its
+    spectrum replaces them.
     """
     todo, stale = [], {}
+    recipe_now = read_recipe(weld=not getattr(args, "no_weld", False), repair=args.repair)
     for source in sources:
         rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
-        if any(recipe for _, _, recipe in rows):
+        if any(recipe == recipe_now for _, _, recipe in rows):
             continue
         if rows:
             current = _reading_hash(source, args)
@@ -148,15 +151,13 @@ def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[
 
 
 def _reading_hash(source: str, args: argparse.Namespace) -> str | None:
-    """The content hash that computing ``source`` would store (read, not solved); ``None`` if it cannot be read.
-
-    TODO(merge): pass the reading options that the input engineer adds (e.g. --no-weld), as spectrum_of does.
-    """
+    """The content hash that computing ``source`` would store (read, not solved); ``None`` if it cannot be read."""
     try:
         spectrum = read_if_spectrum(source)
         if spectrum is not None:
             return spectrum.source_hash or spectrum.source
         kw = {"h": args.h, "resolution": args.resolution, "repair": args.repair, "height_scale": args.height_scale}
+        kw["weld"] = not getattr(args, "no_weld", False)
         return load_shape(source, **kw).content_hash()
     except (Exception, SystemExit):  # whatever it is, computing it will record it
         return None
