@@ -3,8 +3,8 @@
 :func:`smallest_eigenpairs` chooses how to solve:
 
 * small problems (at most :data:`DENSE_LIMIT` DOFs, or a quarter of the
-  spectrum and at most :data:`DENSE_FALLBACK_LIMIT` DOFs): all eigenpairs by
-  LAPACK (:mod:`shapedna.solve.dense`);
+  spectrum and at most :data:`DENSE_FALLBACK_LIMIT` DOFs): all eigenpairs of
+  the shift-inverted pencil by LAPACK (:mod:`shapedna.solve.dense`);
 * otherwise, by default, shift-invert Lanczos with a single sparse
   factorization of ``A − σB`` (:mod:`shapedna.solve.backends`), σ < 0 so that
   the shifted matrix is definite: shapedna's block Lanczos
@@ -14,12 +14,18 @@
 * LOBPCG with an algebraic multigrid preconditioner and no factorization
   (:mod:`shapedna.solve.lobpcg`) when asked for, or when the factor would not
   fit in :data:`FACTOR_MEMORY_LIMIT` bytes.
+
+The dense and the shift-invert results are verified explicitly before they
+are returned (:func:`shapedna.solve.pairs.verify_pairs`: residuals of the
+shift-inverted problem, B-orthonormality); a result that fails raises
+:class:`~shapedna.errors.EigenNoConvergence`.
 """
 
 from __future__ import annotations
 
 import contextlib
 import logging
+import numbers
 import time
 from collections.abc import Callable, Iterator
 
@@ -27,12 +33,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import EigenNoConvergence
-from .backends import factorize
+from .backends import BACKENDS, factorize
 from .completeness import complete, resolve_check
 from .dense import dense_eigenpairs
 from .lanczos import block_lanczos
 from .lobpcg import lobpcg_eigenpairs
-from .pairs import backward_errors, fix_signs
+from .pairs import fix_signs, verify_pairs
 from .spectrum import EigenResult, SolverInfo
 
 __all__ = [
@@ -42,6 +48,8 @@ __all__ = [
     "FACTOR_MEMORY_LIMIT",
     "METHODS",
     "SAFE_BLOCK",
+    "block_params",
+    "check_solver_options",
     "default_shift",
     "smallest_eigenpairs",
 ]
@@ -101,8 +109,8 @@ def smallest_eigenpairs(
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
-    Small problems are solved densely whatever the options (see the module
-    docstring); ``method="lobpcg"`` uses only ``tol``, ``seed``, ``vectors``
+    Small problems are solved densely whatever the options but ``tol`` and
+    ``backend`` (see the module docstring); ``method="lobpcg"`` uses only ``tol``, ``seed``, ``vectors``
     and ``maxiter`` (its shift is always :func:`default_shift`, it runs no check).
 
     Parameters
@@ -125,7 +133,8 @@ def smallest_eigenpairs(
         Return eigenvectors, B-orthonormal (``UᵀBU = I``) with a deterministic sign.
     tol : float
         Relative residual of the shift-inverted eigenpairs,
-        ``‖OP x − ν x‖_B ≤ tol · ν``.  Eigenvalue errors are of the order of
+        ``‖OP x − ν x‖_B ≤ tol · ν``; the result is verified at ten times it
+        (:func:`shapedna.solve.pairs.verify_pairs`).  Eigenvalue errors are of the order of
         the squared residual over the gap, far below ``tol`` (measured with
         the default 1e-6 against a tol = 1e-14 ARPACK run, k = 50: at most
         2e-12 relative on icospheres of 10k and 41k vertices and the bunny).
@@ -155,14 +164,14 @@ def smallest_eigenpairs(
     ValueError
         Bad k, method, check or backend.
     EigenNoConvergence
-        The iteration did not converge, or the check could not complete the
-        spectrum; carries what did converge.
+        The iteration did not converge, the check could not complete the
+        spectrum, or the result failed verification; carries what did converge.
     """
     n = a.shape[0]
-    _validate(k, n, method, check)
+    _validate(k, n, method, check, backend)
     t0 = time.perf_counter()
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
-        return dense_eigenpairs(a, b, k, vectors=vectors, t0=t0)
+        return dense_eigenpairs(a, b, k, vectors=vectors, tol=tol, backend=backend, t0=t0)
     method = _resolve_method(method, factor_bytes)
     if method == "lobpcg":
         return lobpcg_eigenpairs(
@@ -188,12 +197,22 @@ def smallest_eigenpairs(
     )
 
 
-def _validate(k: int, n: int, method: str, check: str) -> None:
-    """Raise ValueError for an unknown check or method or an impossible k."""
-    if check not in CHECKS:
-        raise ValueError(f"check must be one of {', '.join(CHECKS)}, got {check!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+def check_solver_options(*, method: str, check: str, backend: str) -> None:
+    """Raise ValueError for an unknown method, check or backend (``compute_spectrum`` calls it before any work)."""
+    for name, value, allowed in (
+        ("method", method, METHODS),
+        ("check", check, CHECKS),
+        ("backend", backend, ("auto", *BACKENDS)),
+    ):
+        if not isinstance(value, str) or value not in allowed:
+            raise ValueError(f"{name} must be one of {', '.join(allowed)}, got {value!r}")
+
+
+def _validate(k: int, n: int, method: str, check: str, backend: str) -> None:
+    """Raise ValueError for an unknown check, method or backend or an impossible k (TypeError: k not an integer)."""
+    check_solver_options(method=method, check=check, backend=backend)
+    if not isinstance(k, numbers.Integral) or isinstance(k, bool):
+        raise TypeError(f"the number of eigenvalues k must be an integer, got {k!r}")
     if not 1 <= k <= n:
         raise ValueError(
             f"cannot compute {k} eigenvalues of a problem with {n} degrees of freedom; "
@@ -241,7 +260,7 @@ def _shift_invert(
     if margin is None:  # the inertia count needs computed eigenvalues above λ_k to find a gap
         margin = 0 if method == "block" and check != "inertia" else max(4, k // 10)
     nev = min(k + margin, n // 3)
-    block_size = _block_params(nev, n, block)[0]
+    block_size = block_params(nev, n, block)[0]
     fac = factorize((a - sigma * b).tocsr(), backend)
     t_fac = time.perf_counter() - t0
     solves = [0]
@@ -262,7 +281,7 @@ def _shift_invert(
         done = complete(check, a, b, sigma, counted, lam, vec, k, tol=tol, seed=seed, max_rounds=max_rounds)
         t_chk = time.perf_counter() - t2
     lam, vec = done.eigenvalues[:k], done.eigenvectors[:, :k]
-    res = backward_errors(a, b, lam, vec)
+    res = verify_pairs(a, b, fac.solve, lam, vec, tol=tol, method="block Lanczos" if method == "block" else "ARPACK")
     info = SolverInfo(
         "block-lanczos" if method == "block" else "arpack",
         fac.backend,
@@ -297,7 +316,7 @@ def _blas_threads(n: int | None) -> Iterator[None]:
         yield
 
 
-def _block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
+def block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
     """Block size and basis size of the block method for ``nev`` eigenpairs of an n-DOF problem."""
     bs = block or min(8, max(SAFE_BLOCK, nev // 4))
     basis = min(max(3 * nev, nev + 6 * bs), n // 2)
@@ -317,7 +336,7 @@ def _run_block(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``nev`` eigenpairs by block shift-invert Lanczos, ascending; raises EigenNoConvergence with the converged."""
     n = b.shape[0]
-    bs, basis = _block_params(nev, n, block)
+    bs, basis = block_params(nev, n, block)
     res = block_lanczos(
         solve, b, nev, block=bs, basis=basis, tol=tol, seed=seed, buffer=nev - k, max_restarts=maxiter or 200
     )

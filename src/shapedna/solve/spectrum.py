@@ -31,7 +31,7 @@ class SolverInfo:
     backend : str
         Factorization backend; ``"pyamg"`` for LOBPCG, ``"lapack"`` for the dense path.
     sigma : float
-        The shift (0 for the dense path).
+        The shift; the dense path shift-inverts too (spectra computed before it did say 0).
     n_requested : int
         k.
     n_computed : int
@@ -47,7 +47,9 @@ class SolverInfo:
     n_solves : int
         Applications of the factorization (LOBPCG: iterations).
     max_residual : float
-        Largest normwise backward error ``‖Au − λBu‖ / ((‖A‖₁ + |λ| ‖B‖₁) ‖u‖)``.
+        Largest normwise backward error ``‖Au − λBu‖ / ((‖A‖₁ + |λ| ‖B‖₁) ‖u‖)``.  It is small
+        on a mesh with a sliver whatever the eigenpairs, so it is reported, not trusted: dense and
+        shift-invert results have passed :func:`shapedna.solve.pairs.verify_pairs` (shift-invert residuals).
     timings : dict
         Seconds per phase: ``factorize`` (LOBPCG: the AMG setup), ``lanczos``
         (the iteration; the whole solve for the dense path), ``check``.
