@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import logging
+import numbers
 import time
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from .geometry import Shape, load_shape
 from .geometry.meshing.tetrahedralize import enclosed_solid
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
+from .solve.eigen import check_solver_options
 from .solve.spectrum import BOUNDARY_CONDITIONS
 
 __all__ = ["compute_spectrum"]
@@ -88,8 +90,21 @@ def compute_spectrum(
         Fingerprint the solid enclosed by the (closed) surface instead of the
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument, before the shape is loaded.
     """
-    _check_options(bc=bc, degree=degree, estimate_errors=estimate_errors)
+    _check_options(
+        k=k,
+        degree=degree,
+        bc=bc,
+        seed=seed,
+        quadrature_degree=quadrature_degree,
+        estimate_errors=estimate_errors,
+        solver={"method": method, "check": check, "backend": backend},
+    )
     t0 = time.perf_counter()
     shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
     if solid and shape.dim == 2:
@@ -146,11 +161,38 @@ def compute_spectrum(
     )
 
 
-def _check_options(*, bc: str, degree: int, estimate_errors: bool) -> None:
-    if estimate_errors and degree >= MAX_DEGREE:
-        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
+def _check_options(
+    *,
+    k: int,
+    degree: int,
+    bc: str,
+    seed: int,
+    quadrature_degree: int | None,
+    estimate_errors: bool,
+    solver: dict[str, str],
+) -> None:
+    """Reject bad arguments before any work: TypeError for a wrong type, ValueError for a wrong value."""
+    _check_integer("the number of eigenvalues k", k, low=1)
+    _check_integer("degree", degree, low=1, high=MAX_DEGREE)
+    _check_integer("seed", seed, low=0)
+    if quadrature_degree is not None:
+        _check_integer("quadrature_degree", quadrature_degree, low=1)
+    if not isinstance(bc, str):
+        raise TypeError(f"boundary condition must be a string ({', '.join(BOUNDARY_CONDITIONS)}), got {bc!r}")
     if bc.lower() not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
+    if estimate_errors and degree >= MAX_DEGREE:
+        raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
+    check_solver_options(**solver)
+
+
+def _check_integer(name: str, value: object, *, low: int, high: int | None = None) -> None:
+    """``value`` must be an integer (not a bool, not a float or string) in ``[low, high]``."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+        raise TypeError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
+    if value < low or (high is not None and value > high):
+        bounds = f"from {low} to {high}" if high is not None else f"at least {low}"
+        raise ValueError(f"{name} must be {bounds}, got {value}")
 
 
 def _free_dofs(shape: Shape, dofmap: DofMap, bc: str, notes: list[str]) -> np.ndarray | None:
