@@ -55,6 +55,19 @@ def test_verification_rejects_what_the_normwise_backward_error_accepts():
     assert len(info.value.eigenvalues) < 6  # what passes, if anything
 
 
+def test_one_wrong_eigenvalue_among_many_is_caught():
+    # more pairs than PROBES: the residuals are first probed together, then measured one by one
+    a, b, _ = discretize(torus_mesh(resolution=12), 1)
+    res = smallest_eigenpairs(a, b, 30, vectors=True)
+    lam, vec = res.eigenvalues.copy(), res.eigenvectors
+    solve = factorize(a + b).solve
+    verify_pairs(a, b, solve, lam, vec, tol=1e-6, method="test")  # the right result passes
+    lam[17] *= 1 + 1e-3
+    with pytest.raises(EigenNoConvergence, match="1 of 30 eigenpairs fail") as info:
+        verify_pairs(a, b, solve, lam, vec, tol=1e-6, method="test")
+    assert len(info.value.eigenvalues) == 29
+
+
 def test_verification_rejects_a_duplicated_eigenvector():
     a, b, _ = discretize(torus_mesh(resolution=6), 1)
     res = smallest_eigenpairs(a, b, 3, vectors=True)

@@ -88,8 +88,11 @@ def dense_eigenpairs(
     shifted = (a - sigma * b).tocsr()
     # divide and conquer for all eigenpairs: the subset drivers are no faster at these sizes (measured
     # n = 162 … 2562), and ?sygvx's inverse iteration is slower on the clustered spectra of symmetric shapes
+    # Fortran order, so that LAPACK works in these arrays instead of copies (32 n² bytes instead of 52 n²)
     try:
-        nu, y = sla.eigh(b.toarray(), shifted.toarray(), driver="gvd", overwrite_a=True, overwrite_b=True)
+        nu, y = sla.eigh(
+            b.toarray(order="F"), shifted.toarray(order="F"), driver="gvd", overwrite_a=True, overwrite_b=True
+        )
     except (np.linalg.LinAlgError, ValueError) as err:
         raise EigenNoConvergence(f"the dense eigensolver failed: {err}", eigenvalues=np.empty(0)) from err
     nu, y = nu[::-1][:k], y[:, ::-1][:, :k]  # largest ν = 1/(λ − σ): smallest λ

@@ -18,6 +18,7 @@ import scipy.sparse as sp
 from ..errors import EigenNoConvergence
 
 __all__ = [
+    "PROBES",
     "VERIFY_FACTOR",
     "VERIFY_FLOOR",
     "b_orthonormality_defect",
@@ -34,6 +35,8 @@ logger = logging.getLogger(__name__)
 #: residuals below ``tol`` by their own (Krylov-relation) estimate; measured explicitly they stayed
 #: below ``tol`` on every test mesh, so a factor 10 leaves room for rounding and nothing else.
 VERIFY_FACTOR = 10.0
+#: Random combinations of the residuals that :func:`verify_pairs` probes with one block solve.
+PROBES = 8
 #: Residuals this small are round-off on badly conditioned meshes (a 20×20 square with a boundary
 #: sliver of height 5e-10 reaches 4e-10), whatever the requested ``tol``.
 VERIFY_FLOOR = 1e-8
@@ -45,8 +48,7 @@ def backward_errors(
     lam: np.ndarray,
     vecs: np.ndarray,
     *,
-    av: np.ndarray | None = None,
-    bv: np.ndarray | None = None,
+    residual: np.ndarray | None = None,
 ) -> np.ndarray:
     """Normwise backward errors of eigenpairs of ``A u = λ B u``.
 
@@ -57,8 +59,8 @@ def backward_errors(
         Eigenvalues.
     vecs : (n, m) array
         Eigenvectors (columns).
-    av, bv : (n, m) arrays, optional
-        ``A @ vecs`` and ``B @ vecs`` if already computed.
+    residual : (n, m) array, optional
+        ``A @ vecs − (B @ vecs) · lam`` if already computed.
 
     Returns
     -------
@@ -69,9 +71,7 @@ def backward_errors(
     """
     na = float(abs(a).sum(axis=0).max())
     nb = float(abs(b).sum(axis=0).max())
-    av = a @ vecs if av is None else av
-    bv = b @ vecs if bv is None else bv
-    num = np.linalg.norm(av - bv * lam, axis=0)
+    num = np.linalg.norm(a @ vecs - (b @ vecs) * lam if residual is None else residual, axis=0)
     return num / ((na + np.abs(lam) * nb) * np.linalg.norm(vecs, axis=0))
 
 
@@ -133,9 +133,15 @@ def verify_pairs(
 
     Every pair must have a :func:`shift_invert_residuals` value, and the
     vectors a :func:`b_orthonormality_defect`, of at most
-    ``max(VERIFY_FACTOR · tol, VERIFY_FLOOR)``: then each eigenvalue is within
-    that relative distance (of ``λ − σ``) of a true one, and no two vectors are
-    copies of one eigenvector (which would fake a multiplicity).
+    ``limit = max(VERIFY_FACTOR · tol, VERIFY_FLOOR)``: then each eigenvalue is
+    within that relative distance (of ``λ − σ``) of a true one, and no two
+    vectors are copies of one eigenvector (which would fake a multiplicity).
+
+    The residuals of more than :data:`PROBES` pairs are first probed together:
+    ``PROBES`` Gaussian combinations of them (one block solve instead of k
+    solves) estimate ``Σ_i ρ_i²`` without bias.  An estimate below ``limit²``
+    accepts the result; a pair 10× over the limit passes that only with
+    probability ``P(χ²₈ < 0.08) ≈ 1e-7``.  Otherwise every pair is measured.
 
     Parameters
     ----------
@@ -161,12 +167,21 @@ def verify_pairs(
     EigenNoConvergence
         Some pair fails; carries the eigenvalues (and vectors) of the pairs that pass.
     """
-    av, bv = a @ vecs, b @ vecs
-    errors = backward_errors(a, b, lam, vecs, av=av, bv=bv)
-    residuals = shift_invert_residuals(b, solve, av - bv * lam, vecs, bv)
+    bv = b @ vecs
+    r = a @ vecs
+    r -= bv * lam
+    errors = backward_errors(a, b, lam, vecs, residual=r)
     defect = b_orthonormality_defect(vecs, bv)
     limit = max(VERIFY_FACTOR * tol, VERIFY_FLOOR)
-    logger.debug("%s: largest shift-invert residual %.1e, B-orthonormality defect %.1e", method, max(residuals), defect)
+    if len(lam) > PROBES and defect <= limit:
+        g = np.random.default_rng(0).standard_normal((len(lam), PROBES))
+        z = solve(r @ g)
+        estimate = float(np.einsum("ij,ij->", z, b @ z)) / PROBES
+        logger.debug("%s: probed Σρ² %.1e, B-orthonormality defect %.1e", method, estimate, defect)
+        if estimate <= limit**2:  # NaN fails
+            return errors
+    residuals = shift_invert_residuals(b, solve, r, vecs, bv)
+    logger.debug("%s: largest residual %.1e, B-orthonormality defect %.1e", method, np.max(residuals), defect)
     good = residuals <= limit  # NaN fails
     if good.all() and defect <= limit:
         return errors
