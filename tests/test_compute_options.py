@@ -27,6 +27,8 @@ MISSING = "/nonexistent/folder/shape.off"  # loading it would raise FileNotFound
         ({"method": "lapack"}, ValueError, "method must be one of"),
         ({"check": "all"}, ValueError, "check must be one of"),
         ({"backend": "mumps"}, ValueError, "backend must be one of"),
+        ({"memory_limit": "lots"}, ValueError, "memory limit must be a size such as 8G"),
+        ({"memory_limit": [8]}, TypeError, "memory limit must be a number"),
         ({"degree": 8, "estimate_errors": True}, ValueError, "p must be below 8"),
     ],
 )

@@ -22,6 +22,7 @@ from .geometry.meshing.tetrahedralize import enclosed_solid
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
 from .solve.eigen import check_solver_options
+from .solve.memory import check_memory, parse_memory_limit
 from .solve.spectrum import BOUNDARY_CONDITIONS
 
 __all__ = ["compute_spectrum"]
@@ -48,6 +49,7 @@ def compute_spectrum(
     height_scale: float = 0.1,
     estimate_errors: bool = False,
     solid: bool = False,
+    memory_limit: float | str | None = None,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
 
@@ -90,11 +92,17 @@ def compute_spectrum(
         Fingerprint the solid enclosed by the (closed) surface instead of the
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
+    memory_limit : float or str, optional
+        Bytes the computation may use (``8e9``, ``"8G"``; ``"inf"``: no check).  Default: the cgroup
+        limit where there is one, else the available memory.  The memory of the assembly and the
+        solve is estimated before either starts (:func:`shapedna.solve.memory.estimate_memory`).
 
     Raises
     ------
     TypeError, ValueError
         A bad argument, before the shape is loaded.
+    InsufficientMemoryError
+        The estimated memory exceeds the limit; raised before assembling.
     """
     _check_options(
         k=k,
@@ -104,12 +112,22 @@ def compute_spectrum(
         quadrature_degree=quadrature_degree,
         estimate_errors=estimate_errors,
         solver={"method": method, "check": check, "backend": backend},
+        memory_limit=memory_limit,
     )
     t0 = time.perf_counter()
     shape = load_shape(shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale)
     if solid and shape.dim == 2:
         shape = enclosed_solid(shape, h=h)
     notes = [*shape.notes, *shape.validate(allow_nonmanifold=allow_nonmanifold)]
+    check_memory(
+        shape.cell_geometry(),
+        degree + 1 if estimate_errors else degree,
+        k,
+        quadrature_degree=quadrature_degree,
+        method=method,
+        backend=backend,
+        limit=memory_limit,
+    )
     t1 = time.perf_counter()
     a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
     measure = float(b.sum())
@@ -135,6 +153,7 @@ def compute_spectrum(
             bc=bc,
             allow_nonmanifold=True,
             quadrature_degree=quadrature_degree,
+            memory_limit=memory_limit,
             **solver_options,
         )
         errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
@@ -170,6 +189,7 @@ def _check_options(
     quadrature_degree: int | None,
     estimate_errors: bool,
     solver: dict[str, str],
+    memory_limit: float | str | None,
 ) -> None:
     """Reject bad arguments before any work: TypeError for a wrong type, ValueError for a wrong value."""
     _check_integer("the number of eigenvalues k", k, low=1)
@@ -184,6 +204,7 @@ def _check_options(
     if estimate_errors and degree >= MAX_DEGREE:
         raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
     check_solver_options(**solver)
+    parse_memory_limit(memory_limit)
 
 
 def _check_integer(name: str, value: object, *, low: int, high: int | None = None) -> None:

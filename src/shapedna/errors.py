@@ -12,6 +12,7 @@ __all__ = [
     "DegenerateMeshError",
     "EigenNoConvergence",
     "EmptyMeshError",
+    "InsufficientMemoryError",
     "MeshError",
     "MeshFormatError",
     "MissingDependencyError",
@@ -139,6 +140,23 @@ class EigenNoConvergence(ShapeDNAError, RuntimeError):
         super().__init__(message)
         self.eigenvalues = eigenvalues
         self.eigenvectors = eigenvectors
+
+
+class InsufficientMemoryError(ShapeDNAError, MemoryError):
+    """A computation would need more memory than the process may use; refused before the work.
+
+    Attributes
+    ----------
+    estimate : float
+        Bytes the computation would need (see :func:`shapedna.solve.memory.estimate_memory`).
+    limit : float
+        Bytes the process may use (the cgroup limit, available memory, or the ``memory_limit`` given).
+    """
+
+    def __init__(self, message: str, estimate: float = float("nan"), limit: float = float("nan")) -> None:
+        super().__init__(message)
+        self.estimate = estimate
+        self.limit = limit
 
 
 class MissingDependencyError(ShapeDNAError, ImportError):

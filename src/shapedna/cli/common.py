@@ -8,6 +8,7 @@ from pathlib import Path
 from ..compute import compute_spectrum
 from ..fingerprint import NORMALIZATIONS
 from ..solve import Spectrum
+from ..solve.memory import parse_memory_limit
 from ..solve.spectrum_io import read_if_spectrum
 
 __all__ = [
@@ -73,6 +74,14 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         "would exceed 12 GB), block, ARPACK, or LOBPCG with AMG (extra 'amg')",
     )
     sp.add_argument(
+        "--memory-limit",
+        type=_memory_size,
+        default=None,
+        metavar="SIZE",
+        help="memory the computation may use, e.g. 8G or 512M ('inf': no check); default: the cgroup limit, "
+        "else the available memory. The estimate is checked before assembling",
+    )
+    sp.add_argument(
         "--estimate-errors",
         action="store_true",
         help="also solve with degree p+1 on the same cells: error estimate λ(P_p) − λ(P_p+1) of every eigenvalue",
@@ -100,7 +109,16 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         height_scale=args.height_scale,
         estimate_errors=getattr(args, "estimate_errors", False),
         solid=getattr(args, "solid", False),
+        memory_limit=getattr(args, "memory_limit", None),
     )
+
+
+def _memory_size(text: str) -> float:
+    """``--memory-limit``'s type: bytes from ``8G``-style text, or argparse's usage error."""
+    try:
+        return parse_memory_limit(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def existing_store(path: str) -> str:
