@@ -18,6 +18,7 @@ from ..fingerprint import NORMALIZATIONS
 from ..geometry import Shape, load_shape
 from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
+from ..solve.memory import parse_memory_limit
 from ..solve.spectrum_io import read_if_spectrum
 
 if TYPE_CHECKING:
@@ -95,6 +96,14 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         "would exceed 12 GB), block, ARPACK, or LOBPCG with AMG (extra 'amg')",
     )
     sp.add_argument(
+        "--memory-limit",
+        type=_memory_size,
+        default=None,
+        metavar="SIZE",
+        help="memory the computation may use, e.g. 8G or 512M ('inf': no check); default: the cgroup limit, "
+        "else the available memory. The estimate is checked before assembling",
+    )
+    sp.add_argument(
         "--estimate-errors",
         action="store_true",
         help="also solve with degree p+1 on the same cells: error estimate λ(P_p) − λ(P_p+1) of every eigenvalue",
@@ -123,7 +132,16 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         estimate_errors=getattr(args, "estimate_errors", False),
         solid=getattr(args, "solid", False),
         weld=not getattr(args, "no_weld", False),
+        memory_limit=getattr(args, "memory_limit", None),
     )
+
+
+def _memory_size(text: str) -> float:
+    """``--memory-limit``'s type: bytes from ``8G``-style text, or argparse's usage error."""
+    try:
+        return parse_memory_limit(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def open_store(path: str, *, readonly: bool) -> Store:
@@ -144,9 +162,11 @@ def error_text(err: BaseException) -> str:
             f"a third-party library stopped the program (sys.exit({err.code!r})): the file is malformed or of a kind "
             "it cannot read; convert it to another format"
         )
+    if isinstance(err, ShapeDNAError):  # ours say what to do (InsufficientMemoryError is a MemoryError too)
+        return message or type(err).__name__
     if isinstance(err, MemoryError):
         return "out of memory: use a coarser mesh (--h/--resolution), a lower --degree or a smaller -k"
-    if isinstance(err, ShapeDNAError | ValueError | OSError | ImportError):
+    if isinstance(err, ValueError | OSError | ImportError):
         return message or type(err).__name__
     return (
         f"unexpected {type(err).__name__}: {message} (a bug of shapedna: run with -vv for the traceback and report it)"
