@@ -149,8 +149,10 @@ def smallest_eigenpairs(
     seed : int
         Seed of the start vector/block; same input and seed give the same output.
     blas_threads : int or None
-        BLAS threads during the iteration (1 is fastest on small, busy
-        machines; ``None`` leaves the setting alone).  Needs threadpoolctl.
+        BLAS threads during the dense solve and the iteration (1 is fastest on
+        small, busy machines: a 289-DOF dense solve took 1.8 s with two threads
+        beside another busy process, 15 ms with one; ``None`` leaves the setting
+        alone).  Needs threadpoolctl.
     max_rounds : int
         Deflation rounds before giving up.
     maxiter : int, optional
@@ -171,7 +173,8 @@ def smallest_eigenpairs(
     _validate(k, n, method, check, backend)
     t0 = time.perf_counter()
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
-        return dense_eigenpairs(a, b, k, vectors=vectors, tol=tol, backend=backend, t0=t0)
+        with _blas_threads(blas_threads):
+            return dense_eigenpairs(a, b, k, vectors=vectors, tol=tol, backend=backend, t0=t0)
     method = _resolve_method(method, factor_bytes)
     if method == "lobpcg":
         return lobpcg_eigenpairs(
