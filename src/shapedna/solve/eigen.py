@@ -282,9 +282,9 @@ def _shift_invert(
         t2 = time.perf_counter()
         check = resolve_check(check, method, lam, k, block_size)
         done = complete(check, a, b, sigma, counted, lam, vec, k, tol=tol, seed=seed, max_rounds=max_rounds)
+        lam, vec = done.eigenvalues[:k], done.eigenvectors[:, :k]
+        res = verify_pairs(a, b, fac.solve, lam, vec, tol=tol, method={"block": "block Lanczos"}.get(method, "ARPACK"))
         t_chk = time.perf_counter() - t2
-    lam, vec = done.eigenvalues[:k], done.eigenvectors[:, :k]
-    res = verify_pairs(a, b, fac.solve, lam, vec, tol=tol, method="block Lanczos" if method == "block" else "ARPACK")
     info = SolverInfo(
         "block-lanczos" if method == "block" else "arpack",
         fac.backend,

@@ -52,7 +52,8 @@ class SolverInfo:
         shift-invert results have passed :func:`shapedna.solve.pairs.verify_pairs` (shift-invert residuals).
     timings : dict
         Seconds per phase: ``factorize`` (LOBPCG: the AMG setup), ``lanczos``
-        (the iteration; the whole solve for the dense path), ``check``.
+        (the iteration; the whole solve for the dense path), ``check`` (the
+        completeness check and the verification of the pairs).
     """
 
     method: str
