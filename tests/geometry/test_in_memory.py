@@ -106,3 +106,10 @@ def test_no_mesh_library_is_imported_unless_given():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_ragged_arrays_are_one_clear_error():
+    from shapedna.errors import UnsupportedShapeError
+
+    with pytest.raises(UnsupportedShapeError, match="rows of different lengths"):
+        compute_spectrum(([[0, 0, 0], [1, 0]], [[0, 1]]), k=2)

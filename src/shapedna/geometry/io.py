@@ -224,7 +224,12 @@ def _is_array_pair(obj: object) -> bool:
 
 
 def _from_arrays(obj: Any, options: ReadOptions) -> Shape:
-    points, cells = np.asarray(obj[0]), np.asarray(obj[1])
+    try:
+        points, cells = np.asarray(obj[0]), np.asarray(obj[1])
+    except ValueError:  # ragged rows: numpy cannot make an array of them
+        raise UnsupportedShapeError(
+            "(vertices, faces) arrays have rows of different lengths; give (n, 3) points and (m, 3) or (m, 4) cells"
+        ) from None
     if points.ndim != 2 or cells.ndim != 2 or cells.shape[1] not in (3, 4):
         raise UnsupportedShapeError(
             f"(vertices, faces) arrays must be (n, 3) points and (m, 3) triangles or (m, 4) tetrahedra, "
