@@ -87,7 +87,7 @@ def test_jobs_and_dask_give_bit_identical_stores_in_sqlite_and_postgres(tmp_path
     assert "0 stored, 0 failed, 5 already there" in capsys.readouterr().out  # resumes: nothing recomputed
 
 
-def test_two_concurrent_db_add_into_one_postgres_store(pg_url):
+def test_two_concurrent_db_add_into_one_postgres_store(pg_url, tmp_path):
     shapes = [f"sphere:radius={1 + i / 10}" for i in range(9)]
     runs = [shapes[:6], shapes[3:][::-1]]  # overlapping, met from both ends
     procs = [
@@ -97,11 +97,13 @@ def test_two_concurrent_db_add_into_one_postgres_store(pg_url):
             stderr=subprocess.PIPE,
             text=True,
             env=subprocess_env(),
+            cwd=tmp_path,
         )
         for run in runs
     ]
     outs = [p.communicate(timeout=120) for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outs
+    assert list(tmp_path.iterdir()) == []  # a store URL is not a path: no "postgresql:" folder appears
     with open_store(pg_url, readonly=True) as db:
         names = [r.name for r in db.all()]
         assert sorted(names) == sorted(shapes) and db.failures() == []  # nothing lost, nothing twice

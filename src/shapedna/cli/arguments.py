@@ -22,6 +22,7 @@ from ..fem.lagrange import MAX_DEGREE
 from ..geometry.io import SHAPE_FILE_SUFFIXES
 from ..solve.spectrum_io import EIGENFUNCTION_FORMATS, SPECTRUM_FORMATS
 from ..store.export import EXPORT_FORMATS
+from ..store.postgres import is_postgres_url
 
 __all__ = [
     "EXIT_STATUS",
@@ -212,7 +213,7 @@ def prepare(args: argparse.Namespace, command: str) -> None:
     """Create the missing folders of output files and expand folders and globs among several inputs."""
     for dest in _outputs(command):
         value = getattr(args, dest, None)
-        if value and value != "-":
+        if value and value != "-" and not is_postgres_url(value):
             Path(value).parent.mkdir(parents=True, exist_ok=True)
     if isinstance(getattr(args, "inputs", None), list):
         args.inputs = expand_inputs(args.inputs)
