@@ -2,7 +2,8 @@
 
 Three kinds: exact surfaces (``sphere``, ``ellipsoid``, ``torus``, ``cylinder``,
 ``disk``, …; parametrized, see :mod:`shapedna.geometry.parametric.surfaces` and
-:mod:`shapedna.geometry.parametric.ogrid`), exact solids (``ball``,
+:mod:`shapedna.geometry.parametric.ogrid`; the genus-2 ``double-torus`` is an
+implicit surface, :mod:`shapedna.geometry.implicit`), exact solids (``ball``,
 ``solid-cylinder``, ``shell``; see :mod:`shapedna.geometry.parametric.solids`) and
 straight-sided meshes (``icosphere``, ``torus-mesh``, ``polygon-disk``, and the
 flat ``square``, ``rectangle``, ``cube`` and ``box``, whose meshes are exact too;
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ShapeSpecError
+from .implicit import builders as implicit
 from .meshing import polyhedra
 from .parametric import ogrid, solids, surfaces
 from .shape import Shape
@@ -66,6 +68,12 @@ def _shapes() -> dict[str, ShapeInfo]:
             "cap-ogrid", ogrid.ogrid_cap, "exact spherical cap (radius=1, angle=π/2) on the O-grid, no singular pole"
         ),
         ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
+        ShapeInfo(
+            "double-torus",
+            implicit.double_torus_surface,
+            "smooth genus-2 surface (χ = −2): tori (R=1, r=0.5) at x = ±d (d=1.25) joined with blend radius 0.4; "
+            "resolution = edges around a tube",
+        ),
         ShapeInfo("square", polyhedra.square_mesh, "square [0,a]² (a=1), structured triangles"),
         ShapeInfo("rectangle", polyhedra.rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
         ShapeInfo("cube", polyhedra.cube_mesh, "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),

@@ -1,0 +1,78 @@
+"""Built-in implicit surfaces: meshing a zero set at a target edge length, and the genus-2 ``double-torus``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...errors import ShapeSpecError
+from ..meshing.sizing import divisions
+from .functions import ImplicitFunction, SmoothMin, TorusDistance
+from .marching import marching_tetrahedra
+from .relax import relax_mesh
+from .surface import ImplicitSurface
+
+__all__ = ["double_torus_surface", "implicit_mesh"]
+
+
+def implicit_mesh(
+    function: ImplicitFunction, lo: np.ndarray, hi: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A relaxed mesh of ``{F = 0}`` inside the box ``[lo, hi]`` with edges of about ``h``.
+
+    Marching tetrahedra on a grid of spacing ``2h`` (its relaxed edges come out
+    half the spacing), offset by an irrational fraction so that grid points do
+    not fall on symmetry planes, then :func:`~.relax.relax_mesh`.
+    """
+    shift = (math.sqrt(2) - 1) * 0.1 * h
+    points, triangles = marching_tetrahedra(function, lo + shift, hi + shift, 2 * h)
+    return relax_mesh(function, points, triangles)
+
+
+def double_torus_surface(
+    R: float = 1.0,
+    r: float = 0.5,
+    d: float = 1.25,
+    blend: float = 0.4,
+    *,
+    h: float | None = None,
+    resolution: int | None = None,
+) -> ImplicitSurface:
+    """A smooth genus-2 surface: two tori of revolution (R, r) centred at ``x = ±d``, joined smoothly.
+
+    The zero set of :class:`~.functions.SmoothMin` of the two tori's signed
+    distances with radius ``blend``: the crease where they meet is rounded, and
+    χ = −2.  The defaults keep every radius of curvature near 0.5 or more (the
+    tube and hole radii, the blend) for an area of about 38, so that 500
+    eigenvalues reach the heat trace's asymptotic regime.  ``resolution`` is the
+    number of edges around a tube (default 16; ``h``: the edge length).
+
+    Raises
+    ------
+    ShapeSpecError
+        Parameters that make no genus-2 surface, or a mesh too coarse to resolve it.
+    """
+    if not (R > r > 0 and d > 0 and blend > 0):
+        raise ShapeSpecError(
+            f"a double torus needs R > r > 0, d > 0 and blend > 0; got R={R}, r={r}, d={d}, blend={blend}"
+        )
+    if not d < R + r:
+        raise ShapeSpecError(
+            f"the two tori must overlap (d < R + r) to make one genus-2 surface; got d={d}, R + r={R + r}"
+        )
+    n = divisions(2 * math.pi * r, h, resolution, 16, "double torus")
+    function = SmoothMin(TorusDistance(R, r, (-d, 0.0, 0.0)), TorusDistance(R, r, (d, 0.0, 0.0)), blend)
+    margin = r + blend
+    hi = np.array([d + R + r + margin, R + r + margin, r + margin])
+    points, triangles = implicit_mesh(function, -hi, hi, 2 * math.pi * r / n)
+    source = f"double-torus:R={R},r={r},d={d},blend={blend},resolution={n}"
+    surface = ImplicitSurface(function, points, triangles, source=source)
+    if surface.n_components != 1 or surface.euler_characteristic != -2:
+        raise ShapeSpecError(
+            f"{source}: the mesh does not resolve the surface (it has {surface.n_components} components and "
+            f"χ = {surface.euler_characteristic}, not one and −2); give a larger resolution (smaller h), "
+            "or tori that overlap with a blend smaller than their holes"
+        )
+    surface.validate()
+    return surface
