@@ -42,16 +42,8 @@ CASES = {
     "sphere": (sphere_eigenvalues(K, radius=1.5), "neumann", True, 4 * np.pi * 1.5**2, None, 2, 1 / 3),
     "flat-torus": (flat_torus_eigenvalues(K, 1.0, 2.0), "neumann", True, 2.0, None, 0, 0.0),
 }
-# the issue's bars (area 1e-5, boundary length 1e-4) are not yet met by these (measured: annulus 0.3 Neumann
-# area 2.1e-5 and length 4.8e-4; length 1.7e-4 disk Neumann, 1.3e-4 annulus 0.5 Neumann, 3.0e-4 and 4.5e-4
-# hemisphere Dirichlet and Neumann, hemisphere Neumann area 1.1e-5) — the error bars cover those errors
-SHORT_OF_THE_BAR = {
-    "disk-neumann": "length",
-    "annulus-0.3-neumann": "area",
-    "annulus-0.5-neumann": "length",
-    "hemisphere-dirichlet": "length",
-    "hemisphere-neumann": "area",
-}
+# the issue's bars: area within 1e-5 and boundary length within 1e-4 (relative), for every case
+AREA_BAR, LENGTH_BAR = 1e-5, 1e-4
 
 
 def test_stored_annulus_eigenvalues_are_the_exact_ones():
@@ -76,11 +68,10 @@ def test_invariants_from_exact_spectra(name):
         assert inv.chi == chi and inv.chi_confident
     else:
         assert inv.constant_term.value == pytest.approx(c0, abs=3e-3)
-    # the issue's bars where they are met; elsewhere within 5e-5 (area) and 1e-3 (length)
-    short = SHORT_OF_THE_BAR.get(name)
-    assert abs(inv.area.value / area - 1) < (5e-5 if short == "area" else 1e-5)
+    # the issue's bars
+    assert abs(inv.area.value / area - 1) < AREA_BAR
     if length is not None:
-        assert abs(inv.boundary_length.value / length - 1) < (1e-3 if short else 1e-4)
+        assert abs(inv.boundary_length.value / length - 1) < LENGTH_BAR
     # the plain Weyl slope is the rough estimate the paper mentions: the boundary term biases it by about
     # L / √(4πA·k), 7.5 % for the annulus a = 0.7 (L = 3.4π, A = 0.51π, k = 1000)
     assert abs(weyl_area(lam, 0 if bc == "dirichlet" and not closed else 1) / area - 1) < 0.12
@@ -183,3 +174,17 @@ def test_cone_constant_term_and_subdivision():
     assert smooth.euler_characteristic == 2 and abs(6 * cone_constant_term(smooth) - 2) < 0.01
     # the square's four right-angle corners: 4 · (π² − π²/4)/(24π · π/2) = 1/4 (the corner term, not χ/6)
     assert cone_constant_term(square_mesh(resolution=4)) == pytest.approx(0.25, rel=1e-12)
+
+
+def test_shortest_periodic_orbit_from_the_spectrum():
+    """The bouncing ball between an annulus's circles, ℓ = 2(b − a), read off its own spectrum (a lower estimate)."""
+    from shapedna.fingerprint.heat_trace_exact import last_gap, shortest_orbit
+
+    for a in (0.3, 0.7):
+        lam = ANNULI[f"a{a}_dirichlet"]
+        count, cut = last_gap(lam)
+        ell = shortest_orbit(lam, count, cut, 3.0)
+        assert 0.8 * 2 * (1 - a) < ell <= 2 * (1 - a)
+    lam = CASES["hemisphere-dirichlet"][0]  # great circles, ℓ = 2π: none shorter
+    count, cut = last_gap(lam)
+    assert shortest_orbit(lam, count, cut, 5.0) == np.inf

@@ -31,34 +31,37 @@ at the cut, so the tail's fluctuations do not matter; the narrow windows keep
 near t ≈ 1).  Each invariant is the median of the twenty fits and its
 uncertainty three times their robust (MAD-based) standard deviation.
 
-Exact eigenvalues (a bare array without ``fem_degree``) are cut in the last gap
-of the spectrum (Λ between two distinct eigenvalues, so no multiplet is cut) and
-the cut is accounted for exactly: ``Σ_{λ<Λ} e^(−λt) − N(Λ) e^(−Λt)`` is fitted
-by ``Σ c_α t^α P(1 − α, Λt)`` (``P`` the regularized incomplete gamma, continued
-to the half-integer α > 1 of the boundary's curvature terms; every fitted term
-gets its own Weyl remainder).  What is left is the fluctuation of the counting
-function beyond Λ, of size ``e^(−Λt)·|N − N̄|``, which the fit measures on the
-top of the spectrum.  Windows ``[a, r·a]/Λ`` (``a`` 8–30, ``r`` 1.5–6) with 1–3
-correction terms are accepted when their residual is within twice that
-fluctuation (the spectrum's own asymptotic regime: a narrow annulus leaves it
-at t ≈ (b − a)²/20, where the orbits bouncing between its circles appear); each
-invariant is taken from the accepted fit with the smallest error bound, the
-fluctuation carried through the least squares plus twice the change when one
-more term is fitted, widened to cover every accepted fit whose bound is within
-three times the best.  χ is "confident" when the whole interval
-``6c₀ ± uncertainty`` rounds to the same integer.  The bounds hold once the
-spectrum reaches its asymptotic regime (``8/λ_k`` well below the squared width
-of a narrow domain and its squared radii of curvature): with 200 eigenvalues
-instead of 1000 the annulus 0.3 gives area 3.0e-5 ± 8.7e-6 (Dirichlet) and the
-Neumann disk 1.7e-4 ± 1.1e-4 — χ still rounded right, the bound too small.
+Exact eigenvalues (a bare array without ``fem_degree``) are fitted by
+:mod:`shapedna.fingerprint.heat_trace_exact`: the spectrum is cut in its last
+gap and the cut modelled exactly (every term with its incomplete-gamma Weyl
+remainder); the least squares are weighted by what is left, the counting
+function's fluctuation beyond the cut ``e^(−Λt)·F`` plus a relative tolerance
+``δ·Z`` (1e-13 … 1e-9, each a fit of its own); windows ``[a, r·a]/Λ`` (``a``
+8–30, ``r`` 1.5–6) with 1–5 correction terms are accepted by their weighted
+residual, and not where a periodic orbit read off the spectrum's own length
+spectrum (``e^(−ℓ²/4t)``, the bouncing ball of a narrow annulus) exceeds δ.
+Each invariant comes from the accepted fit with the smallest bound — the
+fluctuation and the tolerance carried through the least squares as a worst
+case, plus twice the change when one more term is fitted — widened to cover
+every accepted fit whose bound is within three times the best.  χ is
+"confident" when the whole interval ``6c₀ ± uncertainty`` rounds to the same
+integer.  The bounds hold once the spectrum reaches its asymptotic regime
+(``8/λ_k`` well below the squared width of a narrow domain and its squared
+radii of curvature); with fewer eigenvalues they can be too small — measured
+with 500: the annuli 0.3 and 0.5 Dirichlet give 6c₀ − χ = 1.1e-2 ± 6.4e-3 and
+3.0e-3 ± 1.8e-3 (χ still confident), with 200 the hemisphere Dirichlet area
+2.2e-5 ± 2.3e-6.
 
 Measured (see ``tests/fingerprint/test_invariants.py``): from 1000 exact
 eigenvalues of the disk, annuli with radius ratios 0.3, 0.5, 0.7, the
 hemisphere (Dirichlet and Neumann), the sphere, the flat torus and rectangles:
-every error within its bound and χ confident on every smooth one; area within
-1e-5 (2.1e-5 for the annulus 0.3 Neumann, 1.1e-5 hemisphere Neumann), boundary
-length within 1e-4 for the Dirichlet disk and annuli and the annulus 0.7
-Neumann (up to 4.8e-4 for the Neumann disk, annuli 0.3/0.5 and hemispheres).
+every error within its bound, χ confident on every smooth one (6c₀ within
+5.3e-3 of χ, bounds up to 0.068 for the annulus 0.7 Neumann); area within
+2.7e-6 (annulus 0.5 Neumann; 5e-8 for the disks and hemispheres) and boundary
+length within 5.0e-5 (annulus 0.5 Neumann; 2e-6 for the disks and
+hemispheres); the Neumann cases are the harder ones (their √t coefficient is
+five times the Dirichlet one, ``5∫κ²/(256√π)`` against ``∫κ²/(256√π)``, and the
+annuli's bouncing ball limits the windows).
 From shapedna's own P3 spectra of about 300 eigenvalues with 24–30 DOFs per
 eigenvalue (exact sphere, torus R=2 r=1, disk), area within 5e-4 and χ within
 0.1; a genus-2 surface of area 128 needs about 500 eigenvalues for χ within
@@ -71,7 +74,6 @@ then says so.
 
 from __future__ import annotations
 
-import itertools
 import logging
 from dataclasses import dataclass
 
@@ -81,6 +83,7 @@ from ..geometry.mesh.subdivision import cone_constant_term
 from ..geometry.mesh.triangle import TriangleMesh
 from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
+from .heat_trace_exact import exact_estimates
 
 logger = logging.getLogger(__name__)
 
@@ -98,17 +101,6 @@ __all__ = [
 WINDOW_STARTS = (8.0, 10.0, 12.0, 15.0, 18.0)  # a: the window starts at t = a / λ_k
 WINDOW_RATIOS = (3.0, 5.0)  # r: and ends at t = r·a / λ_k
 EXTRA_TERMS = (1, 2)  # correction terms after c₀
-# exact eigenvalues (no FEM error column): the cut-corrected fit of :func:`_fit_cut` on the windows
-# [a, r·a] / Λ, each with 1–3 correction terms, the best-bounded accepted fit per invariant
-EXACT_WINDOW_STARTS = (8.0, 10.0, 12.0, 14.0, 16.0, 20.0, 25.0, 30.0)
-EXACT_WINDOW_RATIOS = (1.5, 2.0, 2.5, 3.0, 4.0, 6.0)
-EXACT_EXTRA_TERMS = (1, 2, 3)
-#: a fit is inside the asymptotic regime when its residual is within this many tail fluctuations
-RESIDUAL_FACTOR = 2.0
-#: the truncation error is bounded by this multiple of the change when one more term is fitted
-TRUNCATION_FACTOR = 2.0
-#: fits whose bound is within this factor of the best one must agree with it to within the reported bound
-CONSISTENCY_FACTOR = 3.0
 WINDOWS = (12.0, 15.0, 18.0)  # solids: windows [a, 10a] / λ_k ...
 SOLID_EXTRA_TERMS = (1, 2, 3)  # ... with these numbers of terms
 
@@ -237,119 +229,6 @@ def _fit(
     return coef / norms
 
 
-def _last_gap(lam: np.ndarray) -> tuple[int, float]:
-    """Eigenvalues kept (those below the last gap, so no cluster is cut) and the cut Λ in that gap."""
-    gaps = np.flatnonzero(np.diff(lam) > 1e-9 * lam[-1])
-    if len(gaps) == 0:
-        raise ValueError("the eigenvalues have no gap: cannot cut the spectrum between two of them")
-    k = int(gaps[-1]) + 1
-    return k, 0.5 * float(lam[k - 1] + lam[k])
-
-
-def _upper_gamma_q(a: float, x: np.ndarray) -> np.ndarray:
-    """The regularized upper incomplete gamma ``Q(a, x) = Γ(a, x)/Γ(a)``, continued to a ≤ 0 (0 at a = 0, −1, …)."""
-    from scipy.special import gamma, gammaincc
-
-    if a > 0:
-        return gammaincc(a, x)
-    if float(a).is_integer():
-        return np.zeros_like(x)
-    return _upper_gamma_q(a + 1, x) - x**a * np.exp(-x) / gamma(a + 1)
-
-
-def _cut_column(alpha: float, t: np.ndarray, cut: float) -> np.ndarray:
-    """The part of the heat-trace term ``t^α`` carried by the eigenvalues below ``cut``: ``t^α P(1 − α, Λt)``.
-
-    The term ``t^α`` belongs to the smooth counting function ``λ^(−α)/Γ(1 − α)``;
-    summing ``e^(−λt)`` over it up to Λ, counted as ``e^(−Λt) N(Λ) + t ∫₀^Λ N e^(−λt) dλ``,
-    leaves ``t^α (1 − Q(1 − α, Λt))`` (``t^α`` itself for α = 1, 2, …, which have no density).
-    """
-    return t**alpha * (1.0 - _upper_gamma_q(1.0 - alpha, cut * t))
-
-
-def _fit_cut(
-    heat: np.ndarray, count: int, cut: float, t: np.ndarray, *, sign: float, closed: bool, extra: int
-) -> tuple[np.ndarray, float, np.ndarray]:
-    """Fit ``Σ_{λ<Λ} e^(−λt) − N(Λ) e^(−Λt)`` by the cut heat-trace terms (see :func:`_cut_column`).
-
-    ``heat`` is ``e^(−λ_i t)`` ``(len(t), count)``.  What is left after the fit is the
-    fluctuating part of the counting function beyond Λ, ``t ∫_Λ^∞ (N − N̄) e^(−λt) dλ``,
-    of size ``e^(−Λt)`` times the fluctuation ``N − N̄``; the fit is weighted by
-    ``e^(Λt)`` so that it is of one size over the window.  Returns the coefficients
-    (area, [length], c₀, corrections…), the residual and, per coefficient, the
-    largest change that a fluctuation of 1 (in those units) can make.
-    """
-    z = heat.sum(axis=1) - count * np.exp(-cut * t)
-    alphas = [-1.0] + ([] if closed else [-0.5]) + [0.0]
-    alphas += [float(j) if closed else j / 2 for j in range(1, extra + 1)]  # closed: integer powers only
-    cols = [_cut_column(a, t, cut) for a in alphas]
-    cols[0] = cols[0] / (4 * np.pi)
-    if not closed:
-        cols[1] = cols[1] * sign / (8 * np.sqrt(np.pi))
-    weight = np.exp(cut * t)
-    m = np.column_stack(cols) * weight[:, None]
-    norms = np.linalg.norm(m, axis=0)
-    pinv = np.linalg.pinv(m / norms) / norms[:, None]
-    coef = pinv @ (z * weight)
-    residual = float(np.sqrt(np.mean((z * weight - m @ coef) ** 2)))
-    return coef, residual, np.abs(pinv).sum(axis=1)
-
-
-def _exact_estimates(lam: np.ndarray, *, sign: float, closed: bool) -> tuple[list[Estimate], tuple[float, float]]:
-    """Area, [length], c₀ from exact eigenvalues: per invariant, the accepted fit with the smallest error bound.
-
-    Each window ``[a, r·a]/Λ`` is fitted with 1, 2 and 3 correction terms.  A fit is
-    accepted when its residual is within :data:`RESIDUAL_FACTOR` times the
-    fluctuation of the counting function about its fitted Weyl part (measured on
-    the top fifth of the spectrum): then the data are the expansion plus tail
-    noise.  Its error bound is the noise bound (that fluctuation carried through
-    the least squares, worst case over the window) plus :data:`TRUNCATION_FACTOR`
-    times the change when one more term is fitted (the truncation); the best
-    bound is widened to the differences to the fits whose bounds are within
-    :data:`CONSISTENCY_FACTOR` of it.
-    """
-    count, cut = _last_gap(lam)
-    kept = lam[:count]
-    nq = 2 if closed else 3
-    top = np.arange(int(0.8 * count), count)
-    values, bounds, ranges = [], [], []
-    for a in EXACT_WINDOW_STARTS:
-        for r in EXACT_WINDOW_RATIOS:
-            t = np.geomspace(a / cut, r * a / cut, 40)
-            heat = np.exp(-np.outer(t, kept))
-            fits = [
-                _fit_cut(heat, count, cut, t, sign=sign, closed=closed, extra=e)
-                for e in (*EXACT_EXTRA_TERMS, EXACT_EXTRA_TERMS[-1] + 1)
-            ]
-            for (coef, residual, gain), (finer, _, _) in itertools.pairwise(fits):
-                smooth_count = coef[0] * kept[top] / (4 * np.pi) + coef[nq - 1]
-                if not closed:
-                    smooth_count = smooth_count + coef[1] * sign * np.sqrt(kept[top]) / (4 * np.pi)
-                fluctuation = float(np.sqrt(np.mean((top + 0.5 - smooth_count) ** 2)))
-                if residual > RESIDUAL_FACTOR * fluctuation:
-                    continue  # outside the asymptotic regime, or too few terms
-                values.append(coef[:nq])
-                bounds.append(fluctuation * gain[:nq] + TRUNCATION_FACTOR * np.abs(coef[:nq] - finer[:nq]))
-                ranges.append((float(t[0]), float(t[-1])))
-    if not values:
-        raise ValueError(
-            "no window of the heat trace fits its small-t expansion: too few or too inaccurate eigenvalues"
-        )
-    v, b = np.array(values), np.array(bounds)
-    best = np.argmin(b, axis=0)
-    cols = np.arange(nq)
-    best_value, best_bound = v[best, cols], b[best, cols]
-    # the chosen fit must agree with every other fit of comparable bound: the bound covers their differences
-    close = b <= CONSISTENCY_FACTOR * best_bound
-    best_bound = np.maximum(best_bound, np.max(np.where(close, np.abs(v - best_value), 0.0), axis=0))
-    used = [x for i in set(best.tolist()) for x in ranges[i]]
-    if not np.isfinite(best_bound).all():
-        raise ValueError(
-            "no window of the heat trace fits its small-t expansion: too few or too inaccurate eigenvalues"
-        )
-    return [Estimate(float(v), float(u)) for v, u in zip(best_value, best_bound, strict=True)], (min(used), max(used))
-
-
 def heat_trace_invariants(
     spectrum: Spectrum | np.ndarray,
     *,
@@ -401,7 +280,8 @@ def heat_trace_invariants(
     lam = np.maximum(lam, 0.0)  # round-off negatives of the zero modes
     sign = -1.0 if boundary == "dirichlet" else 1.0
     if fem_degree is None:
-        estimates, window = _exact_estimates(lam, sign=sign, closed=bool(closed))
+        values, bounds, window = exact_estimates(lam, sign=sign, closed=bool(closed))
+        estimates = [Estimate(float(v), float(u)) for v, u in zip(values, bounds, strict=True)]
         area, c0 = estimates[0], estimates[-1]
         length = None if closed else estimates[1]
     else:
