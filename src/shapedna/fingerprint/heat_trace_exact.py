@@ -50,6 +50,8 @@ WINDOW_RATIOS = (1.5, 2.0, 2.5, 3.0, 4.0, 6.0)  # r
 EXTRA_TERMS = (1, 2, 3, 4, 5)  # correction terms after c₀ (one more is fitted for the truncation)
 #: relative tolerances δ of the expansion, each a fit of its own (the weights σ = F e^(−Λt) + δ Z)
 TOLERANCES = (1e-13, 1e-12, 1e-11, 1e-10, 1e-9)
+#: finite-element spectra: their eigenvalues deviate from the fitted error model by more than round-off
+FEM_TOLERANCES = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
 #: a fit is accepted when its residual, weighted by 1/σ, is within this factor (RMS)
 RESIDUAL_FACTOR = 2.0
 #: the truncation error is bounded by this multiple of the change when one more term is fitted
@@ -133,14 +135,25 @@ def shortest_orbit(lam: np.ndarray, count: int, cut: float, longest: float) -> f
 
 
 def _window_fits(
-    kept: np.ndarray, count: int, cut: float, t: np.ndarray, fluctuation: float, *, sign: float, closed: bool
+    kept: np.ndarray,
+    count: int,
+    cut: float,
+    t: np.ndarray,
+    fluctuation: float,
+    *,
+    sign: float,
+    closed: bool,
+    fem_degree: int | None,
+    tolerances: tuple[float, ...],
 ) -> list[list[tuple[np.ndarray, float, np.ndarray]]]:
     """Per tolerance δ, per number of correction terms: (area, [length], c₀), weighted residual, error bound of noise.
 
     The data ``Σ_{λ<Λ} e^(−λt) − N(Λ) e^(−Λt)`` on the sample times ``t``; see the module docstring.
+    With ``fem_degree`` p the column ``−t Λ Σ (λ/Λ)^(p+1) e^(−λt)`` of the finite-element error is fitted too.
     """
     nq = 2 if closed else 3
-    z = np.exp(-np.outer(t, kept)).sum(axis=1) - count * np.exp(-cut * t)
+    heat = np.exp(-np.outer(t, kept))
+    z = heat.sum(axis=1) - count * np.exp(-cut * t)
     tail = np.exp(-cut * t)
     alphas = [-1.0] + ([] if closed else [-0.5]) + [0.0]
     alphas += [float(j) if closed else j / 2 for j in range(1, EXTRA_TERMS[-1] + 2)]  # closed: integer powers only
@@ -148,27 +161,41 @@ def _window_fits(
     cols[:, 0] /= 4 * np.pi
     if not closed:
         cols[:, 1] *= sign / (8 * np.sqrt(np.pi))
+    # finite-element error columns −t Λ Σ (λ/Λ)^q e^(−λt): the model (q = p + 1) and its next term (q = p + 2)
+    fem = [] if fem_degree is None else [-t * cut * (heat @ (kept / cut) ** q) for q in (fem_degree + 1, fem_degree + 2)]
     # the tail's response per unit fluctuation n(Λ + s): t e^(−Λt − st); a worst case integrates |kernel| over s
     s = np.geomspace(1e-3 / t[-1], 60 / t[0], TAIL_NODES)
     response = t * np.exp(-np.outer(s, t)) * tail
     out = []
-    for delta in TOLERANCES:
+    for delta in tolerances:
         w = 1.0 / (fluctuation * tail + delta * np.abs(z))
         row = []
         for extra in (*EXTRA_TERMS, EXTRA_TERMS[-1] + 1):
-            m = cols[:, : nq + extra] * w[:, None]
-            norms = np.linalg.norm(m, axis=0)
-            solve = np.linalg.pinv(m / norms, rcond=1e-14) / norms[:, None] * w  # data z → coefficients
-            coef = solve @ z
-            residual = float(np.sqrt(np.mean(((z - cols[:, : nq + extra] @ coef) * w) ** 2)))
-            noise = fluctuation * np.trapezoid(np.abs(response @ solve.T), s, axis=0) + np.abs(solve) @ (delta * z)
+            fit = _weighted_fit(z, w, np.column_stack([cols[:, : nq + extra], *fem[:1]]), response, s, fluctuation, delta)
+            coef, residual, noise = fit
+            if fem:  # the change when the error model gets its next term counts as its uncertainty
+                finer = _weighted_fit(z, w, np.column_stack([cols[:, : nq + extra], *fem]), response, s, fluctuation, delta)
+                noise = noise[:nq] + TRUNCATION_FACTOR * np.abs(finer[0][:nq] - coef[:nq])
             row.append((coef[:nq], residual, noise[:nq]))
         out.append(row)
     return out
 
 
+def _weighted_fit(
+    z: np.ndarray, w: np.ndarray, cols: np.ndarray, response: np.ndarray, s: np.ndarray, fluctuation: float, delta: float
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """Least squares of ``z`` by ``cols`` weighted by ``w``: coefficients, weighted RMS residual, noise bound."""
+    m = cols * w[:, None]
+    norms = np.linalg.norm(m, axis=0)
+    solve = np.linalg.pinv(m / norms, rcond=1e-14) / norms[:, None] * w  # data z → coefficients
+    coef = solve @ z
+    residual = float(np.sqrt(np.mean(((z - cols @ coef) * w) ** 2)))
+    noise = fluctuation * np.trapezoid(np.abs(response @ solve.T), s, axis=0) + np.abs(solve) @ (delta * z)
+    return coef, residual, noise
+
+
 def exact_estimates(
-    lam: np.ndarray, *, sign: float, closed: bool
+    lam: np.ndarray, *, sign: float, closed: bool, fem_degree: int | None = None
 ) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
     """Area, [length], c₀ from exact eigenvalues with their error bounds, and the range of t of the chosen fits.
 
@@ -186,14 +213,17 @@ def exact_estimates(
     slope, root, const = _weyl_fit(lam, count)
     top = np.arange(int(0.8 * count), count)
     fluctuation = float(np.max(np.abs(top + 0.5 - (slope * kept[top] + root * np.sqrt(kept[top]) + const))))
+    tolerances = TOLERANCES if fem_degree is None else FEM_TOLERANCES
     longest_t = WINDOW_STARTS[-1] * WINDOW_RATIOS[-1] / cut
     # orbits longer than this leave e^(−ℓ²/4t) below the smallest tolerance on every window
-    orbit = shortest_orbit(lam, count, cut, np.sqrt(4 * longest_t * np.log(1 / TOLERANCES[0])))
+    orbit = shortest_orbit(lam, count, cut, np.sqrt(4 * longest_t * np.log(1 / tolerances[0])))
     values, bounds, ranges = [], [], []
     for a, r in itertools.product(WINDOW_STARTS, WINDOW_RATIOS):
         t = np.geomspace(a / cut, r * a / cut, SAMPLES)
-        fits = _window_fits(kept, count, cut, t, fluctuation, sign=sign, closed=closed)
-        for delta, row in zip(TOLERANCES, fits, strict=True):
+        fits = _window_fits(
+            kept, count, cut, t, fluctuation, sign=sign, closed=closed, fem_degree=fem_degree, tolerances=tolerances
+        )
+        for delta, row in zip(tolerances, fits, strict=True):
             if orbit**2 / (4 * t[-1]) < np.log(1 / delta):
                 continue  # a periodic orbit reaches the data at this tolerance
             for (coef, residual, noise), (finer, _, _) in itertools.pairwise(row):
