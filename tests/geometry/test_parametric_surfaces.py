@@ -20,7 +20,11 @@ from tests.helpers import loglog_slope, rotation
 
 SURFACES = {
     "sphere": lambda: sphere_surface(radius=1.3, resolution=3),
+    "sphere-slerp": lambda: sphere_surface(radius=1.3, map="slerp", resolution=3),
+    "sphere-latlon": lambda: sphere_surface(radius=1.3, map="latlon", resolution=5),
     "ellipsoid": lambda: ellipsoid_surface(1.0, 2.0, 0.5, resolution=3),
+    "ellipsoid-slerp": lambda: ellipsoid_surface(1.0, 2.0, 0.5, map="slerp", resolution=3),
+    "ellipsoid-latlon": lambda: ellipsoid_surface(1.0, 2.0, 0.5, map="latlon", resolution=5),
     "torus": lambda: torus_surface(R=2.0, r=0.6, resolution=6),
     "cylinder": lambda: cylinder_surface(radius=0.8, height=2.5, resolution=8),
     "disk": lambda: disk_surface(radius=1.5, resolution=4),
@@ -34,13 +38,13 @@ def test_analytic_jacobians_match_finite_differences(name):
     for patch in surf.patches:
         lo, hi = patch.uv.min(axis=0), patch.uv.max(axis=0)
         uv = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(20, 2)) * np.array([1.0, 1.0])
-        if name in ("sphere", "ellipsoid"):  # stay inside the face triangle
+        if name in ("sphere", "ellipsoid", "sphere-slerp", "ellipsoid-slerp"):  # stay inside the face triangle
             uv = uv * 0.45
         assert patch.surface.check_jacobian(uv) < 1e-8
 
 
 @pytest.mark.parametrize("p", [1, 2, 3])
-@pytest.mark.parametrize("name", ["sphere", "torus", "cylinder", "disk"])
+@pytest.mark.parametrize("name", ["sphere", "sphere-slerp", "sphere-latlon", "torus", "cylinder", "disk"])
 def test_mass_matrix_integrates_the_exact_area(name, p):
     surf = SURFACES[name]()
     # with enough quadrature the area is exact to round-off (no geometric discretization error) ...
@@ -62,6 +66,14 @@ def test_glued_sphere_and_torus_have_the_dofs_of_closed_surfaces(p):
     f = 20 * n * n
     _, _, dm = discretize(sphere_surface(resolution=n), p)
     assert dm.n_dofs == (f // 2 + 2) + (p - 1) * (3 * f // 2) + comb(p - 1, 2) * f
+    assert dm.n_boundary_facets == 0
+    _, _, dm = discretize(sphere_surface(map="slerp", resolution=n), p)
+    assert dm.n_dofs == (f // 2 + 2) + (p - 1) * (3 * f // 2) + comb(p - 1, 2) * f
+    # latitude-longitude grid: the θ = 0, π rows collapse to the poles, the cells there keep their interiors
+    rows, cols = 4, 6
+    _, _, dm = discretize(sphere_surface(map="latlon", aspect=1.5, resolution=rows), p)
+    v, e, f = (rows - 1) * cols + 2, (rows - 1) * cols + 2 * rows * cols, 2 * rows * cols
+    assert dm.n_dofs == v + (p - 1) * e + comb(p - 1, 2) * f
     assert dm.n_boundary_facets == 0
     torus = torus_surface(R=2.0, r=1.0, resolution=4)
     _, _, dm = discretize(torus, p)
@@ -92,6 +104,39 @@ def test_exact_sphere_multiplicities_and_accuracy():
     assert abs(lam[0]) < 1e-9
 
 
+def test_sphere_map_specs_parse_and_keep_the_default_hash():
+    from shapedna.errors import ShapeSpecError
+    from shapedna.geometry.catalog import parse_shape_spec
+
+    assert parse_shape_spec("sphere:map=slerp,resolution=8") == ("sphere", {"map": "slerp", "resolution": 8})
+    assert parse_shape_spec("sphere:map = latlon ,aspect=0.8") == ("sphere", {"map": "latlon", "aspect": 0.8})
+    s = load_shape("sphere:map=latlon,aspect=0.8,resolution=27")
+    assert s.source == "sphere:radius=1.0,map=latlon,aspect=0.8,resolution=27"
+    assert load_shape(s.source).content_hash() == s.content_hash()  # the source rebuilds the shape
+    assert load_shape("sphere:map=slerp", h=0.3).source == "sphere:radius=1.0,map=slerp,resolution=4"
+    # the default map is the original one: same source, same content hash as before maps were named
+    default = load_shape("sphere:resolution=8")
+    assert default.source == "sphere:radius=1.0,resolution=8"
+    assert default.content_hash() == load_shape("sphere:map=gnomonic,resolution=8").content_hash()
+    assert default.content_hash().startswith("ce3ffe1052ab0c47")
+    assert load_shape("sphere:map=slerp,resolution=8").content_hash() != default.content_hash()
+    with pytest.raises(ShapeSpecError, match="unknown sphere map 'cube'"):
+        load_shape("sphere:map=cube")
+    with pytest.raises(ShapeSpecError, match="aspect sets the columns of map=latlon only"):
+        load_shape("sphere:aspect=1")
+    with pytest.raises(ShapeSpecError, match="is not a number"):
+        load_shape("sphere:radius=slerp")
+
+
+def _p3_cluster_errors(spec: str, resolution: int) -> tuple[int, np.ndarray]:
+    """DOFs and the relative errors of eigenvalues 1..120 (l = 1..10) of the unit sphere, P3."""
+    spec_ = compute_spectrum(spec, k=122, degree=3, resolution=resolution)
+    exact = sphere_eigenvalues(122)[1:121]
+    err = spec_.eigenvalues[1:121] / exact - 1
+    assert np.all(err > -1e-10)  # conforming FEM on the exact surface: upper bounds
+    return spec_.n_dofs, err
+
+
 def test_sphere_lambda101_at_the_papers_node_count():
     """λ101 = 110 with ~5,400 nodes: the paper's P3 gives 3.3e-5 (5,447 nodes), the issue asks ≤ 3e-6.
 
@@ -102,12 +147,34 @@ def test_sphere_lambda101_at_the_papers_node_count():
     cubed sphere 1.5e-4 at 5,402 and 2.1e-5 at 10,586 (2.4e7: right triangles), the icosahedral vertices
     relaxed by Lloyd steps on the sphere (face-to-corner area ratio 1.73 → 1.45) 5.75e-5 at 5,762 (1.1e7),
     latitude rows with ~sin θ cells per row 9.0e-5 at 5,564 (1.55e7; pole cells, cluster error up to 6.7e-4).
+    ``map=slerp`` (spherical barycentric faces, area ratio 1.18) on the same triangles: λ100 5.46e-5 and
+    the worst of l = 1..10 6.48e-5 against 6.22e-5 and 6.92e-5 (1.04e7 and 1.24e7 against 1.19e7, 1.32e7).
     """
-    for degree, resolution, bound in ((3, 8, 1e-4), (6, 4, 3e-6)):
-        spec = compute_spectrum("sphere", k=122, degree=degree, resolution=resolution)
-        assert spec.n_dofs == 5762
-        assert abs(spec.eigenvalues[101] / 110 - 1) < bound
     assert sphere_eigenvalues(122)[101] == 110
+    dofs, gnomonic = _p3_cluster_errors("sphere", 8)  # gnomonic[i] is the error of eigenvalues[i + 1]
+    assert dofs == 5762 and gnomonic[100] < 1e-4
+    spec = compute_spectrum("sphere", k=122, degree=6, resolution=4)
+    assert spec.n_dofs == 5762 and abs(spec.eigenvalues[101] / 110 - 1) < 3e-6
+    dofs, slerp = _p3_cluster_errors("sphere:map=slerp", 8)
+    assert dofs == 5762
+    # the l = 10 cluster (eigenvalues 100..120): both its lowest member and its worst one are better
+    assert slerp[99] < 0.9 * gnomonic[99] and slerp.max() < 0.95 * gnomonic.max()
+
+
+def test_latlon_sphere_meets_the_seeds_lambda101_with_its_lowest_modes_only():
+    """The seed's P3 bars, 3.3e-5 at ≤ 5,447 and 3.6e-6 at ≤ 11,522 DOFs, met by a latitude-longitude grid.
+
+    Rows 27 and 40 with ``aspect=0.8`` (22 and 32 columns; 5,282 and 11,426 DOFs): λ100 = 110 to 1.66e-5
+    and 1.59e-6, λ101 to 2.90e-5 and 2.90e-6 (the default quadrature; degree 16 and 22: 2.92e-5, 2.92e-6).
+    The grid resolves the modes of small |m| about the axis best — the zonal Y₁₀⁰ gives the cluster's
+    lowest value — while its other members are off by up to 4.0e-3 and 4.8e-4: the gnomonic icosahedral
+    map's λ100 is its cluster's worst within 10 %, the lat-lon grid's λ100 is its best by a factor 240 and 300.
+    """
+    for rows, n_dofs, bar, worst in ((27, 5282, 3.3e-5, 3.9e-3), (40, 11426, 3.6e-6, 4.7e-4)):
+        dofs, err = _p3_cluster_errors("sphere:map=latlon,aspect=0.8", rows)
+        assert dofs == n_dofs
+        assert err[99] < bar and err[100] < bar  # eigenvalues[100] and [101], the first two of l = 10
+        assert err[99:120].max() > worst  # not the cluster
 
 
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])

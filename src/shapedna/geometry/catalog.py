@@ -38,8 +38,12 @@ class ShapeInfo:
     description: str
 
     @property
-    def parameters(self) -> dict[str, float]:
-        """Geometric parameters with defaults (``h`` and ``resolution`` are always accepted)."""
+    def parameters(self) -> dict[str, float | str]:
+        """Parameters with defaults (``h`` and ``resolution`` are always accepted).
+
+        Numbers, except those whose default is a string: a named choice such as the sphere's
+        ``map``, which the builder checks.
+        """
         sig = inspect.signature(self.builder)
         return {
             k: p.default
@@ -51,9 +55,13 @@ class ShapeInfo:
 def _shapes() -> dict[str, ShapeInfo]:
     infos = (
         ShapeInfo(
-            "sphere", surfaces.sphere_surface, "exact sphere (radius=1); resolution = subdivisions per icosahedron face"
+            "sphere",
+            surfaces.sphere_surface,
+            "exact sphere (radius=1); resolution = subdivisions per icosahedron face; map=gnomonic|slerp|latlon",
         ),
-        ShapeInfo("ellipsoid", surfaces.ellipsoid_surface, "exact ellipsoid with semi-axes (a=1, b=1, c=1)"),
+        ShapeInfo(
+            "ellipsoid", surfaces.ellipsoid_surface, "exact ellipsoid with semi-axes (a=1, b=1, c=1), map as the sphere"
+        ),
         ShapeInfo("torus", surfaces.torus_surface, "exact torus of revolution (R=2, r=1)"),
         ShapeInfo(
             "cylinder", surfaces.cylinder_surface, "exact open cylinder (radius=1, height=2), boundary at both ends"
@@ -87,8 +95,12 @@ def _shapes() -> dict[str, ShapeInfo]:
 SHAPES: dict[str, ShapeInfo] = _shapes()
 
 
-def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
+def parse_shape_spec(spec: str) -> tuple[str, dict[str, float | str]]:
     """Split ``"NAME:key=value,..."`` into the name and a parameter dict.
+
+    Values are numbers (``resolution`` an integer), except for parameters whose
+    default is a string (``sphere:map=slerp``): those stay strings, for the
+    builder to check.
 
     Raises
     ------
@@ -99,8 +111,9 @@ def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
     name = name.strip().lower()
     if name not in SHAPES:
         raise ShapeSpecError(f"unknown shape {name!r}; built-in shapes are: {', '.join(SHAPES)}")
-    allowed = set(SHAPES[name].parameters) | {"h", "resolution"}
-    params: dict[str, float] = {}
+    defaults = SHAPES[name].parameters
+    allowed = set(defaults) | {"h", "resolution"}
+    params: dict[str, float | str] = {}
     for item in filter(None, (s.strip() for s in rest.split(","))):
         key, eq, value = item.partition("=")
         key = key.strip()
@@ -108,6 +121,9 @@ def parse_shape_spec(spec: str) -> tuple[str, dict[str, float]]:
             raise ShapeSpecError(f"shape parameter {item!r} in {spec!r} must be written key=value")
         if key not in allowed:
             raise ShapeSpecError(f"shape {name!r} has no parameter {key!r}; it accepts: {', '.join(sorted(allowed))}")
+        if isinstance(defaults.get(key), str):
+            params[key] = value.strip()
+            continue
         try:
             params[key] = int(value) if key == "resolution" else float(value)
         except ValueError:

@@ -3,8 +3,9 @@
 Each builder returns a :class:`~shapedna.geometry.parametric.ParametricSurface`
 whose parameter triangulation is glued where the map identifies points: the
 torus is periodic in both directions, the cylinder in one, the polar disk
-has its centre collapsed to one point, and the sphere is a cube-sphere of
-twenty radially projected icosahedron faces glued along their edges.
+has its centre collapsed to one point, and the sphere is, by default, twenty
+radially projected icosahedron faces glued along their edges (see
+:data:`SPHERE_MAPS` for the others).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from .maps import ParametricPatch, SurfaceMap
 from .shape import ParametricSurface
 
 __all__ = [
+    "SPHERE_MAPS",
     "annulus_surface",
     "cylinder_surface",
     "disk_surface",
@@ -31,8 +33,20 @@ __all__ = [
 ]
 
 
+#: The parametrizations of the sphere and the ellipsoid (their ``map=``); see :func:`ellipsoid_surface`.
+SPHERE_MAPS = ("gnomonic", "slerp", "latlon")
+
+
+def _radial_jacobian(x: np.ndarray, dx: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """Jacobian ``(N, 3, 2)`` of ``A · x/|x|``, ``A = diag(axes)``, from ``x`` ``(N, 3)`` and ``∂x/∂(u, v)``."""
+    nx = np.linalg.norm(x, axis=1)
+    p = x / nx[:, None]
+    proj = (np.eye(3)[None] - p[:, :, None] * p[:, None, :]) / nx[:, None, None]  # d(x/|x|)/dx
+    return axes[:, None] * np.einsum("nij,nja->nia", proj, dx)
+
+
 def _projected_face_map(corners: np.ndarray, axes: np.ndarray, name: str) -> SurfaceMap:
-    """``(u, v) ↦ A · x/|x|`` with ``x = c₀ + u (c₁ − c₀) + v (c₂ − c₀)`` on a flat icosahedron face."""
+    """``(u, v) ↦ A · x/|x|`` with ``x = c₀ + u (c₁ − c₀) + v (c₂ − c₀)`` on a flat icosahedron face (gnomonic)."""
     c0 = corners[0]
     e = np.column_stack([corners[1] - c0, corners[2] - c0])  # (3, 2)
     scale = np.diag(axes)
@@ -51,38 +65,151 @@ def _projected_face_map(corners: np.ndarray, axes: np.ndarray, name: str) -> Sur
     return SurfaceMap(point, jacobian, name=name)
 
 
-def ellipsoid_surface(
-    a: float = 1.0, b: float = 1.0, c: float = 1.0, *, h: float | None = None, resolution: int | None = None
-) -> ParametricSurface:
-    """Ellipsoid with semi-axes a, b, c: the 20 faces of an icosahedron projected radially, then scaled.
+def _slerp_face_map(corners: np.ndarray, axes: np.ndarray, name: str) -> SurfaceMap:
+    """``(u, v) ↦ A · x/|x|`` with ``x = Σᵢ sin(Θ bᵢ) cᵢ``, ``b = (1 − u − v, u, v)``, ``Θ`` the edge's angle.
 
-    Each face is a patch subdivided into ``resolution²`` triangles (default 6),
-    so the default P1 mesh has 362 vertices; the patches are glued along
-    their edges and at the 12 icosahedron vertices.
+    On an edge (one ``bᵢ = 0``) this is spherical linear interpolation: the edge is
+    its great-circle arc at uniform speed, the same from both faces, so the faces
+    glue.  Inside, the cells are far more even than the gnomonic projection's.
+    """
+    c = np.asarray(corners, dtype=float)  # rows: unit corner vectors
+    theta = float(np.arccos(np.clip(c[0] @ c[1], -1.0, 1.0)))
+
+    def bary(uv: np.ndarray) -> np.ndarray:
+        return np.column_stack([1 - uv[:, 0] - uv[:, 1], uv[:, 0], uv[:, 1]])
+
+    def point(uv: np.ndarray) -> np.ndarray:
+        x = np.sin(theta * bary(uv)) @ c
+        return x / np.linalg.norm(x, axis=1, keepdims=True) * axes
+
+    def jacobian(uv: np.ndarray) -> np.ndarray:
+        b = bary(uv)
+        w = theta * np.cos(theta * b)  # d sin(Θ bᵢ)/d bᵢ
+        x = np.sin(theta * b) @ c
+        dx = np.stack([w[:, 1:2] * c[1] - w[:, 0:1] * c[0], w[:, 2:3] * c[2] - w[:, 0:1] * c[0]], axis=2)
+        return _radial_jacobian(x, dx, axes)
+
+    return SurfaceMap(point, jacobian, name=name)
+
+
+def _latlon_map(axes: np.ndarray, name: str) -> SurfaceMap:
+    """``(θ, φ) ↦ A · (sin θ cos φ, sin θ sin φ, cos θ)`` on ``[0, π] × [0, 2π]``."""
+
+    def point(q: np.ndarray) -> np.ndarray:
+        t, f = q[:, 0], q[:, 1]
+        return np.column_stack([np.sin(t) * np.cos(f), np.sin(t) * np.sin(f), np.cos(t)]) * axes
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        t, f = q[:, 0], q[:, 1]
+        dt = np.column_stack([np.cos(t) * np.cos(f), np.cos(t) * np.sin(f), -np.sin(t)])
+        df = np.column_stack([-np.sin(t) * np.sin(f), np.sin(t) * np.cos(f), np.zeros(len(t))])
+        return np.stack([dt, df], axis=2) * axes[None, :, None]
+
+    return SurfaceMap(point, jacobian, name=name)
+
+
+def _ellipsoid_patches(
+    axes: np.ndarray, name: str, map: str, aspect: float, h: float | None, resolution: int | None
+) -> tuple[tuple[ParametricPatch, ...], str]:
+    """The patches of the map, and what the shape's ``source`` adds after ``name``."""
+    if map not in SPHERE_MAPS:
+        raise ShapeSpecError(f"unknown sphere map {map!r}; the maps are: {', '.join(SPHERE_MAPS)}")
+    if map != "latlon" and aspect != 2.0:
+        raise ShapeSpecError(f"aspect sets the columns of map=latlon only, not of map={map}")
+    if map == "latlon":
+        if not aspect > 0:
+            raise ShapeSpecError(f"latlon aspect (columns per row) must be positive, got {aspect}")
+        rows = divisions(math.pi * axes.max(), h, resolution, 12, "sphere")
+        cols = max(3, round(aspect * rows))
+        uv, cells = grid_triangulation(np.linspace(0, math.pi, rows + 1), np.linspace(0, 2 * math.pi, cols + 1))
+        patch = ParametricPatch(uv, cells, _latlon_map(axes, f"{name}/latlon"))
+        return (patch,), f",map=latlon,aspect={aspect},resolution={rows}"
+    n = divisions(1.1 * axes.max(), h, resolution, 6, "sphere")
+    verts, faces = icosahedron()
+    uv, cells = triangle_subdivision(n)
+    if map == "gnomonic":  # the original map: its names (and so content hashes) are unchanged
+        maps = [_projected_face_map(verts[f], axes, f"{name}/face{i}") for i, f in enumerate(faces)]
+        tail = ""
+    else:
+        maps = [_slerp_face_map(verts[f], axes, f"{name}/slerp-face{i}") for i, f in enumerate(faces)]
+        tail = ",map=slerp"
+    return tuple(ParametricPatch(uv, cells, m) for m in maps), f"{tail},resolution={n}"
+
+
+def ellipsoid_surface(
+    a: float = 1.0,
+    b: float = 1.0,
+    c: float = 1.0,
+    map: str = "gnomonic",
+    aspect: float = 2.0,
+    *,
+    h: float | None = None,
+    resolution: int | None = None,
+) -> ParametricSurface:
+    """Ellipsoid with semi-axes a, b, c: a parametrized unit sphere, scaled.
+
+    Parameters
+    ----------
+    a, b, c : float
+        Semi-axes along x, y, z.
+    map : {"gnomonic", "slerp", "latlon"}
+        The sphere's parametrization (all exact; they differ in how evenly the
+        cells cover the surface):
+
+        ``"gnomonic"`` (default)
+            The 20 faces of an icosahedron projected radially; each face is a patch
+            subdivided into ``resolution²`` triangles (default 6: 362 vertices).
+            Cells near the icosahedron's vertices have 1/1.74 the area of those at
+            the face centres.
+        ``"slerp"``
+            The same 20 faces and triangles, each face mapped by spherical barycentric
+            weights ``x ∝ Σ sin(Θ bᵢ) cᵢ`` (edges: uniform great-circle arcs): cell areas
+            within a factor 1.18.  The same DOFs as ``"gnomonic"``; with P3 on the unit
+            sphere the worst error of the first 121 eigenvalues is 6 % lower and that of
+            λ₁₀₀ 12 % lower.  Use it for accuracy per DOF.
+        ``"latlon"``
+            Spherical coordinates ``(θ, φ)``, the two poles collapsed, φ periodic:
+            ``resolution`` rows (default 12) and ``round(aspect · resolution)``
+            columns.  With few columns (``aspect`` < 1) it resolves the modes of low
+            ``|m|`` about the z axis — and so the lowest eigenvalue of each cluster
+            ``l(l+1)`` — far better than the rest: with P3 and ``aspect=0.8``, λ₁₀₀ = 110
+            to 1.7e-5 at 5,282 DOFs while its cluster's worst member is off by 4e-3,
+            60× the icosahedral maps'.  Use it for axisymmetric problems or to compare
+            with tensor-grid (NURBS) sphere results; not as a general sphere.
+    aspect : float
+        Columns per row of ``map="latlon"`` (2: square cells at the equator).
+    h, resolution : optional
+        Mesh size: ``resolution`` subdivisions per icosahedron face, or rows of ``"latlon"``.
     """
     axes = np.array([a, b, c], dtype=float)
     if not np.all(axes > 0):
         raise ShapeSpecError(f"ellipsoid semi-axes must be positive, got {axes.tolist()}")
-    n = divisions(1.1 * axes.max(), h, resolution, 6, "ellipsoid")
-    verts, faces = icosahedron()
-    uv, cells = triangle_subdivision(n)
     name = f"ellipsoid:a={a},b={b},c={c}"
-    patches = tuple(
-        ParametricPatch(uv, cells, _projected_face_map(verts[f], axes, f"{name}/face{i}")) for i, f in enumerate(faces)
-    )
+    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution)
     area = 4 * math.pi * a * a if a == b == c else None
-    return ParametricSurface(patches, source=f"{name},resolution={n}", exact_area=area)
+    return ParametricSurface(patches, source=f"{name}{tail}", exact_area=area)
 
 
-def sphere_surface(radius: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> ParametricSurface:
-    """The round sphere of ``radius``: 20 radially projected icosahedron faces, each subdivided ``resolution²``."""
+def sphere_surface(
+    radius: float = 1.0,
+    map: str = "gnomonic",
+    aspect: float = 2.0,
+    *,
+    h: float | None = None,
+    resolution: int | None = None,
+) -> ParametricSurface:
+    """The round sphere of ``radius``; ``map`` and ``aspect`` as for :func:`ellipsoid_surface`.
+
+    By default 20 radially projected icosahedron faces, each subdivided ``resolution²``;
+    ``map="slerp"`` has more even cells on the same triangles (better per DOF),
+    ``map="latlon"`` is a pole-collapsed latitude–longitude grid.
+    """
     if not radius > 0:
         raise ShapeSpecError(f"sphere radius must be positive, got {radius}")
-    s = ellipsoid_surface(radius, radius, radius, h=h, resolution=resolution)
-    n = s.source.rsplit("resolution=", 1)[1]
-    return ParametricSurface(
-        s.patches, source=f"sphere:radius={radius},resolution={n}", exact_area=4 * math.pi * radius**2
-    )
+    axes = np.full(3, float(radius))
+    name = f"ellipsoid:a={radius},b={radius},c={radius}"  # the maps' names, as the ellipsoid's
+    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution)
+    return ParametricSurface(patches, source=f"sphere:radius={radius}{tail}", exact_area=4 * math.pi * radius**2)
 
 
 def torus_surface(
