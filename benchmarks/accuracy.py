@@ -2,11 +2,14 @@
 
     python benchmarks/accuracy.py [--skip-sphere] [--skip-invariants] [--quick]
 
-Sphere: λ101 = 110 of the unit sphere (``eigenvalues[101]``, k = 122) with P3 on the default map
-(20 projected icosahedron faces) at resolutions 7, 8, 11, 16 — DOFs, seconds, relative error and
-the per-DOF constant ``error · DOFs³`` (P3: error ∝ h⁶ ∝ DOFs⁻³) — against the seed paper's P3
-(3.3e-5 at 5,447 nodes, 3.6e-6 at 11,522).  Invariants: area, boundary length and 6c₀ with their
-bounds from 1,000 exact eigenvalues of the disk, annuli 0.3/0.5/0.7, hemisphere (Dirichlet and
+Sphere: the l = 10 cluster of the unit sphere (21 copies of 110, ``eigenvalues[100:121]``, k = 122) with
+P3 on each map — the default ``gnomonic`` (20 projected icosahedron faces) and ``slerp`` at
+resolutions 7, 8, 11 (and 16), ``latlon`` with ``aspect=0.8`` at 27 and 40 rows — DOFs, seconds, the
+relative errors of ``eigenvalues[100]`` (λ101 counting λ1 = 0: the cluster's lowest member) and
+``[101]``, the worst of the cluster and the worst of eigenvalues 1..120, and the per-DOF constants
+``error · DOFs³`` (P3: error ∝ h⁶ ∝ DOFs⁻³) of the lowest and the worst — against the seed paper's
+P3 (3.3e-5 at 5,447 nodes, 3.6e-6 at 11,522).  Invariants: area, boundary length and 6c₀ with
+their bounds from 1,000 exact eigenvalues of the disk, annuli 0.3/0.5/0.7, hemisphere (Dirichlet and
 Neumann), sphere and flat torus.
 """
 
@@ -23,18 +26,32 @@ logger = logging.getLogger("benchmarks.accuracy")
 SEED_P3 = ((5447, 3.3e-5), (11522, 3.6e-6))
 
 
-def sphere_table(resolutions: tuple[int, ...]) -> list[dict]:
-    """P3 on the default sphere: DOFs, time and the relative error of λ101 = 110."""
-    from shapedna import compute_spectrum
+#: Maps of the sphere table: spec and resolutions (full run, ``--quick``).
+SPHERE_MAPS = (
+    ("sphere", (7, 8, 11, 16), (7, 8)),
+    ("sphere:map=slerp", (7, 8, 11), (8,)),
+    ("sphere:map=latlon,aspect=0.8", (27, 40), (27,)),
+)
 
+
+def sphere_table(quick: bool = False) -> list[dict]:
+    """P3 on each sphere map: DOFs, time and the relative errors of the l = 10 cluster (110)."""
+    from shapedna import compute_spectrum
+    from shapedna.geometry.known_spectra import sphere_eigenvalues
+
+    exact = sphere_eigenvalues(122)[1:121]
     rows = []
-    for n in resolutions:
-        t0 = time.perf_counter()
-        spec = compute_spectrum("sphere", k=122, degree=3, resolution=n)
-        dt = time.perf_counter() - t0
-        err = abs(spec.eigenvalues[101] / 110 - 1)
-        rows.append({"resolution": n, "dofs": spec.n_dofs, "seconds": dt, "error": err, "c": err * spec.n_dofs**3})
-        logger.info("sphere P3 resolution %d: %d DOFs, %.2f s, λ101 error %.2e", n, spec.n_dofs, dt, err)
+    for spec, full, short in SPHERE_MAPS:
+        for n in short if quick else full:
+            t0 = time.perf_counter()
+            s = compute_spectrum(spec, k=122, degree=3, resolution=n)
+            dt = time.perf_counter() - t0
+            err = s.eigenvalues[1:121] / exact - 1  # err[i]: eigenvalues[i + 1]; the cluster is err[99:120]
+            row = {"map": spec, "resolution": n, "dofs": s.n_dofs, "seconds": dt}
+            row |= {"lowest": err[99], "second": err[100], "cluster": err[99:].max(), "worst": np.abs(err).max()}
+            row |= {"c_lowest": row["lowest"] * s.n_dofs**3, "c_cluster": row["cluster"] * s.n_dofs**3}
+            rows.append(row)
+            logger.info("%s P3 resolution %d: %d DOFs, %.2f s, λ101 error %.2e", spec, n, s.n_dofs, dt, err[99])
     return rows
 
 
@@ -87,15 +104,19 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--skip-sphere", action="store_true")
     parser.add_argument("--skip-invariants", action="store_true")
-    parser.add_argument("--quick", action="store_true", help="sphere levels 7, 8 and 200 eigenvalues only")
+    parser.add_argument("--quick", action="store_true", help="fewer sphere levels and 200 eigenvalues only")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     if not args.skip_sphere:
-        rows = sphere_table((7, 8) if args.quick else (7, 8, 11, 16))
-        print("| P3 sphere resolution | DOFs | s | λ101 error | error·DOFs³ |")
-        print("| --- | --- | --- | --- | --- |")
+        rows = sphere_table(args.quick)
+        print("| P3 sphere | res. | DOFs | s | [100] | [101] | worst l=10 | worst 1..120 | [100]·DOFs³ | worst·DOFs³ |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         for r in rows:
-            print(f"| {r['resolution']} | {r['dofs']:,} | {r['seconds']:.1f} | {r['error']:.2e} | {r['c']:.2e} |")
+            print(
+                f"| {r['map']} | {r['resolution']} | {r['dofs']:,} | {r['seconds']:.1f} | {r['lowest']:.2e} | "
+                f"{r['second']:.2e} | {r['cluster']:.2e} | {r['worst']:.2e} | {r['c_lowest']:.2e} | "
+                f"{r['c_cluster']:.2e} |"
+            )
         for dofs, err in SEED_P3:
             print(f"seed P3: {err:.1e} at {dofs:,} nodes (error·DOFs³ = {err * dofs**3:.2e})")
     if not args.skip_invariants:

@@ -128,6 +128,20 @@ def test_sphere_map_specs_parse_and_keep_the_default_hash():
         load_shape("sphere:radius=slerp")
 
 
+def test_the_three_maps_of_an_ellipsoid_agree():
+    """One ellipsoid, three parametrizations: P3 eigenvalues 1..7 agree to their discretization error.
+
+    Measured: gnomonic and slerp (resolution 4, 1,442 DOFs) within 1.1e-5 of each other, latlon (10 rows,
+    1,742 DOFs) within 7.2e-5 of gnomonic.
+    """
+    lam = {
+        m: compute_spectrum(f"ellipsoid:a=1,b=2,c=0.5,map={m}", k=8, degree=3, resolution=r).eigenvalues[1:]
+        for m, r in (("gnomonic", 4), ("slerp", 4), ("latlon", 10))
+    }
+    np.testing.assert_allclose(lam["slerp"], lam["gnomonic"], rtol=3e-5)
+    np.testing.assert_allclose(lam["latlon"], lam["gnomonic"], rtol=2e-4)
+
+
 def _p3_cluster_errors(spec: str, resolution: int) -> tuple[int, np.ndarray]:
     """DOFs and the relative errors of eigenvalues 1..120 (l = 1..10) of the unit sphere, P3."""
     spec_ = compute_spectrum(spec, k=122, degree=3, resolution=resolution)

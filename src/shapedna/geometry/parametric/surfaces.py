@@ -174,7 +174,7 @@ def ellipsoid_surface(
             ``|m|`` about the z axis — and so the lowest eigenvalue of each cluster
             ``l(l+1)`` — far better than the rest: with P3 and ``aspect=0.8``, λ₁₀₀ = 110
             to 1.7e-5 at 5,282 DOFs while its cluster's worst member is off by 4e-3,
-            60× the icosahedral maps'.  Use it for axisymmetric problems or to compare
+            45× the icosahedral maps' per DOF.  Use it for axisymmetric problems or to compare
             with tensor-grid (NURBS) sphere results; not as a general sphere.
     aspect : float
         Columns per row of ``map="latlon"`` (2: square cells at the equator).
