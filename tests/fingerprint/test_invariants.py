@@ -117,6 +117,8 @@ FEM_CASES = {
     "sphere": ("sphere", 8, 200, "neumann", 4 * np.pi, None, 2),
     "torus": ("torus:R=2,r=1", 20, 300, "neumann", 8 * np.pi**2, None, 0),
     "disk-dirichlet": ("disk", 14, 300, "dirichlet", np.pi, 2 * np.pi, 1),
+    # genus 2, smooth (area: the mass matrix's, exact to quadrature error); 22 DOFs per eigenvalue
+    "double-torus": ("double-torus", 16, 500, "neumann", None, None, -2),
 }
 
 
@@ -124,6 +126,7 @@ FEM_CASES = {
 def test_invariants_from_p3_spectra(name):
     shape, res, k, bc, area, length, chi = FEM_CASES[name]
     spec = compute_spectrum(shape, k=k, degree=3, bc=bc, resolution=res)
+    area = spec.measure if area is None else area
     inv = heat_trace_invariants(spec)
     assert inv.fem_degree == 3
     # the issue's bar: area within 1e-3, χ right and confidently so, error bars that cover the error
@@ -178,7 +181,7 @@ def test_cone_constant_term_and_subdivision():
 
 def test_shortest_periodic_orbit_from_the_spectrum():
     """The bouncing ball between an annulus's circles, ℓ = 2(b − a), read off its own spectrum (a lower estimate)."""
-    from shapedna.fingerprint.heat_trace_exact import last_gap, shortest_orbit
+    from shapedna.fingerprint.heat_trace_fit import last_gap, shortest_orbit
 
     for a in (0.3, 0.7):
         lam = ANNULI[f"a{a}_dirichlet"]

@@ -11,28 +11,20 @@ polyhedral mesh it is ``Σ_v (4π² − α_v²)/(24πα_v)`` over the cone angle
 (:func:`shapedna.geometry.mesh.subdivision.cone_constant_term`), which tends to
 ``χ/6`` as a mesh of a smooth surface is refined (a cube: 7/18, not 1/3).
 
-Only the lowest k eigenvalues are known, so the tail ``Σ_{i>k} e^(−λ_i t)`` is
-replaced by its two-term Weyl approximation ``∫_Λ^∞ e^(−λt) dN(λ)`` with
-``N(λ) ≈ Aλ/4π ∓ L√λ/4π`` and ``Λ = λ_k``; the unknowns enter linearly:
-
-    Σ_{i≤k} e^(−λ_i t) ≈ A (1 − e^(−Λt))/(4πt) ∓ L erf(√(Λt))/(8√(πt)) + c₀ + Σ_j c_j t^(j/2)  [+ e·F_p(t)].
+Only the lowest k eigenvalues are known; the spectrum is cut in its last gap
+and the cut is modelled exactly, every term with its own Weyl remainder.
 
 Finite-element eigenvalues of degree p err by a relative ``≈ C λ^p`` (smooth
 eigenfunctions, exact geometry), which changes the heat trace by
 ``−C t Σ λ_i^(p+1) e^(−λ_i t)``; for a spectrum known to come from degree-p
-elements this column ``F_p`` is fitted too (its coefficient absorbs C), so
-the slightly-too-high upper eigenvalues do not bias the fit.
+elements this column is fitted too (its coefficient absorbs C), so the
+slightly-too-high upper eigenvalues do not bias the fit, and the error model
+itself counts as uncertain by half the error it fitted (on the P3 sphere,
+whose error is known exactly, the model misses the error's effect on the heat
+trace by 8–31 % over the windows).  Finite-element spectra get the relative
+tolerances 1e-9 … 1e-4 instead of 1e-13 … 1e-9.
 
-Finite-element spectra are fitted (least squares on relative residuals) over windows
-``t ∈ [a/Λ, r·a/Λ]`` for ``a ∈ {8, 10, 12, 15, 18}``, ``r ∈ {3, 5}`` with one or
-two correction terms: the lower end keeps the heat kernel ``e^(−λt) ≤ e^(−8)``
-at the cut, so the tail's fluctuations do not matter; the narrow windows keep
-``t`` small, where the expansion holds (a torus of tube radius 1 leaves it
-near t ≈ 1).  Each invariant is the median of the twenty fits and its
-uncertainty three times their robust (MAD-based) standard deviation.
-
-Exact eigenvalues (a bare array without ``fem_degree``) are fitted by
-:mod:`shapedna.fingerprint.heat_trace_exact`: the spectrum is cut in its last
+Both are fitted by :mod:`shapedna.fingerprint.heat_trace_fit`: the spectrum is cut in its last
 gap and the cut modelled exactly (every term with its incomplete-gamma Weyl
 remainder); the least squares are weighted by what is left, the counting
 function's fluctuation beyond the cut ``e^(−Λt)·F`` plus a relative tolerance
@@ -62,14 +54,16 @@ length within 5.0e-5 (annulus 0.5 Neumann; 2e-6 for the disks and
 hemispheres); the Neumann cases are the harder ones (their √t coefficient is
 five times the Dirichlet one, ``5∫κ²/(256√π)`` against ``∫κ²/(256√π)``, and the
 annuli's bouncing ball limits the windows).
-From shapedna's own P3 spectra of about 300 eigenvalues with 24–30 DOFs per
-eigenvalue (exact sphere, torus R=2 r=1, disk), area within 5e-4 and χ within
-0.1; a genus-2 surface of area 128 needs about 500 eigenvalues for χ within
-0.2 (rounded right, not yet confident).  The number of eigenvalues needed
-grows with area × curvature²: the window must reach t ≪ (radius of curvature)²
-with ``t ≥ 8/λ_k``.  Too few DOFs per eigenvalue (P3 with fewer than ~15)
-make the upper eigenvalues so wrong that no fit recovers χ; the uncertainty
-then says so.
+From shapedna's own P3 spectra (exact geometry, 20–30 DOFs per eigenvalue),
+every error within its bound and χ confident: sphere k 200 / 500, 6c₀ =
+2.0012 ± 0.0027 / 2.0004 ± 0.0013; torus R=2 r=1 k 300 / 500, 0.059 ± 0.14 /
+0.049 ± 0.091; disk (Dirichlet) k 300, 0.978 ± 0.075 with area and length
+within 1.5e-4 and 1.4e-3; the smooth genus-2 ``double-torus`` k 500,
+−1.88 ± 0.23 (11,050 DOFs) and −1.86 ± 0.33 (16,018).  The number of
+eigenvalues needed grows with area × curvature²: the window must reach
+t ≪ (radius of curvature)² with ``t ≥ 8/λ_k``.  Too few DOFs per eigenvalue
+(P2 with 3 per eigenvalue: 6c₀ = 0.77 ± 15) make the upper eigenvalues so wrong
+that no fit recovers χ; the uncertainty then says so.
 """
 
 from __future__ import annotations
@@ -83,7 +77,7 @@ from ..geometry.mesh.subdivision import cone_constant_term
 from ..geometry.mesh.triangle import TriangleMesh
 from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
-from .heat_trace_exact import exact_estimates
+from .heat_trace_fit import exact_estimates
 
 logger = logging.getLogger(__name__)
 
@@ -98,9 +92,6 @@ __all__ = [
     "weyl_area",
 ]
 
-WINDOW_STARTS = (8.0, 10.0, 12.0, 15.0, 18.0)  # a: the window starts at t = a / λ_k
-WINDOW_RATIOS = (3.0, 5.0)  # r: and ends at t = r·a / λ_k
-EXTRA_TERMS = (1, 2)  # correction terms after c₀
 WINDOWS = (12.0, 15.0, 18.0)  # solids: windows [a, 10a] / λ_k ...
 SOLID_EXTRA_TERMS = (1, 2, 3)  # ... with these numbers of terms
 
@@ -205,30 +196,6 @@ def weyl_area(eigenvalues: np.ndarray, n_zero: int = 0) -> float:
     return float(4 * np.pi * (i @ i) / (i @ lam))
 
 
-def _fit(
-    lam: np.ndarray, t: np.ndarray, *, sign: float, closed: bool, extra: int, fem_degree: int | None
-) -> np.ndarray:
-    """Least-squares coefficients (area, [length], c₀, corrections..., [FEM error]) on the sample times ``t``."""
-    from scipy.special import erf
-
-    big = lam[-1]
-    heat = np.exp(-np.outer(t, lam))
-    z = heat.sum(axis=1)
-    cols = [(1 - np.exp(-big * t)) / (4 * np.pi * t)]
-    if not closed:
-        cols.append(sign * erf(np.sqrt(big * t)) / (8 * np.sqrt(np.pi * t)))
-    cols.append(np.ones_like(t))
-    # closed surfaces have only integer powers of t in the expansion, boundaries also half-integer ones
-    cols += [t**j if closed else t ** (j / 2) for j in range(1, extra + 1)]
-    if fem_degree is not None:
-        x = lam / big
-        cols.append(-t * big * (heat @ x ** (fem_degree + 1)))
-    m = np.column_stack(cols) / z[:, None]
-    norms = np.linalg.norm(m, axis=0)
-    coef, *_ = np.linalg.lstsq(m / norms, np.ones_like(t), rcond=None)
-    return coef / norms
-
-
 def heat_trace_invariants(
     spectrum: Spectrum | np.ndarray,
     *,
@@ -279,23 +246,10 @@ def heat_trace_invariants(
         raise ValueError(f"fem_degree must be a positive integer (the element degree), got {fem_degree!r}")
     lam = np.maximum(lam, 0.0)  # round-off negatives of the zero modes
     sign = -1.0 if boundary == "dirichlet" else 1.0
-    if fem_degree is None:
-        values, bounds, window = exact_estimates(lam, sign=sign, closed=bool(closed))
-        estimates = [Estimate(float(v), float(u)) for v, u in zip(values, bounds, strict=True)]
-        area, c0 = estimates[0], estimates[-1]
-        length = None if closed else estimates[1]
-    else:
-        fits = []
-        for a in WINDOW_STARTS:
-            for r in WINDOW_RATIOS:
-                t = np.geomspace(a / lam[-1], r * a / lam[-1], 60)
-                for extra in EXTRA_TERMS:
-                    fits.append(_fit(lam, t, sign=sign, closed=bool(closed), extra=extra, fem_degree=fem_degree))
-        fits_arr = np.array([f[: (2 if closed else 3)] for f in fits])  # area, [length], c0
-        area = _robust(fits_arr[:, 0])
-        length = None if closed else _robust(fits_arr[:, 1])
-        c0 = _robust(fits_arr[:, 1 if closed else 2])
-        window = (WINDOW_STARTS[0] / lam[-1], WINDOW_RATIOS[-1] * WINDOW_STARTS[-1] / lam[-1])
+    values, bounds, window = exact_estimates(lam, sign=sign, closed=bool(closed), fem_degree=fem_degree)
+    estimates = [Estimate(float(v), float(u)) for v, u in zip(values, bounds, strict=True)]
+    area, c0 = estimates[0], estimates[-1]
+    length = None if closed else estimates[1]
     chi = Estimate(6 * c0.value, 6 * c0.uncertainty)
     rounded = round(chi.value)
     confident = abs(chi.value - rounded) + chi.uncertainty < 0.5

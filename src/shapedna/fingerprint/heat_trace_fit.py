@@ -1,7 +1,8 @@
-"""The heat-trace fit for exact eigenvalues: cut in the last gap, incomplete-gamma Weyl remainders, error bounds.
+"""The heat-trace fit: cut in the last gap, incomplete-gamma Weyl remainders, error bounds.
 
-Used by :func:`shapedna.fingerprint.heat_trace_invariants` for a bare array of
-eigenvalues without ``fem_degree``.  The spectrum is cut in its last gap (Λ
+Used by :func:`shapedna.fingerprint.heat_trace_invariants` for exact eigenvalues
+and, with the finite-element error column of degree p and the tolerances
+:data:`FEM_TOLERANCES`, for finite-element spectra.  The spectrum is cut in its last gap (Λ
 between two distinct eigenvalues, so no multiplet is cut) and the cut is
 accounted for exactly: ``Σ_{λ<Λ} e^(−λt) − N(Λ) e^(−Λt)`` is fitted by
 ``Σ c_α t^α P(1 − α, Λt)`` (``P`` the regularized incomplete gamma, continued to
@@ -52,6 +53,9 @@ EXTRA_TERMS = (1, 2, 3, 4, 5)  # correction terms after c₀ (one more is fitted
 TOLERANCES = (1e-13, 1e-12, 1e-11, 1e-10, 1e-9)
 #: finite-element spectra: their eigenvalues deviate from the fitted error model by more than round-off
 FEM_TOLERANCES = (1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
+#: the fitted finite-element error model ``λ_h − λ ∝ λ^(p+1)`` is trusted to this fraction of the error it fitted
+#: (on the P3 sphere, whose exact spectrum is known, it misses the error's heat trace by 8–31 % over the windows)
+FEM_MODEL_FACTOR = 0.5
 #: a fit is accepted when its residual, weighted by 1/σ, is within this factor (RMS)
 RESIDUAL_FACTOR = 2.0
 #: the truncation error is bounded by this multiple of the change when one more term is fitted
@@ -161,8 +165,8 @@ def _window_fits(
     cols[:, 0] /= 4 * np.pi
     if not closed:
         cols[:, 1] *= sign / (8 * np.sqrt(np.pi))
-    # finite-element error columns −t Λ Σ (λ/Λ)^q e^(−λt): the model (q = p + 1) and its next term (q = p + 2)
-    fem = [] if fem_degree is None else [-t * cut * (heat @ (kept / cut) ** q) for q in (fem_degree + 1, fem_degree + 2)]
+    # the finite-element error column −t Λ Σ (λ/Λ)^(p+1) e^(−λt)
+    fem = None if fem_degree is None else -t * cut * (heat @ (kept / cut) ** (fem_degree + 1))
     # the tail's response per unit fluctuation n(Λ + s): t e^(−Λt − st); a worst case integrates |kernel| over s
     s = np.geomspace(1e-3 / t[-1], 60 / t[0], TAIL_NODES)
     response = t * np.exp(-np.outer(s, t)) * tail
@@ -171,27 +175,18 @@ def _window_fits(
         w = 1.0 / (fluctuation * tail + delta * np.abs(z))
         row = []
         for extra in (*EXTRA_TERMS, EXTRA_TERMS[-1] + 1):
-            fit = _weighted_fit(z, w, np.column_stack([cols[:, : nq + extra], *fem[:1]]), response, s, fluctuation, delta)
-            coef, residual, noise = fit
-            if fem:  # the change when the error model gets its next term counts as its uncertainty
-                finer = _weighted_fit(z, w, np.column_stack([cols[:, : nq + extra], *fem]), response, s, fluctuation, delta)
-                noise = noise[:nq] + TRUNCATION_FACTOR * np.abs(finer[0][:nq] - coef[:nq])
+            used = cols[:, : nq + extra] if fem is None else np.column_stack([cols[:, : nq + extra], fem])
+            m = used * w[:, None]
+            norms = np.linalg.norm(m, axis=0)
+            solve = np.linalg.pinv(m / norms, rcond=1e-14) / norms[:, None] * w  # data z → coefficients
+            coef = solve @ z
+            residual = float(np.sqrt(np.mean(((z - used @ coef) * w) ** 2)))
+            noise = fluctuation * np.trapezoid(np.abs(response @ solve.T), s, axis=0) + np.abs(solve) @ (delta * z)
+            if fem is not None:  # the fitted error model may be off by FEM_MODEL_FACTOR times the error itself
+                noise = noise + FEM_MODEL_FACTOR * np.abs(solve) @ np.abs(coef[-1] * fem)
             row.append((coef[:nq], residual, noise[:nq]))
         out.append(row)
     return out
-
-
-def _weighted_fit(
-    z: np.ndarray, w: np.ndarray, cols: np.ndarray, response: np.ndarray, s: np.ndarray, fluctuation: float, delta: float
-) -> tuple[np.ndarray, float, np.ndarray]:
-    """Least squares of ``z`` by ``cols`` weighted by ``w``: coefficients, weighted RMS residual, noise bound."""
-    m = cols * w[:, None]
-    norms = np.linalg.norm(m, axis=0)
-    solve = np.linalg.pinv(m / norms, rcond=1e-14) / norms[:, None] * w  # data z → coefficients
-    coef = solve @ z
-    residual = float(np.sqrt(np.mean(((z - cols @ coef) * w) ** 2)))
-    noise = fluctuation * np.trapezoid(np.abs(response @ solve.T), s, axis=0) + np.abs(solve) @ (delta * z)
-    return coef, residual, noise
 
 
 def exact_estimates(
