@@ -132,7 +132,9 @@ def relative_size_too_small(points: np.ndarray, cells: np.ndarray, measure_scale
     srt = np.sort(cells, axis=1)
     jac = points[srt[:, 1:]] - points[srt[:, :1]]  # (m, d, 3)
     d = cells.shape[1] - 1
-    size = float(np.max(np.abs(points[np.unique(cells)]))) or 1.0
+    used = np.zeros(len(points), dtype=bool)
+    used[cells.ravel()] = True  # the vertices of the cells, without sorting them
+    size = float(np.max(np.abs(points[used]))) or 1.0
     with np.errstate(over="ignore"):
         reference = size * np.linalg.norm(jac.reshape(len(cells), -1), axis=1) ** (d - 1)
     return ~(measure_scaled > RELATIVE_SIZE_TOLERANCE * reference)
