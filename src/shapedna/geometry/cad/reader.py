@@ -91,7 +91,9 @@ def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, 
     if not h > 0:
         raise ValueError(f"mesh size h must be positive, got {h}")
     _check_sewn(gmsh, path)
-    source = CadSource(path, file_digest(path), target_unit=target, heal=heal, h=h, unit=unit)
+    source = CadSource(
+        path, file_digest(path), target_unit=target, heal=heal, h=h, unit=unit, readers=(read_cad, read_cad_solid)
+    )
     return source, [unit_note, *notes], scale
 
 

@@ -16,7 +16,7 @@ quadratic cells, whatever the element degree.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -66,6 +66,14 @@ class CadSource:
     heal: float | None = None
     h: float = 0.0
     unit: str | None = None
+    #: the readers that made this source (``read_cad``, ``read_cad_solid``), to mesh the file again
+    readers: tuple[Callable[..., Shape], Callable[..., Shape]] | None = field(default=None, compare=False, repr=False)
+
+    def reread(self, h: float, *, solid: bool = False) -> Shape:
+        """The same file read again with mesh size ``h``: its faces, or its volumes (``solid``)."""
+        if self.readers is None:
+            raise CadFileError(f"{self.path}: this model was not read from its file, so it cannot be meshed again")
+        return self.readers[1 if solid else 0](self.path, h=h, unit=self.unit, heal=self.heal)
 
     def key(self) -> str:
         """What identifies the geometry and the mesh (for content hashes)."""
@@ -188,18 +196,14 @@ class CadSurface(Shape):
 
     def refinements(self, ratio: float, rebuild: Rebuild | None = None) -> Iterator[tuple[CadSurface, str]]:
         """The part meshed again by gmsh with mesh size ``h · ratio``, then 1.2 times smaller, … (12 tries)."""
-        from .reader import read_cad
-
         h = self.cad.h * ratio
         for _ in range(12):
-            yield read_cad(self.cad.path, h=h, unit=self.cad.unit, heal=self.cad.heal), f"h = {h:.3g}"
+            yield self.cad.reread(h), f"h = {h:.3g}"
             h /= 1.2
 
     def own_solid(self, h: float | None = None) -> CadSolid:
         """The model's volumes meshed by gmsh, boundary nodes on the exact faces (instead of TetGen)."""
-        from .reader import read_cad_solid
-
-        return read_cad_solid(self.cad.path, h=h or self.cad.h, unit=self.cad.unit, heal=self.cad.heal)
+        return self.cad.reread(h or self.cad.h, solid=True)
 
 
 # -- solids ----------------------------------------------------------------------------------------------------
@@ -295,9 +299,7 @@ class CadSolid(Shape):
 
     def refinements(self, ratio: float, rebuild: Rebuild | None = None) -> Iterator[tuple[CadSolid, str]]:
         """The volumes meshed again with mesh size ``h · ratio``, then 1.2 times smaller, … (12 tries)."""
-        from .reader import read_cad_solid
-
         h = self.cad.h * ratio
         for _ in range(12):
-            yield read_cad_solid(self.cad.path, h=h, unit=self.cad.unit, heal=self.cad.heal), f"h = {h:.3g}"
+            yield self.cad.reread(h, solid=True), f"h = {h:.3g}"
             h /= 1.2
