@@ -12,7 +12,8 @@ table's unique key (content hash, degree, boundary, k) decides, through
 ``INSERT … ON CONFLICT DO NOTHING``, never a check-then-insert.  Every change of
 the stored spectra bumps the ``generation`` counter in ``meta`` in the same
 transaction; a connection keeps its in-memory query matrix
-(:class:`~shapedna.store.matrix.SpectraMatrix`) until the counter moves.
+(:class:`~shapedna.store.matrix.SpectraMatrix`) until the counter moves — the
+query side (matrix, packed snapshot, queries) is :mod:`shapedna.store.queries`.
 """
 
 from __future__ import annotations
@@ -32,7 +33,8 @@ from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
 from .export import export_format, write_export
 from .matrix import SpectraMatrix
-from .rows import MISSING, StoredShape, decode_row, select_list
+from .queries import QueryMixin
+from .rows import MISSING, StoredShape, decode_row, plain, plain_row, select_list
 
 __all__ = ["WRITTEN", "BaseStore"]
 
@@ -62,11 +64,9 @@ WRITTEN = (
     "recipe",
 )
 _KEY = "content_hash, degree, boundary, k"
-#: What the query matrix is read from, in :func:`~shapedna.store.rows.pack_rows`' order.
-_MATRIX_COLUMNS = "id, k, eigenvalues, boundary, has_boundary, n_components, dim, measure"
 
 
-class BaseStore:
+class BaseStore(QueryMixin):
     """The backend-independent part of a store; see :mod:`shapedna.store.base`.
 
     Subclasses set ``location`` (the store's name in messages: a path, or a URL
@@ -118,12 +118,6 @@ class BaseStore:
     def _lock_for_packing(self) -> None:
         """Inside a write transaction: make sure no row below the snapshot's end can still be committed by another
         writer (SQLite: writers are serialized already)."""
-
-    def _packed_chunks(self) -> list[tuple]:
-        """Inside :meth:`_read_snapshot`: the rows of ``packed`` (:data:`~.snapshot.PACKED_COLUMNS`), by first id."""
-        from .snapshot import PACKED_COLUMNS
-
-        return self._rows(f"SELECT {', '.join(PACKED_COLUMNS)} FROM packed ORDER BY first_id")
 
     def __enter__(self) -> BaseStore:
         return self
@@ -247,63 +241,6 @@ class BaseStore:
                 self._bump_generation()
             return gone
 
-    # -- the query snapshot (see :mod:`.snapshot`) ----------------------------
-    def _unpack(self) -> None:
-        """Inside a write transaction that changed or deleted rows: empty the snapshot (the next pack rebuilds it)."""
-        if self._has_packed:
-            self._sql("DELETE FROM packed", doing="writing")
-            self._sql("DELETE FROM meta WHERE key = 'packed_upto'", doing="writing")
-
-    def _packed_upto(self) -> int:
-        rows = self._rows("SELECT value FROM meta WHERE key = 'packed_upto'")
-        return int(rows[0][0]) if rows else 0
-
-    def pack(self, *, minimum: int = 4096) -> int:
-        """Fold the rows added since the last pack into the query snapshot, if there are at least ``minimum``.
-
-        Returns how many rows were folded in.  ``db add`` calls it at the end of a
-        batch; until then a new row is read one by one (cheap for a few thousand).
-        """
-        if self.readonly or not self._has_packed:
-            return 0
-        from .snapshot import PACKED_COLUMNS, encode_chunks
-
-        with self._transaction():
-            self._lock_for_packing()
-            upto = self._packed_upto()
-            if int(self._rows("SELECT COUNT(*) FROM spectra WHERE id > ?", (upto,))[0][0]) < max(minimum, 1):
-                return 0
-            rows = [
-                _plain_row(r)
-                for r in self._rows(f"SELECT {_MATRIX_COLUMNS} FROM spectra WHERE id > ? ORDER BY id", (upto,))
-            ]
-            marks = ", ".join("?" for _ in PACKED_COLUMNS)
-            for chunk in encode_chunks(rows, self.location):
-                self._sql(f"INSERT INTO packed ({', '.join(PACKED_COLUMNS)}) VALUES ({marks})", chunk, doing="writing")
-            self._sql(
-                "INSERT INTO meta (key, value) VALUES ('packed_upto', ?) ON CONFLICT (key) DO UPDATE SET value = ?",
-                (str(rows[-1][0]), str(rows[-1][0])),
-                doing="writing",
-            )
-        logger.info("store %s: %d rows folded into the query snapshot", self.location, len(rows))
-        return len(rows)
-
-    def _matrix_groups(self) -> list[tuple[np.ndarray, ...]]:
-        """The query matrix's groups: the snapshot's chunks and the rows added after it, read consistently."""
-        from .rows import pack_rows
-        from .snapshot import decode_chunk
-
-        if not self._has_packed:
-            return pack_rows(self._rows(f"SELECT {_MATRIX_COLUMNS} FROM spectra ORDER BY id"), self.location)
-        with self._read_snapshot():
-            upto = self._packed_upto()
-            groups = [decode_chunk(_plain_row(c)) for c in self._packed_chunks()]
-            if any(g is None for g in groups):  # a damaged snapshot: the rows themselves
-                logger.warning("store %s: the query snapshot is damaged; reading the rows", self.location)
-                upto, groups = 0, []
-            tail = self._rows(f"SELECT {_MATRIX_COLUMNS} FROM spectra WHERE id > ? ORDER BY id", (upto,))
-        return [*groups, *pack_rows([_plain_row(r) for r in tail], self.location)]  # groups of equal k may repeat
-
     # -- copying -------------------------------------------------------------
     def raw_rows(self, *, batch: int = 2000) -> Iterator[list[dict]]:
         """Every stored row as the :data:`WRITTEN` columns, exactly as stored (eigenvalue bytes included), by id."""
@@ -316,7 +253,7 @@ class BaseStore:
             if not rows:
                 return
             last = int(rows[-1][0])
-            yield [dict(zip(WRITTEN, (_plain(v) for v in r[1:]), strict=True)) for r in rows]
+            yield [dict(zip(WRITTEN, (plain(v) for v in r[1:]), strict=True)) for r in rows]
 
     def add_raw(self, rows: Sequence[dict], failures: Sequence[tuple[str, str, float]] = ()) -> int:
         """Insert rows given as :data:`WRITTEN` columns (from :meth:`raw_rows`) in one transaction; returns how many.
@@ -408,7 +345,7 @@ class BaseStore:
         rows = self._rows(f"SELECT {self._select} FROM spectra WHERE id = ?", (shape_id,))
         if not rows:
             raise NotInStoreError(f"no stored shape with id {shape_id} in {self.location} (see `shapedna db list`)")
-        return decode_row(_plain_row(rows[0]), self.location)
+        return decode_row(plain_row(rows[0]), self.location)
 
     def get_many(self, shape_ids: Sequence[int]) -> list[StoredShape]:
         """The stored shapes with these ids, in this order (:class:`NotInStoreError` for a missing one)."""
@@ -421,117 +358,18 @@ class BaseStore:
         missing = [i for i in shape_ids if int(i) not in found]
         if missing:
             raise NotInStoreError(f"no stored shape with id {missing[0]} in {self.location} (see `shapedna db list`)")
-        return [decode_row(_plain_row(found[int(i)]), self.location) for i in shape_ids]
+        return [decode_row(plain_row(found[int(i)]), self.location) for i in shape_ids]
 
     def all(self) -> list[StoredShape]:
         """Every stored shape, by id."""
         return [
-            decode_row(_plain_row(r), self.location)
+            decode_row(plain_row(r), self.location)
             for r in self._rows(f"SELECT {self._select} FROM spectra ORDER BY id")
         ]
 
     def failures(self) -> list[tuple[str, str]]:
         """``(source, error)`` of every recorded failure."""
         return [(s, e) for s, e in self._rows("SELECT source, error FROM failures ORDER BY id")]
-
-    def fingerprint_matrix(
-        self,
-        n: int,
-        *,
-        normalization: str = "slope",
-        reweight: bool = False,
-        problem: tuple[int, bool] | None = None,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids and fingerprints ``(m, n)`` of every stored spectrum with at least ``n`` non-zero eigenvalues.
-
-        Read straight from the eigenvalue blobs and normalized in one
-        vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
-        same arithmetic as :func:`shapedna.fingerprint.fingerprint`.
-        ``"spectral-area"`` goes through the heat trace of each spectrum (slow
-        for large stores).  With ``problem`` (see :attr:`Spectrum.problem`),
-        only spectra of that kind.
-        """
-        from ..fingerprint import fingerprint
-
-        matrix = self._matrix()
-        if normalization != "spectral-area":
-            return matrix.fingerprints(n, normalization=normalization, reweight=reweight, problem=problem)
-        ids, _ = matrix.fingerprints(n, normalization="none", reweight=False, problem=problem)
-        spectra = (s.spectrum for s in self.get_many([int(i) for i in ids]))  # a heat-trace fit per spectrum
-        vals = [fingerprint(x, normalization=normalization, n=n, reweight=reweight).values for x in spectra]
-        return ids, np.array(vals).reshape(len(ids), n)
-
-    def _generation(self) -> Any:
-        """The store's write counter (``meta``), read at the start of every query."""
-        rows = self._rows("SELECT value FROM meta WHERE key = 'generation'")
-        return int(rows[0][0]) if rows else 0
-
-    def _matrix(self) -> SpectraMatrix:
-        """Every stored spectrum as per-k matrices, read once and kept until a write (from any process) bumps
-        the ``generation`` counter in ``meta``."""
-        generation = self._generation()
-        if self._cache is None or self._cache[0] != generation:
-            self._cache = None  # free the old matrices before reading the new ones
-            matrix = SpectraMatrix(self._matrix_groups())
-            self._cache = (generation, matrix)
-            logger.info("store %s: %d spectra read into the query matrix", self.location, matrix.n_rows)
-        return self._cache[1]
-
-    def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
-        """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
-        return self._matrix().min_nonzero_count(problem)
-
-    def query(
-        self,
-        spectrum: Spectrum,
-        *,
-        top: int = 5,
-        normalization: str = "slope",
-        n: int | None = None,
-        method: str = "euclidean",
-        reweight: bool = False,
-    ) -> list[tuple[float, StoredShape]]:
-        """The ``top`` stored shapes nearest to ``spectrum``, nearest first (ties by id).
-
-        Only spectra of the same problem are ranked (dimension; Dirichlet with
-        a boundary or not).  They and the query are fingerprinted alike (``n``
-        values; default: as many as the query and the shortest of them have).
-        Euclidean distances (every normalization but ``"spectral-area"``) take the
-        fast path of :meth:`SpectraMatrix.nearest`: fingerprints prepared once per
-        setting, one vectorized scan, the candidates recomputed in float64; other
-        distances are computed for every row.  Only the ``top`` hits are read back
-        as :class:`StoredShape`.
-        """
-        from ..fingerprint import distance_matrix, fingerprint
-
-        matrix = self._matrix()
-        if matrix.n_rows == 0:
-            return []
-        n = n or min(spectrum.n_nonzero, matrix.min_nonzero_count(spectrum.problem))
-        if n < 1:  # nothing of the same problem stored
-            return []
-        q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
-        if method == "euclidean" and normalization != "spectral-area":
-            ids, d = matrix.nearest(q, top, normalization=normalization, reweight=reweight, problem=spectrum.problem)
-        else:
-            ids, mat = self.fingerprint_matrix(
-                n, normalization=normalization, reweight=reweight, problem=spectrum.problem
-            )
-            if len(ids) == 0:
-                return []
-            dist = distance_matrix(q[None], mat, method=method)[0]
-            best = np.lexsort((ids, dist))[:top]
-            ids, d = ids[best], dist[best]
-        return [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
-
-
-def _plain(value: Any) -> Any:
-    """A column value as SQLite gives it (PostgreSQL's ``bytea`` comes back as ``memoryview`` in some modes)."""
-    return bytes(value) if isinstance(value, memoryview | bytearray) else value
-
-
-def _plain_row(row: tuple) -> tuple:
-    return tuple(_plain(v) for v in row)
 
 
 def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> dict:

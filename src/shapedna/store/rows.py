@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,17 @@ from ..errors import StoreError
 from ..solve import SolverInfo, Spectrum
 from ..solve.spectrum import problem_kind
 
-__all__ = ["COLUMNS", "MISSING", "StoredShape", "decode_row", "eigenvalue_array", "pack_rows", "select_list"]
+__all__ = [
+    "COLUMNS",
+    "MISSING",
+    "StoredShape",
+    "decode_row",
+    "eigenvalue_array",
+    "pack_rows",
+    "plain",
+    "plain_row",
+    "select_list",
+]
 
 #: The columns a :class:`StoredShape` is decoded from, in this order.
 COLUMNS = (
@@ -134,3 +145,13 @@ def pack_rows(data: list[tuple], path: Path) -> list[tuple[np.ndarray, ...]]:
         lam = np.frombuffer(b"".join(blobs[lo:hi]), dtype="<f8").reshape(hi - lo, int(ks[lo]))
         groups.append((*(c[lo:hi] for c in columns), lam))
     return groups
+
+
+def plain(value: Any) -> Any:
+    """A column value as SQLite gives it (PostgreSQL's ``bytea`` comes back as ``memoryview`` in some modes)."""
+    return bytes(value) if isinstance(value, memoryview | bytearray) else value
+
+
+def plain_row(row: tuple) -> tuple:
+    """A row with every value :func:`plain`."""
+    return tuple(plain(v) for v in row)
