@@ -106,7 +106,10 @@ def test_double_torus_eigenvalues_converge_at_the_p2_rate():
 @pytest.mark.parametrize(
     "spec, problem",
     [
-        ("double-torus:resolution=6", "does not resolve the surface"),
+        ("double-torus:resolution=2", "cannot resolve it"),
+        ("double-torus:resolution=6", "cannot resolve it"),
+        ("double-torus:blend=2", "χ = 2, not one and −2"),
+        ("double-torus:resolution=5000", "grid points"),
         ("double-torus:d=3", "must overlap"),
         ("double-torus:r=1.2", "R > r > 0"),
         ("double-torus:blend=0", "blend > 0"),

@@ -16,6 +16,12 @@ from .surface import ImplicitSurface
 __all__ = ["double_torus_surface", "implicit_mesh"]
 
 
+#: Fewest edges around a tube of the double torus.
+MIN_RESOLUTION = 8
+#: Most grid points of the marching tetrahedra (about 1 GB of temporaries; a mesh of ~1.3M vertices).
+MAX_GRID_POINTS = 10_000_000
+
+
 def implicit_mesh(
     function: ImplicitFunction, lo: np.ndarray, hi: np.ndarray, h: float
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -24,7 +30,18 @@ def implicit_mesh(
     Marching tetrahedra on a grid of spacing ``2h`` (its relaxed edges come out
     half the spacing), offset by an irrational fraction so that grid points do
     not fall on symmetry planes, then :func:`~.relax.relax_mesh`.
+
+    Raises
+    ------
+    ShapeSpecError
+        The grid would have more than :data:`MAX_GRID_POINTS` points.
     """
+    grid = float(np.prod(np.ceil((np.asarray(hi) - np.asarray(lo)) / (2 * h)) + 1))
+    if grid > MAX_GRID_POINTS:
+        raise ShapeSpecError(
+            f"an implicit surface meshed with h = {h:.3g} needs {grid:.2g} grid points for marching tetrahedra, "
+            f"more than {MAX_GRID_POINTS:.0e}; give a larger h (smaller resolution)"
+        )
     shift = (math.sqrt(2) - 1) * 0.1 * h
     points, triangles = marching_tetrahedra(function, lo + shift, hi + shift, 2 * h)
     return relax_mesh(function, points, triangles)
@@ -62,6 +79,11 @@ def double_torus_surface(
             f"the two tori must overlap (d < R + r) to make one genus-2 surface; got d={d}, R + r={R + r}"
         )
     n = divisions(2 * math.pi * r, h, resolution, 16, "double torus")
+    if n < MIN_RESOLUTION:
+        raise ShapeSpecError(
+            f"double torus: {n} edges around a tube cannot resolve it; give resolution ≥ {MIN_RESOLUTION} "
+            f"(or h ≤ {2 * math.pi * r / MIN_RESOLUTION:.3g})"
+        )
     function = SmoothMin(TorusDistance(R, r, (-d, 0.0, 0.0)), TorusDistance(R, r, (d, 0.0, 0.0)), blend)
     margin = r + blend
     hi = np.array([d + R + r + margin, R + r + margin, r + margin])
@@ -70,9 +92,10 @@ def double_torus_surface(
     surface = ImplicitSurface(function, points, triangles, source=source)
     if surface.n_components != 1 or surface.euler_characteristic != -2:
         raise ShapeSpecError(
-            f"{source}: the mesh does not resolve the surface (it has {surface.n_components} components and "
-            f"χ = {surface.euler_characteristic}, not one and −2); give a larger resolution (smaller h), "
-            "or tori that overlap with a blend smaller than their holes"
+            f"{source}: the mesh has {surface.n_components} components and χ = {surface.euler_characteristic}, "
+            "not one and −2: either the parameters make no genus-2 surface (a blend that closes the holes, a tube "
+            "as wide as its hole, tori that do not overlap or that coincide) or the mesh is too coarse for them; "
+            "change the parameters or give a larger resolution (smaller h)"
         )
     surface.validate()
     return surface
