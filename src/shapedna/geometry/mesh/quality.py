@@ -93,14 +93,15 @@ def triangle_shape_ratio(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
 
 
 def _shape_ratio_and_measure(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    p = points[cells]
-    e = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 1], p[:, 0] - p[:, 2]], axis=1)  # (m, 3 edges, 3)
-    big = np.max(np.abs(e), axis=(1, 2)) if len(cells) else np.zeros(0)
-    with np.errstate(divide="ignore"):
-        scale = np.where(big > 0, np.exp2(np.ceil(np.log2(np.where(big > 0, big, 1.0)))), 1.0)
-    e = e / scale[:, None, None]
-    lmax2 = np.max(np.sum(e**2, axis=2), axis=1)
-    twice_area = np.linalg.norm(np.cross(e[:, 0], -e[:, 2]), axis=1)
+    p0, p1, p2 = (points[cells[:, i]] for i in range(3))
+    e0, e1, e2 = p1 - p0, p2 - p1, p0 - p2
+    big = np.maximum(np.maximum(np.abs(e0).max(axis=1), np.abs(e1).max(axis=1)), np.abs(e2).max(axis=1))
+    # a power of two at least as large as every edge component: dividing by it is exact
+    scale = np.where(big > 0, np.ldexp(1.0, np.frexp(np.where(big > 0, big, 1.0))[1]), 1.0)
+    inv = (1.0 / scale)[:, None]
+    e0, e1, e2 = e0 * inv, e1 * inv, e2 * inv
+    lmax2 = np.maximum(np.maximum((e0 * e0).sum(axis=1), (e1 * e1).sum(axis=1)), (e2 * e2).sum(axis=1))
+    twice_area = np.linalg.norm(np.cross(e0, -e2), axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.where(lmax2 > 0, twice_area / lmax2, 0.0)
     return ratio, twice_area * scale**2
