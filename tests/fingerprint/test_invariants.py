@@ -154,7 +154,8 @@ def test_genus_two_surface_from_p3_spectrum(shared_meshes):
     assert inv.chi == -2  # rounded right; at this k the interval is still wider than ±0.5 (not confident)
     assert abs(inv.euler_characteristic.value - 6 * c0_mesh) <= inv.euler_characteristic.uncertainty
     assert abs(inv.euler_characteristic.value + 2) <= inv.euler_characteristic.uncertainty
-    assert inv.chi_confident == (inv.euler_characteristic.uncertainty + abs(inv.euler_characteristic.value + 2) < 0.5)
+    # 500 eigenvalues of an area-128 surface stop at λ ≈ 49, short of its asymptotic regime: the bound says so
+    assert not inv.chi_confident and inv.euler_characteristic.uncertainty > 0.25
 
 
 def test_too_coarse_fem_spectrum_is_flagged():

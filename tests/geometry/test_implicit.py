@@ -37,12 +37,13 @@ def test_signed_distance_and_smooth_min_derivatives():
         err_g, err_h = _fd_check(fn, x)
         # central differences with step 1e-5: O(1e-10) truncation, O(1e-16/1e-5) rounding
         assert err_g < 1e-8 and err_h < 1e-7
-    # the smooth min lies within k log 2 below the min, and equals it (to e^(-Δ/k)) away from the crease
-    f, g = torus.value(x), union.g.value(x)
-    m = union.value(x)
-    assert np.all(m <= np.minimum(f, g) + 1e-15) and np.all(m >= np.minimum(f, g) - 0.4 * np.log(2) - 1e-15)
-    apart = np.abs(f - g) > 8
-    assert np.allclose(m[apart], np.minimum(f, g)[apart], atol=0.4 * np.exp(-8 / 0.4) * 1.01)
+    # the smooth min is min(f, g) − k log(1 + e^(−|f − g|/k)): between k e^(−Δ/k)/(1 + …) and k e^(−Δ/k) below it
+    f, g, k = torus.value(x), union.g.value(x), 0.4
+    gap = np.minimum(f, g) - union.value(x)
+    delta = np.abs(f - g)
+    assert np.all(gap >= 0) and np.all(gap <= k * np.exp(-delta / k) * (1 + 1e-12) + 1e-15)
+    assert np.allclose(gap, k * np.log1p(np.exp(-delta / k)), rtol=1e-10, atol=1e-15)
+    assert delta.min() < 0.2 and delta.max() > 2  # the points reach both the crease and the far side
 
 
 def test_double_torus_mesh_is_genus_two_on_the_surface_and_well_shaped():

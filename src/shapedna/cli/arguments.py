@@ -22,7 +22,6 @@ from ..fem.lagrange import MAX_DEGREE
 from ..geometry.io import SHAPE_FILE_SUFFIXES
 from ..solve.spectrum_io import EIGENFUNCTION_FORMATS, SPECTRUM_FORMATS
 from ..store.export import EXPORT_FORMATS
-from ..store.postgres import is_postgres_url
 
 __all__ = [
     "EXIT_STATUS",
@@ -211,6 +210,8 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
 
 def prepare(args: argparse.Namespace, command: str) -> None:
     """Create the missing folders of output files and expand folders and globs among several inputs."""
+    from ..store.postgres import is_postgres_url  # here: the parser itself loads no store backend
+
     for dest in _outputs(command):
         value = getattr(args, dest, None)
         if value and value != "-" and not is_postgres_url(value):

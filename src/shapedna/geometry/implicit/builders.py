@@ -36,7 +36,8 @@ def implicit_mesh(
     ShapeSpecError
         The grid would have more than :data:`MAX_GRID_POINTS` points.
     """
-    grid = float(np.prod(np.ceil((np.asarray(hi) - np.asarray(lo)) / (2 * h)) + 1))
+    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    grid = float(np.prod(np.ceil((hi - lo) / (2 * h)) + 1))
     if grid > MAX_GRID_POINTS:
         raise ShapeSpecError(
             f"an implicit surface meshed with h = {h:.3g} needs {grid:.2g} grid points for marching tetrahedra, "

@@ -33,7 +33,8 @@ class TorusDistance(ImplicitFunction):
     """The signed distance to the torus of revolution (R, r) about the vertical axis through ``center``.
 
     ``D = √((ρ − R)² + z²) − r`` with ``ρ`` the distance from the axis; smooth
-    off the axis and off the tube's centre circle (both at distance ≥ r inside).
+    off the axis (in the hole, R − r from the surface) and off the tube's centre
+    circle (inside, r from the surface).
     Through ``T = (ρ − R)² + z² − r²`` (a polynomial in ``ρ``): ``D = √(T + r²) − r``.
     """
 

@@ -5,10 +5,11 @@ point.  Rounds of (a) flipping every edge that is not locally Delaunay on the
 surface (the two angles facing it sum to more than π), an independent set of
 edges at a time, and (b) moving each vertex toward the area-weighted centroid
 of its triangles within the tangent plane, then back onto the surface by
-Newton steps, make the triangles nearly equilateral (a relaxed mesh of the
-double torus: smallest shape ratio ≈ 0.6, median 0.97, against 4e-4 and 0.74
-from marching).  The topology — the vertices and the surface's genus — never
-changes; only connectivity (flips) and positions do.
+Newton steps, make the triangles well shaped (the default double torus:
+smallest :func:`~shapedna.geometry.mesh.quality.triangle_shape_ratio` 0.34,
+median 0.71 — equilateral is 0.87 — against 1e-3 and 0.42 from marching).
+The topology — the vertices and the surface's genus — never changes; only
+connectivity (flips) and positions do.
 """
 
 from __future__ import annotations

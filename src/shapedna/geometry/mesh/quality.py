@@ -98,8 +98,7 @@ def _shape_ratio_and_measure(points: np.ndarray, cells: np.ndarray) -> tuple[np.
     big = np.maximum(np.maximum(np.abs(e0).max(axis=1), np.abs(e1).max(axis=1)), np.abs(e2).max(axis=1))
     # a power of two at least as large as every edge component: dividing by it is exact
     scale = np.where(big > 0, np.ldexp(1.0, np.frexp(np.where(big > 0, big, 1.0))[1]), 1.0)
-    inv = (1.0 / scale)[:, None]
-    e0, e1, e2 = e0 * inv, e1 * inv, e2 * inv
+    e0, e1, e2 = e0 / scale[:, None], e1 / scale[:, None], e2 / scale[:, None]
     lmax2 = np.maximum(np.maximum((e0 * e0).sum(axis=1), (e1 * e1).sum(axis=1)), (e2 * e2).sum(axis=1))
     twice_area = np.linalg.norm(np.cross(e0, -e2), axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
