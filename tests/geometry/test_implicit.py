@@ -119,3 +119,13 @@ def test_double_torus_eigenvalues_converge_at_the_p2_rate():
 def test_bad_double_torus_parameters_are_refused(spec, problem):
     with pytest.raises(ShapeSpecError, match=problem):
         shape_from_spec(spec)
+
+
+def test_a_refused_built_in_is_not_called_unknown():
+    from shapedna.geometry.io import load_shape
+
+    with pytest.raises(ShapeSpecError) as bad:
+        load_shape("double-torus:d=3")
+    assert "must overlap" in str(bad.value) and "neither" not in str(bad.value)
+    with pytest.raises(ShapeSpecError, match="neither a mesh file nor a built-in shape"):
+        load_shape("double-tours")

@@ -31,7 +31,7 @@ import numpy as np
 
 from .._optional import available
 from ..errors import ShapeSpecError, UnsupportedFormatError, UnsupportedShapeError
-from .catalog import shape_from_spec
+from .catalog import SHAPES, shape_from_spec
 from .mesh.triangle import REPAIRS
 from .mesh_files import (
     POINT_CLOUD_REMEDY,
@@ -343,4 +343,6 @@ def load_shape(
     try:
         return shape_from_spec(text, h=h, resolution=resolution)
     except ShapeSpecError as err:
+        if text.partition(":")[0].strip().lower() in SHAPES:  # a built-in with parameters it refuses
+            raise ShapeSpecError(f"{text!r}: {err}") from None
         raise ShapeSpecError(f"{text!r} is neither a mesh file nor a built-in shape: {err}") from None
