@@ -113,6 +113,14 @@ def _ritz_interval(j: int, n: int, bs: int) -> int:
     return int(min(4, max(1, (9 * j**3) // (n * bs * (60 + 4 * j)))))
 
 
+def _first_ritz(nev: int, n: int, bs: int) -> int:
+    """Basis size of the first Rayleigh–Ritz step: ``nev``, or ``3 nev`` where the eigh at that size
+    costs more than a block step (below ~7k DOFs for nev = 56: converging nev pairs takes ~4 nev vectors,
+    so earlier steps cannot stop the iteration and would only cost their eigh)."""
+    j = 3 * nev
+    return j if 9 * j**3 > n * bs * (60 + 4 * j) else nev
+
+
 def block_lanczos(
     solve: Callable[[np.ndarray], np.ndarray],
     b: sp.sparray,
@@ -184,6 +192,7 @@ def block_lanczos(
     n_solves = restarts = 0
     previous = None
     since_ritz = 0  # block steps since the last Rayleigh–Ritz step
+    first_ritz = _first_ritz(nev, n, bs)
     while True:
         w = project(solve(bv[:, cur]))
         n_solves += bs
@@ -219,7 +228,7 @@ def block_lanczos(
         # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
         # and on small problems not at every block step: there the eigh of the projected matrix costs
         # more than a block step (the interval depends on sizes only, so the result stays deterministic)
-        due = j >= nev and since_ritz >= _ritz_interval(j, n, bs)
+        due = j >= first_ritz and since_ritz >= _ritz_interval(j, n, bs)
         if due or value_tol is not None or j + bs > cap:
             since_ritz = 0
             tj = 0.5 * (t[:j, :j] + t[:j, :j].T)
