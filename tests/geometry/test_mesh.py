@@ -145,3 +145,23 @@ def test_close_pairs_by_sorting_equal_the_k_d_tree_pairs():
         got = close_pairs(p, tol)
         assert len(expected) > n // 10
         np.testing.assert_array_equal(got, expected)
+
+
+def test_own_connected_components_agree_with_scipy():
+    """Small graphs get their components without scipy.sparse.csgraph: the same count and labels."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components as scipy_components
+
+    from shapedna.geometry.mesh.topology import connected_components
+
+    rng = np.random.default_rng(1)
+    graphs = []
+    for _ in range(60):
+        n, m = int(rng.integers(1, 300)), int(rng.integers(0, 400))
+        graphs.append((n, rng.integers(0, n, m), rng.integers(0, n, m)))
+    order = rng.permutation(20000)  # a shuffled path: the longest chain of hooks
+    graphs.append((20000, order[:-1], order[1:]))
+    for n, u, v in graphs:
+        g = sp.coo_array((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n))
+        ours, theirs = connected_components(g), scipy_components(g, directed=False)
+        assert ours[0] == theirs[0] and np.array_equal(ours[1], theirs[1])

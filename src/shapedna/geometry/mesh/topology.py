@@ -11,12 +11,51 @@ from itertools import combinations
 import numpy as np
 import scipy.sparse as sp
 
+#: Graphs up to this many nodes get their components here (a few ms): importing ``scipy.sparse.csgraph``
+#: (it pulls in ``scipy.sparse.linalg``) takes ~0.12 s, more than a small mesh's whole spectrum.
+OWN_COMPONENTS_UPTO = 200_000
+#: Rounds of hooking after which the own search gives the graph to scipy.
+MOST_ROUNDS = 64
+
 
 def connected_components(graph: sp.coo_array, directed: bool = False) -> tuple[int, np.ndarray]:
-    """scipy's connected components, imported on first use (csgraph is slow to import)."""
+    """Connected components of an undirected graph: their number and each node's label.
+
+    Labels number the components in the order of their smallest node (as scipy's
+    ``connected_components`` does).  Small graphs: min-label hooking with pointer
+    jumping, vectorized (converges in ~log n rounds); large ones, or ``directed``:
+    scipy's, imported on first use.
+    """
+    n = graph.shape[0]
+    if not directed and n <= OWN_COMPONENTS_UPTO:
+        coo = sp.coo_array(graph)
+        found = _min_label_components(n, coo.row.astype(np.intp), coo.col.astype(np.intp))
+        if found is not None:
+            return found
     from scipy.sparse.csgraph import connected_components as cc
 
     return cc(graph, directed=directed)
+
+
+def _min_label_components(n: int, u: np.ndarray, v: np.ndarray) -> tuple[int, np.ndarray] | None:
+    """Every node hooks its root under the smallest root among its edges, then roots are shortcut."""
+    label = np.arange(n)
+    for _ in range(MOST_ROUNDS):
+        lu, lv = label[u], label[v]
+        low = np.minimum(lu, lv)
+        new = label.copy()
+        np.minimum.at(new, lu, low)
+        np.minimum.at(new, lv, low)
+        while True:  # pointer jumping: every node to its root
+            jumped = new[new]
+            if np.array_equal(jumped, new):
+                break
+            new = jumped
+        if np.array_equal(new, label):
+            roots, labels = np.unique(label, return_inverse=True)
+            return len(roots), labels.astype(np.int32)
+        label = new
+    return None
 
 
 #: From this many points on, coincident points are found with scipy's k-d tree (0.5 s against 0.28 s
