@@ -42,7 +42,8 @@ class Factorization:
 
 def available_backends() -> list[str]:
     """Backends importable here, fastest first."""
-    return [b for b in BACKENDS if available(_MODULES[b])]
+    # SuperLU comes with scipy (a core dependency): importing scipy.sparse.linalg to check would cost ~0.1 s
+    return [b for b in BACKENDS if b == "superlu" or available(_MODULES[b])]
 
 
 def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factorization:
