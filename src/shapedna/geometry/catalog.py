@@ -13,6 +13,7 @@ drum (:mod:`shapedna.geometry.meshing.polygon`).
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import re
 from collections.abc import Callable
@@ -20,9 +21,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ShapeSpecError
-from .implicit import builders as implicit
-from .meshing import polyhedra
-from .parametric import ogrid, solids, surfaces
 from .shape import Shape
 
 __all__ = ["POLYHEDRAL_SHAPES", "SHAPES", "ShapeInfo", "parse_shape_spec", "shape_from_spec"]
@@ -33,11 +31,21 @@ POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
 
 @dataclass(frozen=True)
 class ShapeInfo:
-    """A built-in shape: how to build it and what it is."""
+    """A built-in shape: how to build it and what it is.
+
+    ``target`` is ``"module:function"`` (the module relative to :mod:`shapedna.geometry`), imported
+    only when the shape is built or its parameters are read: listing the shapes loads none of them.
+    """
 
     name: str
-    builder: Callable[..., Shape]
+    target: str
     description: str
+
+    @property
+    def builder(self) -> Callable[..., Shape]:
+        """The function that builds the shape (its module imported on first use)."""
+        module, _, function = self.target.partition(":")
+        return getattr(importlib.import_module(module, __package__), function)
 
     @property
     def parameters(self) -> dict[str, float | str]:
@@ -58,44 +66,78 @@ def _shapes() -> dict[str, ShapeInfo]:
     infos = (
         ShapeInfo(
             "sphere",
-            surfaces.sphere_surface,
+            ".parametric.surfaces:sphere_surface",
             "exact sphere (radius=1); resolution = subdivisions per icosahedron face; map=gnomonic|slerp|latlon",
         ),
         ShapeInfo(
-            "ellipsoid", surfaces.ellipsoid_surface, "exact ellipsoid with semi-axes (a=1, b=1, c=1), map as the sphere"
+            "ellipsoid",
+            ".parametric.surfaces:ellipsoid_surface",
+            "exact ellipsoid with semi-axes (a=1, b=1, c=1), map as the sphere",
         ),
-        ShapeInfo("torus", surfaces.torus_surface, "exact torus of revolution (R=2, r=1)"),
+        ShapeInfo("torus", ".parametric.surfaces:torus_surface", "exact torus of revolution (R=2, r=1)"),
         ShapeInfo(
-            "cylinder", surfaces.cylinder_surface, "exact open cylinder (radius=1, height=2), boundary at both ends"
+            "cylinder",
+            ".parametric.surfaces:cylinder_surface",
+            "exact open cylinder (radius=1, height=2), boundary at both ends",
         ),
-        ShapeInfo("disk", surfaces.disk_surface, "exact disk in polar parameters (radius=1); resolution = rings"),
-        ShapeInfo("hemisphere", surfaces.hemisphere_surface, "exact hemisphere (radius=1), boundary at the equator"),
-        ShapeInfo("cap", surfaces.spherical_cap_surface, "exact spherical cap (radius=1, angle=π/2 polar angle)"),
-        ShapeInfo("disk-ogrid", ogrid.ogrid_disk, "exact disk on 5 smooth patches (radius=1), no singular centre"),
         ShapeInfo(
-            "cap-ogrid", ogrid.ogrid_cap, "exact spherical cap (radius=1, angle=π/2) on the O-grid, no singular pole"
+            "disk",
+            ".parametric.surfaces:disk_surface",
+            "exact disk in polar parameters (radius=1); resolution = rings",
         ),
-        ShapeInfo("annulus", surfaces.annulus_surface, "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
+        ShapeInfo(
+            "hemisphere",
+            ".parametric.surfaces:hemisphere_surface",
+            "exact hemisphere (radius=1), boundary at the equator",
+        ),
+        ShapeInfo(
+            "cap",
+            ".parametric.surfaces:spherical_cap_surface",
+            "exact spherical cap (radius=1, angle=π/2 polar angle)",
+        ),
+        ShapeInfo(
+            "disk-ogrid",
+            ".parametric.ogrid:ogrid_disk",
+            "exact disk on 5 smooth patches (radius=1), no singular centre",
+        ),
+        ShapeInfo(
+            "cap-ogrid",
+            ".parametric.ogrid:ogrid_cap",
+            "exact spherical cap (radius=1, angle=π/2) on the O-grid, no singular pole",
+        ),
+        ShapeInfo("annulus", ".parametric.surfaces:annulus_surface", "exact flat annulus a ≤ |x| ≤ b (a=0.5, b=1)"),
         ShapeInfo(
             "double-torus",
-            implicit.double_torus_surface,
+            ".implicit.builders:double_torus_surface",
             "smooth genus-2 surface (χ = −2): tori (R=1, r=0.5) at x = ±d (d=1.25) joined with blend radius 0.4; "
             "resolution = edges around a tube",
         ),
-        ShapeInfo("square", polyhedra.square_mesh, "square [0,a]² (a=1), structured triangles"),
-        ShapeInfo("rectangle", polyhedra.rectangle_mesh, "rectangle [0,a]×[0,b] (a=1, b=1)"),
-        ShapeInfo("cube", polyhedra.cube_mesh, "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),
-        ShapeInfo("box", polyhedra.box_mesh, "solid box [0,a]×[0,b]×[0,c] (a=1, b=1, c=1)"),
+        ShapeInfo("square", ".meshing.polyhedra:square_mesh", "square [0,a]² (a=1), structured triangles"),
+        ShapeInfo("rectangle", ".meshing.polyhedra:rectangle_mesh", "rectangle [0,a]×[0,b] (a=1, b=1)"),
+        ShapeInfo("cube", ".meshing.polyhedra:cube_mesh", "solid unit cube [0,a]³ (a=1), 6 tetrahedra per grid cell"),
+        ShapeInfo("box", ".meshing.polyhedra:box_mesh", "solid box [0,a]×[0,b]×[0,c] (a=1, b=1, c=1)"),
         ShapeInfo(
-            "ball", solids.ball_solid, "exact solid ball (radius=1), cubed-sphere blocks; resolution = centre→surface"
+            "ball",
+            ".parametric.solids:ball_solid",
+            "exact solid ball (radius=1), cubed-sphere blocks; resolution = centre→surface",
         ),
         ShapeInfo(
-            "solid-cylinder", solids.solid_cylinder, "exact solid cylinder (radius=1, height=2); resolution = axis→side"
+            "solid-cylinder",
+            ".parametric.solids:solid_cylinder",
+            "exact solid cylinder (radius=1, height=2); resolution = axis→side",
         ),
-        ShapeInfo("shell", solids.shell_solid, "exact spherical shell a ≤ |x| ≤ b (a=0.5, b=1); resolution = layers"),
-        ShapeInfo("icosphere", polyhedra.icosphere, "polyhedral icosphere (radius=1); resolution = subdivision level"),
-        ShapeInfo("torus-mesh", polyhedra.torus_mesh, "polyhedral torus of revolution (R=2, r=1)"),
-        ShapeInfo("polygon-disk", polyhedra.disk_mesh, "polygonal disk (radius=1); resolution = rings"),
+        ShapeInfo(
+            "shell",
+            ".parametric.solids:shell_solid",
+            "exact spherical shell a ≤ |x| ≤ b (a=0.5, b=1); resolution = layers",
+        ),
+        ShapeInfo(
+            "icosphere",
+            ".meshing.polyhedra:icosphere",
+            "polyhedral icosphere (radius=1); resolution = subdivision level",
+        ),
+        ShapeInfo("torus-mesh", ".meshing.polyhedra:torus_mesh", "polyhedral torus of revolution (R=2, r=1)"),
+        ShapeInfo("polygon-disk", ".meshing.polyhedra:disk_mesh", "polygonal disk (radius=1); resolution = rings"),
     )
     return {s.name: s for s in infos}
 
