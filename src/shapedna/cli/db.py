@@ -16,7 +16,6 @@ from ..fingerprint import DISTANCES, classical_mds, distance_matrix
 from ..geometry import load_shape
 from ..geometry.io import read_recipe
 from ..solve.spectrum_io import read_if_spectrum
-from ..store.postgres import redact
 from .batch import Progress, computed
 from .common import add_fingerprint_options, add_spectrum_options, open_store, spectrum_of, write_matrix
 
@@ -239,7 +238,7 @@ def cmd_db_remove(args: argparse.Namespace) -> int:
     missing = [f"#{i}" for i in args.ids if i not in gone]
     if missing:
         print(
-            f"shapedna: error: no stored shape {' '.join(missing)} in {redact(args.db)} (see `shapedna db list`)",
+            f"shapedna: error: no stored shape {' '.join(missing)} in {_redacted(args.db)} (see `shapedna db list`)",
             file=sys.stderr,
         )
         return 1
@@ -300,7 +299,7 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
         ids, mat = db.fingerprint_matrix(n, normalization=args.normalization, reweight=args.reweight, problem=problem)
         rows = [db.get(int(i)) for i in ids]
     if len(rows) < 3:
-        raise ValueError(f"an MDS map needs at least 3 shapes; {redact(args.db)} has {len(rows)} of this kind")
+        raise ValueError(f"an MDS map needs at least 3 shapes; {_redacted(args.db)} has {len(rows)} of this kind")
     d = distance_matrix(mat, method=args.distance)
     coords, explained = classical_mds(d)
     labels = short_names([r.name for r in rows])  # file names, not their folders
@@ -318,3 +317,10 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
         if written is not None:
             print(f"# wrote {written}", file=out)
     return 0
+
+
+def _redacted(location: str) -> str:
+    """The store's name for a message (a URL without its password); the store backends load only here."""
+    from ..store.postgres import redact
+
+    return redact(location)
