@@ -28,26 +28,16 @@ from pathlib import Path
 import numpy as np
 
 from shapedna import compute_spectrum
+from shapedna.geometry.known_spectra import GWW_DRUMS, L_SHAPE, L_SHAPE_LAMBDA1, SLIT_SQUARE, gww_eigenvalues
 from shapedna.geometry.meshing.polygon import polygon_mesh
 
 HERE = Path(__file__).resolve().parent
 logger = logging.getLogger("corners")
 
-#: The two GWW drums with legs 1 (Driscoll's have legs 2).
-GWW1 = np.array([[0, 0], [0, 1], [2, 3], [2, 2], [3, 2], [2, 1], [1, 1], [1, 0]], float)
-GWW2 = np.array([[1, 0], [0, 1], [0, 2], [2, 2], [2, 3], [3, 2], [2, 1], [1, 1]], float)
-#: Driscoll (1997), Table 1, for legs 2; λ9 = 5π²/4 exactly.
-DRISCOLL = np.array(
-    [2.53794399980, 3.65550971352, 5.17555935622, 6.53755744376, 7.24807786256, 9.20929499840, 10.5969856913,
-     11.5413953956, 12.3370055014, 13.0536540557, 14.3138624643, 15.8713026200, 16.9417516880, 17.6651184368,
-     18.9810673877, 20.8823950433, 21.2480051774, 22.2328517930, 23.7112974848, 24.4792340693, 24.6740110027,
-     26.0802400997, 27.3040189211, 28.1751285815, 29.5697729132]
-)  # fmt: skip
-GWW_EIGS = 4 * DRISCOLL
-L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], float)
-L_LAMBDA1 = 9.6397238440219410527
-#: The slit runs from the tip (0, 0) to (1, 0); its two sides are separate vertices at (1, 0).
-SLIT = np.array([[1, 0], [1, 1], [-1, 1], [-1, -1], [1, -1], [1, 0], [0, 0]], float)
+GWW1, GWW2 = GWW_DRUMS
+GWW_EIGS = gww_eigenvalues()
+L_LAMBDA1 = L_SHAPE_LAMBDA1
+SLIT = SLIT_SQUARE
 
 
 def solve(vertices: np.ndarray, k: int, degree: int, **mesh_options) -> dict:

@@ -11,19 +11,12 @@ import pytest
 
 from shapedna import compute_spectrum
 from shapedna.errors import ShapeSpecError
+from shapedna.geometry.known_spectra import GWW_DRUMS, L_SHAPE, L_SHAPE_LAMBDA1, SLIT_SQUARE, gww_eigenvalues
 from shapedna.geometry.meshing.polygon import interior_angles, layers_at_corners, polygon_mesh
 
-L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], float)
-L_LAMBDA1 = 9.6397238440219410527
-GWW1 = np.array([[0, 0], [0, 1], [2, 3], [2, 2], [3, 2], [2, 1], [1, 1], [1, 0]], float)
-GWW2 = np.array([[1, 0], [0, 1], [0, 2], [2, 2], [2, 3], [3, 2], [2, 1], [1, 1]], float)
-DRISCOLL = np.array(
-    [2.53794399980, 3.65550971352, 5.17555935622, 6.53755744376, 7.24807786256, 9.20929499840, 10.5969856913,
-     11.5413953956, 12.3370055014, 13.0536540557, 14.3138624643, 15.8713026200, 16.9417516880, 17.6651184368,
-     18.9810673877, 20.8823950433, 21.2480051774, 22.2328517930, 23.7112974848, 24.4792340693, 24.6740110027,
-     26.0802400997, 27.3040189211, 28.1751285815, 29.5697729132]
-)  # fmt: skip
-SLIT = np.array([[1, 0], [1, 1], [-1, 1], [-1, -1], [1, -1], [1, 0], [0, 0]], float)
+GWW1, GWW2 = GWW_DRUMS
+L_LAMBDA1 = L_SHAPE_LAMBDA1
+SLIT = SLIT_SQUARE
 
 
 def lambda1_error(**mesh):
@@ -54,7 +47,7 @@ def test_gww_drums_first_25_to_1e9_and_equal():
     assert all(s.n_dofs < 100_000 for s in lam)
     for s in lam:
         np.testing.assert_allclose(
-            s.eigenvalues, 4 * DRISCOLL, rtol=1e-9
+            s.eigenvalues, gww_eigenvalues(), rtol=1e-9
         )  # measured 2.4e-11 and 2.3e-11 (39,473 and 30,369 DOFs)
         assert s.eigenvalues[8] == pytest.approx(5 * np.pi**2, rel=1e-10)  # exact
     np.testing.assert_allclose(lam[0].eigenvalues, lam[1].eigenvalues, rtol=1e-9)

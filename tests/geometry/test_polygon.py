@@ -6,10 +6,9 @@ import pytest
 from shapedna import compute_spectrum
 from shapedna.cli.main import main
 from shapedna.errors import ShapeSpecError
-from shapedna.geometry.known_spectra import rectangle_eigenvalues
+from shapedna.geometry.known_spectra import L_SHAPE, rectangle_eigenvalues
 from shapedna.geometry.meshing.polygon import interior_angles, polygon_mesh
 
-L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], float)
 # Dirichlet eigenvalues of this L-shaped drum (Fox–Henrici–Moler; Trefethen & Betcke 2006); λ3 = 2π² exactly
 L_EIGS = np.array([9.6397238440219, 15.197251926454, 2 * np.pi**2, 29.521481114])
 

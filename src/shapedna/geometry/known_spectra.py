@@ -5,11 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "GWW_DRUMS",
+    "L_SHAPE",
+    "L_SHAPE_LAMBDA1",
+    "SLIT_SQUARE",
     "annulus_eigenvalues",
     "ball_eigenvalues",
     "box_eigenvalues",
     "disk_eigenvalues",
     "flat_torus_eigenvalues",
+    "gww_eigenvalues",
     "hemisphere_eigenvalues",
     "rectangle_eigenvalues",
     "shell_eigenvalues",
@@ -206,3 +211,33 @@ def shell_eigenvalues(k: int, a: float = 0.5, b: float = 1.0, bc: str = "dirichl
             break
         vals.extend(np.repeat(np.square(roots), 2 * ll + 1))
     return np.sort(np.asarray(vals))[:k]
+
+
+# -- polygons with published reference values (no closed form) ---------------------------------------------
+
+#: The L-shaped drum ``[−1, 1]² \ [0, 1] × [−1, 0]`` (one 270° corner), counter-clockwise.
+L_SHAPE = np.array([[-1, -1], [0, -1], [0, 0], [1, 0], [1, 1], [-1, 1]], dtype=np.float64)
+#: Its first Dirichlet eigenvalue (Trefethen & Betcke 2006, digits beyond float64 dropped).
+L_SHAPE_LAMBDA1 = 9.6397238440219410527
+#: The Gordon–Webb–Wolpert isospectral drums with legs 1 (two 270° and two 135° corners each).
+GWW_DRUMS = (
+    np.array([[0, 0], [0, 1], [2, 3], [2, 2], [3, 2], [2, 1], [1, 1], [1, 0]], dtype=np.float64),
+    np.array([[1, 0], [0, 1], [0, 2], [2, 2], [2, 3], [3, 2], [2, 1], [1, 1]], dtype=np.float64),
+)
+#: Driscoll, SIAM Review 39 (1997), Table 1: the first 25 Dirichlet eigenvalues for legs 2 (λ9 = 5π²/4).
+_DRISCOLL_LEGS_2 = np.array(
+    [2.53794399980, 3.65550971352, 5.17555935622, 6.53755744376, 7.24807786256, 9.20929499840, 10.5969856913,
+     11.5413953956, 12.3370055014, 13.0536540557, 14.3138624643, 15.8713026200, 16.9417516880, 17.6651184368,
+     18.9810673877, 20.8823950433, 21.2480051774, 22.2328517930, 23.7112974848, 24.4792340693, 24.6740110027,
+     26.0802400997, 27.3040189211, 28.1751285815, 29.5697729132]
+)  # fmt: skip
+#: The square ``[−1, 1]²`` slit from its centre to the middle of its right side: the slit's two sides are
+#: separate vertices at (1, 0).  No published values; λ2 = 5π²/4 and λ4 = 2π² are exact.
+SLIT_SQUARE = np.array([[1, 0], [1, 1], [-1, 1], [-1, -1], [1, -1], [1, 0], [0, 0]], dtype=np.float64)
+
+
+def gww_eigenvalues(k: int = 25) -> np.ndarray:
+    """The first ``k`` ≤ 25 Dirichlet eigenvalues shared by the two :data:`GWW_DRUMS` (legs 1: 4 × Driscoll's)."""
+    if not 1 <= k <= len(_DRISCOLL_LEGS_2):
+        raise ValueError(f"Driscoll's table has the first {len(_DRISCOLL_LEGS_2)} eigenvalues, not {k}")
+    return 4.0 * _DRISCOLL_LEGS_2[:k]
