@@ -49,3 +49,15 @@ def test_scaling(reference, s):
     p, lam = reference
     scaled = compute_spectrum(MESH.scaled(s), k=K, degree=p).eigenvalues
     _close(scaled * s**2, lam)
+
+
+@pytest.mark.parametrize("s", [1e-9, 1e9])
+def test_block_lanczos_is_scale_free(s):
+    """The iterative solver too: B's entries scale like s², and no threshold may depend on that
+    (its re-orthogonalization test once compared B-inner products with Euclidean norms and lost
+    orthogonality below s ≈ 1e-7)."""
+    from shapedna.geometry.meshing.polyhedra import icosphere
+
+    mesh = icosphere(resolution=3)  # 642 vertices: block Lanczos, not the dense path
+    unit = compute_spectrum(mesh, k=12).eigenvalues
+    _close(compute_spectrum(mesh.scaled(s), k=12).eigenvalues * s**2, unit)

@@ -109,11 +109,14 @@ def test_double_torus_eigenvalues_converge_at_the_p2_rate():
     [
         ("double-torus:resolution=2", "cannot resolve it"),
         ("double-torus:resolution=6", "cannot resolve it"),
-        ("double-torus:blend=2", "χ = 2, not one and −2"),
+        ("double-torus:d=0.01", "χ = 2, not one and −2"),
         ("double-torus:resolution=5000", "grid points"),
         ("double-torus:d=3", "must overlap"),
         ("double-torus:r=1.2", "R > r > 0"),
         ("double-torus:blend=0", "blend > 0"),
+        ("double-torus:R=inf", "finite"),
+        ("double-torus:blend=1e-300", "between 1e-3 r and R"),
+        ("double-torus:r=1e-9,R=2e-9,d=2.5e-9", "between 1e-3 r and R"),
     ],
 )
 def test_bad_double_torus_parameters_are_refused(spec, problem):

@@ -30,8 +30,10 @@ __all__ = ["BlockLanczosResult", "block_lanczos"]
 
 logger = logging.getLogger(__name__)
 
-#: Relative size below which a re-orthogonalization pass's coefficients are not applied.
-SKIP_LEVEL = 1e-12
+#: Size, relative to ``‖w‖_B``, below which a re-orthogonalization pass's coefficients are not applied
+#: (1e-12 against Euclidean norms before: the same level in B-norm for a unit shape of ~10⁴ vertices,
+#: but a different one for every size of shape).
+SKIP_LEVEL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -192,6 +194,8 @@ def block_lanczos(
     n_solves = restarts = 0
     previous = None
     since_ritz = 0  # block steps since the last Rayleigh–Ritz step
+    # ‖w‖_B² ≈ b_size ‖w‖²: the skip test compares B-inner products with it, whatever the shape's size
+    b_size = float(np.abs(b.diagonal()).mean())
     first_ritz = _first_ritz(nev, n, bs)
     while True:
         w = project(solve(bv[:, cur]))
@@ -206,10 +210,10 @@ def block_lanczos(
         c = np.zeros((j, bs))
         c[loc] = bv[:, loc].T @ w
         w -= np.matmul(v[:, loc], c[loc], out=tmp if w.shape == tmp.shape else None)
-        norm0 = np.einsum("ij,ij->j", w, w)  # Euclidean norms suffice for the heuristic
+        norm0 = np.einsum("ij,ij->j", w, w)  # Euclidean norms suffice for the heuristics, scaled by B's size
         for _ in range(2):
             ci = bv[:, :j].T @ w
-            if np.abs(ci).max() <= SKIP_LEVEL * np.sqrt(norm0.max()):
+            if np.abs(ci).max() <= SKIP_LEVEL * np.sqrt(b_size * norm0.max()):  # B-inner products vs ‖w‖_B
                 break
             w -= np.matmul(v[:, :j], ci, out=tmp if w.shape == tmp.shape else None)
             c += ci

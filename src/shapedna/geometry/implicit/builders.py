@@ -71,9 +71,14 @@ def double_torus_surface(
     ShapeSpecError
         Parameters that make no genus-2 surface, or a mesh too coarse to resolve it.
     """
-    if not (R > r > 0 and d > 0 and blend > 0):
+    if not (all(map(math.isfinite, (R, r, d, blend))) and R > r > 0 and d > 0 and blend > 0):
         raise ShapeSpecError(
-            f"a double torus needs R > r > 0, d > 0 and blend > 0; got R={R}, r={r}, d={d}, blend={blend}"
+            f"a double torus needs finite R > r > 0, d > 0 and blend > 0; got R={R}, r={r}, d={d}, blend={blend}"
+        )
+    if not 1e-3 * r <= blend < R:
+        raise ShapeSpecError(
+            f"a double torus needs a blend radius between 1e-3 r and R (a sharper crease is no smooth surface, "
+            f"a wider one fills the holes); got blend={blend} with r={r}, R={R}"
         )
     if not d < R + r:
         raise ShapeSpecError(
