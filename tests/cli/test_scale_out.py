@@ -11,6 +11,7 @@ import pytest
 
 from shapedna.cli.main import main
 from shapedna.store import open_store
+from shapedna.store.distributed import WORKER_DIED
 from tests.servers import PrivatePostgres, local_cluster, subprocess_env, time_limit, wait_until
 
 pytestmark = pytest.mark.servers
@@ -132,6 +133,7 @@ def test_a_worker_killed_mid_batch_loses_nothing(pg_url, cluster):
         names, failed = [r.name for r in db.all()], dict(db.failures())
     if proc.returncode != 0:  # the task was given up (its workers kept dying): a rerun completes it
         assert failed and set(failed) <= set(SLOW), err
+        assert set(failed.values()) == {WORKER_DIED}, failed  # filed as a dead worker, not as a task's error
         assert subprocess.run(argv, capture_output=True, env=subprocess_env(), timeout=120).returncode == 0
         with open_store(pg_url, readonly=True) as db:
             names = [r.name for r in db.all()]

@@ -240,6 +240,8 @@ def compute_on_cluster(
         # after another from here
         for future, outcome in distributed.as_completed(list(pending), with_results=True, raise_errors=False):
             source = pending.pop(future)
+            if future.status == "error" and isinstance(outcome, tuple) and len(outcome) == 3:
+                outcome = outcome[1]  # raise_errors=False gives a failed future's (type, exception, traceback)
             if future.status == "error" or isinstance(outcome, BaseException):
                 if isinstance(outcome, distributed.KilledWorker):
                     outcome = (source, None, WORKER_DIED)
