@@ -125,3 +125,38 @@ def test_the_query_snapshot_always_agrees_with_the_rows(backend, tmp_path, reque
         assert db.pack(minimum=1) == 60
         with open_store(location, readonly=True) as reader:
             assert sorted(reader.fingerprint_matrix(10)[0].tolist()) == sorted(ids.tolist())
+
+
+def test_a_damaged_snapshot_is_noticed_read_around_and_rebuilt(tmp_path, caplog):
+    """Garbage of the right length in a packed chunk (or a bad mark) must not rank garbage."""
+    import sqlite3
+
+    from shapedna.store import open_store
+
+    location = str(tmp_path / "d.sqlite")
+    rng = np.random.default_rng(6)
+    spectra = [
+        Spectrum(
+            np.r_[0.0, np.sort(rng.uniform(1, 30, 11))], 1, 10, "neumann", 1.0 + i, source=f"s{i}", source_hash=f"h{i}"
+        )
+        for i in range(30)
+    ]
+    with open_store(location) as db:
+        db.add_many(spectra)
+        truth = [(h.id, d) for d, h in db.query(spectra[3], top=5, n=10)]
+        assert db.pack(minimum=1) == 30
+    for damage in (
+        "UPDATE packed SET eigenvalues = randomblob(length(eigenvalues))",
+        "UPDATE packed SET ids = randomblob(length(ids))",
+        "UPDATE meta SET value = 'abc' WHERE key = 'packed_upto'",
+    ):
+        with sqlite3.connect(location) as con:
+            con.execute(damage)
+        with open_store(location) as db:
+            assert [(h.id, d) for d, h in db.query(spectra[3], top=5, n=10)] == truth, damage
+            assert "snapshot is damaged" in caplog.text
+            caplog.clear()
+            assert db.pack(minimum=1) == 30  # rebuilt from the rows
+        with open_store(location, readonly=True) as db:
+            assert [(h.id, d) for d, h in db.query(spectra[3], top=5, n=10)] == truth
+            assert "damaged" not in caplog.text

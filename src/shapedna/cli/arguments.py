@@ -210,7 +210,7 @@ def check_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -
 
 def prepare(args: argparse.Namespace, command: str) -> None:
     """Create the missing folders of output files and expand folders and globs among several inputs."""
-    from ..store.postgres import is_postgres_url  # here: the parser itself loads no store backend
+    from ..store.urls import is_postgres_url
 
     for dest in _outputs(command):
         value = getattr(args, dest, None)

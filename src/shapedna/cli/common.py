@@ -161,7 +161,7 @@ def open_store(path: str, *, readonly: bool) -> BaseStore:
     """The store ``path`` (a SQLite file or a ``postgresql://`` URL); for reading, a file must exist (none is
     created) and every store is opened read-only, without writing."""
     from ..store import open_store as open_any  # lazy: only the store commands open one
-    from ..store.postgres import is_postgres_url
+    from ..store.urls import is_postgres_url
 
     if readonly and not is_postgres_url(path) and not Path(path).is_file():
         what = "is a folder, not a store" if Path(path).is_dir() else "does not exist"

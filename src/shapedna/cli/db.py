@@ -321,6 +321,6 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
 
 def _redacted(location: str) -> str:
     """The store's name for a message (a URL without its password); the store backends load only here."""
-    from ..store.postgres import redact
+    from ..store.urls import redact
 
     return redact(location)

@@ -81,6 +81,7 @@ class BaseStore(QueryMixin):
 
     def _init_columns(self) -> None:
         self._has_packed = "packed" in self._tables()  # schema 5 (an older store opened read-only lacks it)
+        self._damaged_snapshot = False  # a query found the snapshot damaged: the next pack rebuilds it
         columns = self._columns()
         self._select = select_list(columns)
         self._recipe = "recipe" if "recipe" in columns else "''"

@@ -20,12 +20,13 @@ import logging
 import re
 from collections.abc import Iterator, Sequence
 from typing import Any
-from urllib.parse import urlsplit, urlunsplit
+from urllib.parse import urlsplit
 
 from .._optional import require
 from ..errors import StoreError
 from .base import BaseStore
 from .schema import SCHEMA_VERSION
+from .urls import is_postgres_url, redact
 
 __all__ = ["PostgresStore", "is_postgres_url", "redact"]
 
@@ -75,27 +76,6 @@ CREATE TABLE IF NOT EXISTS packed (
 _SCHEMA_LOCK = 0x5AD7A
 
 
-def is_postgres_url(location: str | object) -> bool:
-    """Whether ``location`` names a PostgreSQL store (``postgresql://…`` or ``postgres://…``)."""
-    return isinstance(location, str) and location.split("://", 1)[0].lower() in ("postgresql", "postgres")
-
-
-def redact(url: str) -> str:
-    """``url`` with its password, if any, replaced by ``***`` (for messages, logs and output)."""
-    try:
-        parts = urlsplit(url)
-        if parts.password is None:
-            return url
-        user = parts.username or ""
-        host = parts.hostname or ""
-        if ":" in host:
-            host = f"[{host}]"
-        netloc = f"{user}:***@{host}" + (f":{parts.port}" if parts.port else "")
-        return urlunsplit((parts.scheme, netloc, parts.path, parts.query, parts.fragment))
-    except ValueError:  # not parseable as a URL: show nothing of what follows the scheme's user part
-        return url.split("://", 1)[0] + "://***"
-
-
 def _qmark_to_psycopg(sql: str) -> str:
     """``?`` and ``:name`` parameters (the shared SQL of :mod:`.base`) → psycopg's ``%s`` and ``%(name)s``."""
     return re.sub(r"(?<![:\w]):(\w+)", r"%(\1)s", sql.replace("?", "%s"))
@@ -121,7 +101,12 @@ class PostgresStore(BaseStore):
     def __init__(self, url: str, *, timeout: float = 30.0, readonly: bool = False) -> None:
         self._psycopg = require("psycopg", extra="postgres", purpose="a PostgreSQL store (--db postgresql://…)")
         self.location = redact(url)
-        self._password = urlsplit(url).password if "@" in url else None
+        try:
+            self._password = urlsplit(url).password if "@" in url else None
+        except ValueError as err:
+            raise StoreError(
+                f"store {self.location}: not a valid URL ({err}); write postgresql://USER@HOST[:PORT]/DB"
+            ) from None
         self.readonly = readonly
         try:
             self._db = self._psycopg.connect(
@@ -153,11 +138,13 @@ class PostgresStore(BaseStore):
             return StoreError(
                 f"store {self.location} refused the login: {text}; give the password by PGPASSWORD or ~/.pgpass"
             )
+        if state == "3D000" or ("FATAL" in text and "does not exist" in text):  # at connect time: no sqlstate
+            return StoreError(f"store {self.location}: {text}; create the role or database first (createdb)")
+        if "invalid" in text and not state:
+            return StoreError(f"store {self.location}: {text}; write postgresql://USER@HOST[:PORT]/DB")
         if isinstance(err, self._psycopg.OperationalError) and not state:
             hint = "cannot be reached (is the server running, the URL right, the network up?)"
             return StoreError(f"store {self.location} {hint}: {text}; run the command again when it is back")
-        if state == "3D000":
-            return StoreError(f"store {self.location}: {text}; create it first (createdb)")
         if state == "25006":
             return StoreError(f"store {self.location} is opened read-only: it cannot be written to")
         if state.startswith("08") or state in ("57P01", "57P02", "57P03"):

@@ -34,6 +34,7 @@ class QueryMixin:
     location: str
     readonly: bool
     _has_packed: bool
+    _damaged_snapshot: bool
     _cache: tuple[Any, SpectraMatrix] | None
 
     def _packed_chunks(self) -> list[tuple]:
@@ -49,9 +50,13 @@ class QueryMixin:
             self._sql("DELETE FROM packed", doing="writing")
             self._sql("DELETE FROM meta WHERE key = 'packed_upto'", doing="writing")
 
-    def _packed_upto(self) -> int:
+    def _packed_upto(self) -> int | None:
+        """The last id folded into the snapshot (0: none); ``None`` if the mark is damaged."""
         rows = self._rows("SELECT value FROM meta WHERE key = 'packed_upto'")
-        return int(rows[0][0]) if rows else 0
+        try:
+            return int(rows[0][0]) if rows else 0
+        except (TypeError, ValueError):
+            return None
 
     def pack(self, *, minimum: int = 4096) -> int:
         """Fold the rows added since the last pack into the query snapshot, if there are at least ``minimum``.
@@ -63,11 +68,21 @@ class QueryMixin:
             return 0
         from .snapshot import PACKED_COLUMNS, encode_chunks
 
+        def enough() -> bool:
+            upto = self._packed_upto()
+            return int(self._rows("SELECT COUNT(*) FROM spectra WHERE id > ?", (upto,))[0][0]) >= max(minimum, 1)
+
+        if self._damaged_snapshot or self._packed_upto() is None:  # damaged: rebuilt from the rows
+            with self._transaction():
+                self._unpack()
+            self._damaged_snapshot = False
+        if not enough():  # counted without the lock, which would make every writer wait
+            return 0
         with self._transaction():
             self._lock_for_packing()
-            upto = self._packed_upto()
-            if int(self._rows("SELECT COUNT(*) FROM spectra WHERE id > ?", (upto,))[0][0]) < max(minimum, 1):
+            if not enough():  # counted again under the lock
                 return 0
+            upto = self._packed_upto()
             rows = [
                 plain_row(r)
                 for r in self._rows(f"SELECT {MATRIX_COLUMNS} FROM spectra WHERE id > ? ORDER BY id", (upto,))
@@ -92,9 +107,13 @@ class QueryMixin:
             return pack_rows(self._rows(f"SELECT {MATRIX_COLUMNS} FROM spectra ORDER BY id"), self.location)
         with self._read_snapshot():
             upto = self._packed_upto()
-            groups = [decode_chunk(plain_row(c)) for c in self._packed_chunks()]
+            groups = [decode_chunk(plain_row(c)) for c in self._packed_chunks()] if upto is not None else [None]
             if any(g is None for g in groups):  # a damaged snapshot: the rows themselves
-                logger.warning("store %s: the query snapshot is damaged; reading the rows", self.location)
+                logger.warning(
+                    "store %s: the query snapshot is damaged; reading the rows (the next `db add` rebuilds it)",
+                    self.location,
+                )
+                self._damaged_snapshot = True
                 upto, groups = 0, []
             tail = self._rows(f"SELECT {MATRIX_COLUMNS} FROM spectra WHERE id > ? ORDER BY id", (upto,))
         return [*groups, *pack_rows([plain_row(r) for r in tail], self.location)]  # groups of equal k may repeat

@@ -58,19 +58,42 @@ def encode_chunks(rows: list[tuple], location: str) -> list[tuple]:
 
 def decode_chunk(chunk: tuple) -> tuple[np.ndarray, ...] | None:
     """The query-matrix group ``(ids, zeros, dirichlet, dims, measures, eigenvalues)`` of one chunk;
-    ``None`` if its blobs do not have the sizes its row count says (then the rows are read instead)."""
-    k, n, _, _, ids, flags, n_components, dims, measures, eigenvalues = chunk
-    sizes = (len(ids), len(flags), len(n_components), len(dims), len(measures), len(eigenvalues))
-    if sizes != (8 * n, n, 4 * n, 4 * n, 8 * n, 8 * n * k):
+    ``None`` if it is damaged (then the rows are read instead).
+
+    Damaged: a blob that is not bytes or not of the size the row count says, ids that are not the
+    increasing run from ``first_id`` to ``last_id``, dimensions other than 2 and 3, measures that are
+    not positive, eigenvalues that are not finite or not ascending (every stored spectrum is sorted).
+    """
+    k, n, first_id, last_id, ids, flags, n_components, dims, measures, eigenvalues = chunk
+    blobs = (ids, flags, n_components, dims, measures, eigenvalues)
+    if not all(isinstance(b, bytes) for b in blobs) or not all(isinstance(x, int) for x in (k, n, first_id, last_id)):
+        return None
+    if tuple(len(b) for b in blobs) != (8 * n, n, 4 * n, 4 * n, 8 * n, 8 * n * k) or n < 1:
+        return None
+    id_values = np.frombuffer(ids, dtype="<i8").astype(np.int64)
+    dim_values = np.frombuffer(dims, dtype="<i4").astype(np.int64)
+    measure_values = np.frombuffer(measures, dtype="<f8").astype(np.float64)
+    lam = np.frombuffer(eigenvalues, dtype="<f8").reshape(n, k)
+    with np.errstate(invalid="ignore"):
+        ascending = np.all(np.diff(lam, axis=1) >= -1e-9 * np.abs(lam).max(axis=1, keepdims=True))
+    if not (
+        id_values[0] == first_id
+        and id_values[-1] == last_id
+        and np.all(np.diff(id_values) > 0)
+        and np.all((dim_values == 2) | (dim_values == 3))
+        and np.all(measure_values > 0)
+        and np.isfinite(lam).all()
+        and ascending
+    ):
         return None
     flag = np.frombuffer(flags, dtype="u1")
     boundary = np.where(flag & 1, "dirichlet", "neumann")
     dirichlet, zeros = problem_kind(boundary, (flag & 2) > 0, np.frombuffer(n_components, dtype="<i4"))
     return (
-        np.frombuffer(ids, dtype="<i8").astype(np.int64),
+        id_values,
         np.asarray(zeros, dtype=np.int64),
         np.asarray(dirichlet, dtype=bool),
-        np.frombuffer(dims, dtype="<i4").astype(np.int64),
-        np.frombuffer(measures, dtype="<f8").astype(np.float64),
-        np.frombuffer(eigenvalues, dtype="<f8").reshape(n, k),
+        dim_values,
+        measure_values,
+        lam,
     )
