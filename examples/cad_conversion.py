@@ -22,6 +22,7 @@ from pathlib import Path
 from shapedna import compute_spectrum, load_shape
 from shapedna.fingerprint.budget import verify
 from shapedna.geometry.cad import gmsh_session, read_cad
+from shapedna.geometry.cad.session import import_model
 
 DATA = Path(os.environ.get("SHAPEDNA_DATA", Path(__file__).resolve().parents[2] / "shared" / "data")) / "cad"
 
@@ -40,8 +41,7 @@ def filleted_box(path: Path, radius: float = 0.2) -> Path:
 def tessellate(part: Path, stl: Path, h: float) -> Path:
     """The part's STL, meshed by gmsh with largest triangle size ``h``."""
     with gmsh_session() as gmsh:
-        gmsh.model.occ.importShapes(str(part))
-        gmsh.model.occ.synchronize()
+        import_model(gmsh, part, target_unit="MM")  # a unit of its own: OpenCASCADE keeps the last one set
         gmsh.option.setNumber("Mesh.MeshSizeMax", h)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
         gmsh.model.mesh.generate(2)

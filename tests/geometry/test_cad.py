@@ -399,3 +399,20 @@ def test_db_add_query_and_identify_take_cad_files(parts, tmp_path, capsys):
     assert verdict["verdict"] == "copy" and verdict["match"]["source"].endswith("box.step"), verdict
     # moved in CAD and meshed again: the distance is discretization noise, far inside the threshold
     assert verdict["match"]["distance"] < 0.1 * verdict["match"]["threshold"]
+
+
+def test_a_file_reads_the_same_whatever_was_read_before(tmp_path):
+    """OpenCASCADE keeps the last target unit for the whole process: every STEP/IGES read sets its own,
+    so a part reads, and evaluates, the same after reads in other units (it once came out 1000× smaller)."""
+    box = write_part(tmp_path / "box", lambda o: o.addBox(0, 0, 0, 1, 2, 3), ".iges", ".step")
+    ball = write_part(tmp_path / "ball", lambda o: o.addSphere(0, 0, 0, 1), ".step")
+    ball.write_text(ball.read_text().replace(".MILLI.", ".DECI."))  # a unit prefix shapedna does not know
+    first = load_shape(box[0], heal=1e-6)
+    sphere = load_shape(ball)
+    assert unit_of_notes(sphere.notes) is None  # "unknown": OpenCASCADE reads it, as millimetres
+    area = compute_spectrum(sphere, k=2, degree=1).measure
+    load_shape(box[1], unit="m")  # converts mm → m: sets OpenCASCADE's unit to metres
+    assert compute_spectrum(sphere, k=2, degree=1).measure == pytest.approx(area, rel=1e-12)  # re-imported alike
+    assert compute_spectrum(load_shape(ball), k=2, degree=1).measure == pytest.approx(area, rel=1e-9)
+    again = load_shape(box[0], heal=1e-6)
+    assert again.content_hash() == first.content_hash() and np.ptp(again.points, axis=0) == pytest.approx([1, 2, 3])

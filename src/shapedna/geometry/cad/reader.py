@@ -26,7 +26,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ...errors import CadFileError, CadTopologyError, SurfaceNotClosedError
+from ...errors import CadTopologyError, SurfaceNotClosedError
 from .faces import face_patch
 from .session import gmsh_session, import_model
 from .shape import CadSolid, CadSource, CadSurface, file_digest
@@ -43,14 +43,19 @@ GMSH_TET10 = 11
 def _units(path: Path, unit: str | None) -> tuple[str, str]:
     """OpenCASCADE's target unit and the note on the unit."""
     declared = file_unit(path)
+    brep = path.suffix.lower() in (".brep", ".brp")
+    # STEP and IGES always get an explicit target: OpenCASCADE keeps the last one set for the whole process,
+    # so "none" would read a file in whatever unit an earlier file asked for.  Without a declared unit it
+    # reads the numbers as millimetres, so "MM" leaves them as they are.
+    raw = "" if brep else occ_unit("mm")
     if unit is None:
         if declared is not None:
             return occ_unit(declared), f"{UNIT_NOTE}{declared} (declared in the file)"
-        kind = "BREP files carry none" if path.suffix.lower() in (".brep", ".brp") else "the file declares none"
-        return "", f"{UNIT_NOTE}unknown ({kind}; state it with --unit)"
+        kind = "BREP files carry none" if brep else "the file declares none"
+        return raw, f"{UNIT_NOTE}unknown ({kind}; state it with --unit)"
     name = canonical_unit(unit)
-    if path.suffix.lower() in (".brep", ".brp") or declared is None:
-        return "", f"{UNIT_NOTE}{name} (stated with --unit)"
+    if brep or declared is None:
+        return raw, f"{UNIT_NOTE}{name} (stated with --unit)"
     if declared == name:
         return occ_unit(name), f"{UNIT_NOTE}{name} (declared in the file)"
     return occ_unit(name), f"{UNIT_NOTE}{name} (converted from {declared}, the file's unit)"
@@ -75,15 +80,7 @@ def _size(gmsh: ModuleType) -> float:
 
 def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, gmsh: ModuleType):
     target, unit_note = _units(path, unit)
-    try:
-        notes = import_model(gmsh, path, target_unit=target, heal=heal)
-    except CadFileError as err:
-        # OpenCASCADE's IGES reader refuses a target unit (before its controller is set up); without
-        # one it converts to millimetres, its default
-        if "target unit" not in str(err) or (unit is not None and canonical_unit(unit) != "mm"):
-            raise
-        target, unit_note = "", f"{UNIT_NOTE}mm (OpenCASCADE's conversion; the file declares {file_unit(path)})"
-        notes = import_model(gmsh, path, target_unit=target, heal=heal)
+    notes = import_model(gmsh, path, target_unit=target, heal=heal)
     scale = _size(gmsh)
     area = sum(gmsh.model.occ.getMass(2, f) for _, f in gmsh.model.getEntities(2))
     # invariant under moves, like the part's spectrum; 3 digits, so that round-off does not change the mesh

@@ -14,6 +14,7 @@ shared library (no libGLU or X libraries: ``OSError`` on import) is a
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import logging
 import os
@@ -69,6 +70,12 @@ def gmsh_session() -> Iterator[ModuleType]:
             gmsh.finalize()
 
 
+def _import_shapes(gmsh: ModuleType, path: Path, target_unit: str) -> list:
+    gmsh.option.setString("Geometry.OCCTargetUnit", target_unit)
+    with _quiet_stdout():  # OpenCASCADE's readers write to the process's stdout
+        return gmsh.model.occ.importShapes(str(path), highestDimOnly=True)
+
+
 def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: float | None = None) -> list[str]:
     """Import the CAD file ``path`` into the current model; return notes on what was done.
 
@@ -77,12 +84,21 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
     (OpenCASCADE's shape healing, which changes the geometry), only when given.
     """
     notes: list[str] = []
-    gmsh.option.setString("Geometry.OCCTargetUnit", target_unit)
     try:
-        with _quiet_stdout():  # OpenCASCADE's readers write to the process's stdout
-            entities = gmsh.model.occ.importShapes(str(path), highestDimOnly=True)
+        entities = _import_shapes(gmsh, path, target_unit)
     except Exception as err:  # gmsh raises a bare Exception with its last error message
-        raise CadFileError(f"{path}: OpenCASCADE cannot read it ({_last_message(err)})") from None
+        if not (target_unit and "target unit" in _last_message(err)):
+            raise CadFileError(f"{path}: OpenCASCADE cannot read it ({_last_message(err)})") from None
+        # OpenCASCADE's IGES reader takes a target unit only once its controller is set up, which a
+        # first import does: import once without, then again with the unit (never a unit left over from
+        # an earlier read, which OpenCASCADE would otherwise keep for the whole process)
+        with contextlib.suppress(Exception):
+            _import_shapes(gmsh, path, "")
+        gmsh.clear()
+        try:
+            entities = _import_shapes(gmsh, path, target_unit)
+        except Exception as err2:
+            raise CadFileError(f"{path}: OpenCASCADE cannot read it ({_last_message(err2)})") from None
     if heal is not None:
         before = len(entities)
         gmsh.model.occ.healShapes(  # all entities: faces given alone are not sewn
