@@ -416,3 +416,22 @@ def test_a_file_reads_the_same_whatever_was_read_before(tmp_path):
     assert compute_spectrum(load_shape(ball), k=2, degree=1).measure == pytest.approx(area, rel=1e-9)
     again = load_shape(box[0], heal=1e-6)
     assert again.content_hash() == first.content_hash() and np.ptp(again.points, axis=0) == pytest.approx([1, 2, 3])
+
+
+def test_a_free_face_beside_a_solid_is_kept(tmp_path):
+    """Every face of the file is read, not only the highest-dimensional shapes (a free face was dropped)."""
+
+    def parts(o):
+        o.addBox(0, 0, 0, 1, 1, 1)
+        o.addRectangle(3, 0, 0, 1, 1)
+
+    s = load_shape(write_part(tmp_path / "mix", parts))
+    assert abs(s.area - 7.0) < 1e-12 and s.n_components == 2
+
+
+def test_healing_that_breaks_a_curved_part_is_one_typed_line(tmp_path):
+    """Sewing the sphere's single face leaves gmsh unable to mesh it: a CadTopologyError naming the file,
+    not gmsh's bare Exception."""
+    path = write_part(tmp_path / "ball", lambda o: o.addSphere(0, 0, 0, 1))
+    with pytest.raises(CadTopologyError, match=r"ball\.step"):
+        load_shape(path, heal=1e-6)

@@ -73,6 +73,15 @@ def _mesh_options(gmsh: ModuleType, h: float, order: int = 1) -> None:
     gmsh.option.setNumber("Mesh.SecondOrderLinear", 0)
 
 
+def _generate(gmsh: ModuleType, dim: int, path: Path) -> None:
+    """gmsh's mesh of dimension ``dim``; its failure (a bare Exception) as one typed line naming the file."""
+    try:
+        gmsh.model.mesh.generate(dim)
+    except Exception as err:
+        text = " ".join(str(err).split()) or "no message"
+        raise CadTopologyError(f"{path}: gmsh cannot mesh its {'faces' if dim == 2 else 'volumes'} ({text})") from None
+
+
 def _size(gmsh: ModuleType) -> float:
     x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(-1, -1)
     return float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0]))
@@ -84,6 +93,8 @@ def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, 
     scale = _size(gmsh)
     area = sum(gmsh.model.occ.getMass(2, f) for _, f in gmsh.model.getEntities(2))
     # invariant under moves, like the part's spectrum; 3 digits, so that round-off does not change the mesh
+    if not area > 0:
+        raise CadTopologyError(f"{path}: its faces have no area{' after healing' if heal is not None else ''}")
     h = float(h) if h is not None else float(f"{math.sqrt(area) / 10:.3g}")
     if not h > 0:
         raise ValueError(f"mesh size h must be positive, got {h}")
@@ -154,7 +165,7 @@ def read_cad(
     with gmsh_session() as gmsh:
         source, notes, scale = _prepare(path, unit, heal, h, gmsh)
         _mesh_options(gmsh, source.h)
-        gmsh.model.mesh.generate(2)
+        _generate(gmsh, 2, path)
         table, _ = _node_table(gmsh)
         faces = [t for _, t in gmsh.model.getEntities(2)]
         used = np.unique(
@@ -218,7 +229,7 @@ def read_cad_solid(
         if not gmsh.model.getEntities(3):
             raise SurfaceNotClosedError(f"{path} holds no solid (only faces or open shells): --solid needs a volume")
         _mesh_options(gmsh, source.h, order=2)
-        gmsh.model.mesh.generate(3)
+        _generate(gmsh, 3, path)
         table, _ = _node_table(gmsh)
         blocks = []
         for _, vol in gmsh.model.getEntities(3):

@@ -73,7 +73,8 @@ def gmsh_session() -> Iterator[ModuleType]:
 def _import_shapes(gmsh: ModuleType, path: Path, target_unit: str) -> list:
     gmsh.option.setString("Geometry.OCCTargetUnit", target_unit)
     with _quiet_stdout():  # OpenCASCADE's readers write to the process's stdout
-        return gmsh.model.occ.importShapes(str(path), highestDimOnly=True)
+        # every shape, not only the highest-dimensional ones: a free face beside a solid is part of the surface
+        return gmsh.model.occ.importShapes(str(path), highestDimOnly=False)
 
 
 def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: float | None = None) -> list[str]:
@@ -100,7 +101,7 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
         except Exception as err2:
             raise CadFileError(f"{path}: OpenCASCADE cannot read it ({_last_message(err2)})") from None
     if heal is not None:
-        before = len(entities)
+        before = sum(1 for dim, _ in entities if dim == 2)
         gmsh.model.occ.healShapes(  # all entities: faces given alone are not sewn
             [], tolerance=heal, fixDegenerated=True, fixSmallEdges=True, fixSmallFaces=True, sewFaces=True
         )
@@ -108,7 +109,7 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
         after = len(gmsh.model.getEntities(2))
         notes.append(
             f"shape healing and sewing with tolerance {heal:g} (OpenCASCADE; changes the geometry): "
-            f"{before} top-level shapes read, {after} faces, {len(gmsh.model.getEntities(3))} solids after"
+            f"{before} faces read, {after} faces, {len(gmsh.model.getEntities(3))} solids after"
         )
     gmsh.model.occ.synchronize()
     if not gmsh.model.getEntities(2):
