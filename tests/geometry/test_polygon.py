@@ -51,3 +51,28 @@ def test_cli_polygon_file(tmp_path, capsys):
     assert main(["spectrum", f"polygon:{path}", "-p", "3", "-k", "3", "--bc", "dirichlet", "--resolution", "16"]) == 0
     out = capsys.readouterr().out
     assert "9.6397" in out
+
+
+@pytest.mark.parametrize(
+    "content, spec_tail, problem",
+    [
+        ("", "", "no vertices"),
+        ("0 0\n1 0\n1 1\n0 1\n", ",Resolution=3", "unknown parameter 'Resolution'"),
+        ("0 0\n1 0\n1 1\n0 1\n", ",corner_layers=1.5", "is not an integer"),
+        ("0 0\n1 0\n1 1\n0 1\n", ",h=1e-9", "give a larger h"),
+        (
+            "\n".join(f"{np.cos(t)} {np.sin(t)}" for t in np.linspace(0, 6.28, 1500, endpoint=False)),
+            "",
+            "1500 vertices",
+        ),
+    ],
+)
+def test_bad_polygon_files_and_parameters_are_one_line(tmp_path, content, spec_tail, problem):
+    """Refused up front, before any large array or an hour of ear clipping."""
+    from shapedna.errors import MeshFormatError
+    from shapedna.geometry import shape_from_spec
+
+    path = tmp_path / "drum.txt"
+    path.write_text(content)
+    with pytest.raises((ShapeSpecError, MeshFormatError), match=problem):
+        shape_from_spec(f"polygon:{path}{spec_tail}")

@@ -189,13 +189,20 @@ def _polygon_spec(rest: str) -> tuple[Path, dict]:
     if Path(rest).is_file():
         return Path(rest), {}
     match = re.fullmatch(r"(?P<file>.*?)(?P<params>(?:,\s*(?:" + "|".join(_POLYGON_KEYS) + r")\s*=[^,]*)*)", rest)
+    stray = re.search(r",\s*([A-Za-z_]\w*)\s*=[^,]*$", match["file"])
+    if stray and not Path(match["file"]).is_file():  # a key=value that is no polygon parameter
+        raise ShapeSpecError(
+            f"polygon:{rest}: unknown parameter {stray.group(1)!r}; polygon:FILE accepts {', '.join(_POLYGON_KEYS)}"
+        )
     params: dict = {}
     for item in filter(None, (t.strip() for t in match["params"].split(","))):
         key, _, value = (x.strip() for x in item.partition("="))
+        kind = _POLYGON_KEYS[key]
         try:
-            params[key] = _POLYGON_KEYS[key](value)
+            params[key] = kind(value)
         except ValueError:
-            raise ShapeSpecError(f"parameter {key}={value!r} of polygon:{rest} is not a number") from None
+            what = "an integer" if kind is int else "a number"
+            raise ShapeSpecError(f"parameter {key}={value!r} of polygon:{rest} is not {what}") from None
     return Path(match["file"]), params
 
 

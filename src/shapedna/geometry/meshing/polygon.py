@@ -19,6 +19,7 @@ open.
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +35,12 @@ from .grading import (
     layers_at_corners,
 )
 
+#: Most vertices a polygon may have: its coarse triangulation (ear clipping, Lawson flips) grows like n²–n³
+#: in Python (300 vertices 1.1 s, 1000 12 s, 2000 52 s).
+MOST_POLYGON_VERTICES = 1000
+#: Most cells of a polygon's mesh before its corner layers (2e7: about 3 GB of P1 matrices).
+MOST_POLYGON_CELLS = 20_000_000
+
 __all__ = ["corner_exponents", "interior_angles", "layers_at_corners", "polygon_mesh", "read_polygon"]
 
 
@@ -41,11 +48,33 @@ def _signed_area(p: np.ndarray) -> float:
     return 0.5 * float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
 
 
-def _segments_cross(a, b, c, d) -> bool:
-    def orient(p, q, r):
-        return np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]))
+def _orient(o: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Sign of the turn o → q → r (arrays of points, broadcast)."""
+    return np.sign(
+        (q[..., 0] - o[..., 0]) * (r[..., 1] - o[..., 1]) - (q[..., 1] - o[..., 1]) * (r[..., 0] - o[..., 0])
+    )
 
-    return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
+
+def _segments_cross(a, b, c, d) -> bool:
+    """Whether the segments ab and cd properly cross."""
+    return bool(_orient(a, b, c) * _orient(a, b, d) < 0 and _orient(c, d, a) * _orient(c, d, b) < 0)
+
+
+def _crossing_edges(p: np.ndarray) -> tuple[int, int] | None:
+    """The first pair ``(i, j)`` of non-adjacent edges that properly cross, or None (all pairs at once)."""
+    a, b = p, np.roll(p, -1, axis=0)
+    n = len(p)
+
+    def orient(o: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+        return np.sign(
+            (q[..., 0] - o[..., 0]) * (r[..., 1] - o[..., 1]) - (q[..., 1] - o[..., 1]) * (r[..., 0] - o[..., 0])
+        )
+
+    ai, bi, aj, bj = a[:, None], b[:, None], a[None, :], b[None, :]
+    cross = (_orient(ai, bi, aj) * _orient(ai, bi, bj) < 0) & (_orient(aj, bj, ai) * _orient(aj, bj, bi) < 0)
+    i, j = np.nonzero(np.triu(cross, 2))
+    keep = ~((i == 0) & (j == n - 1))  # the first and last edges are adjacent
+    return (int(i[keep][0]), int(j[keep][0])) if keep.any() else None
 
 
 def _check_polygon(p: np.ndarray) -> np.ndarray:
@@ -56,12 +85,14 @@ def _check_polygon(p: np.ndarray) -> np.ndarray:
     if np.any(np.linalg.norm(p - np.roll(p, -1, axis=0), axis=1) == 0):
         raise ShapeSpecError("polygon has repeated consecutive vertices")
     n = len(p)
-    for i in range(n):
-        for j in range(i + 2, n):
-            if i == 0 and j == n - 1:
-                continue
-            if _segments_cross(p[i], p[(i + 1) % n], p[j], p[(j + 1) % n]):
-                raise ShapeSpecError(f"polygon edges {i} and {j} cross; the polygon must be simple")
+    if n > MOST_POLYGON_VERTICES:
+        raise ShapeSpecError(
+            f"polygon has {n} vertices, more than {MOST_POLYGON_VERTICES}: its coarse triangulation would take "
+            "too long; simplify the outline (the mesh is refined by h or resolution, not by more vertices)"
+        )
+    crossing = _crossing_edges(p)
+    if crossing is not None:
+        raise ShapeSpecError(f"polygon edges {crossing[0]} and {crossing[1]} cross; the polygon must be simple")
     if abs(_signed_area(p)) == 0:
         raise ShapeSpecError("polygon has zero area")
     p = p if _signed_area(p) > 0 else p[::-1].copy()
@@ -105,20 +136,21 @@ def ear_clip(p: np.ndarray) -> list[list[int]]:
     """
     idx = list(range(len(p)))
     tris: list[list[int]] = []
+    # vertices with equal coordinates (a slit's two sides) share a label: no ear is blocked by its own corner
+    label = np.unique(p, axis=0, return_inverse=True)[1].ravel()
 
     def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+        return (a[..., 0] - o[0]) * (b[..., 1] - o[1]) - (a[..., 1] - o[1]) * (b[..., 0] - o[0])
 
     while len(idx) > 3:
+        rest = np.array(idx)
         for j in range(len(idx)):
             i0, i1, i2 = idx[j - 1], idx[j], idx[(j + 1) % len(idx)]
             if cross(p[i0], p[i1], p[i2]) <= 0:
                 continue
-            if any(
-                cross(p[i0], p[i1], p[q]) >= 0 and cross(p[i1], p[i2], p[q]) >= 0 and cross(p[i2], p[i0], p[q]) >= 0
-                for q in idx
-                if q not in (i0, i1, i2) and not any(np.array_equal(p[q], p[v]) for v in (i0, i1, i2))
-            ):
+            q = p[rest[~np.isin(label[rest], label[[i0, i1, i2]])]]
+            inside = (cross(p[i0], p[i1], q) >= 0) & (cross(p[i1], p[i2], q) >= 0) & (cross(p[i2], p[i0], q) >= 0)
+            if inside.any():
                 continue
             tris.append([i0, i1, i2])
             idx.pop(j)
@@ -145,8 +177,9 @@ def _delaunay_flips(p: np.ndarray, tris: list[list[int]]) -> list[list[int]]:
         for t, tri in enumerate(tris):
             for a, b in ((tri[0], tri[1]), (tri[1], tri[2]), (tri[2], tri[0])):
                 edges.setdefault((min(a, b), max(a, b)), []).append(t)
+        touched: set[int] = set()  # triangles flipped in this sweep: their edges' entries are stale
         for (a, b), ts in edges.items():
-            if len(ts) != 2:
+            if len(ts) != 2 or ts[0] in touched or ts[1] in touched:
                 continue
             t1, t2 = ts
             c = next(v for v in tris[t1] if v not in (a, b))
@@ -166,8 +199,8 @@ def _delaunay_flips(p: np.ndarray, tris: list[list[int]]) -> list[list[int]]:
                         if _signed_area(p[tri]) < 0:
                             tri.reverse()
                     tris[t1], tris[t2] = new1, new2
+                    touched.update((t1, t2))
                     flipped = True
-                    break
         if not flipped:
             return tris
     return tris
@@ -258,6 +291,11 @@ def polygon_mesh(
         m = 8
     if m < 1:
         raise ShapeSpecError(f"resolution must be positive, got {m}")
+    if len(coarse) * m * m > MOST_POLYGON_CELLS:  # before any array of that size is made
+        raise ShapeSpecError(
+            f"{name}: {len(coarse)} coarse triangles cut {m}×{m} make {len(coarse) * m * m:.2g} cells, more than "
+            f"{MOST_POLYGON_CELLS:.0e}; give a larger h or a smaller resolution"
+        )
     layers = layers_at_corners(interior_angles(p), ratio=corner_ratio)
     if corner_layers is not None:
         layers = np.where(layers > 0, int(corner_layers), 0)
@@ -280,7 +318,10 @@ def polygon_mesh(
             )
         layers[graded] = np.minimum(layers[graded], np.maximum(cap, 1))
     points, cells = graded_corners(p, coarse, m, layers, corner_ratio, ring)
-    grading = f",corner_ratio={corner_ratio:g},layers={'/'.join(str(x) for x in layers[graded])}" if len(graded) else ""
+    per_corner = "/".join(str(x) for x in layers[graded])
+    if len(graded) > 8:  # a digitized outline: every vertex is slightly singular, say it in short
+        per_corner = f"{layers[graded].min()}-{layers[graded].max()} at {len(graded)} corners"
+    grading = f",corner_ratio={corner_ratio:g},layers={per_corner}" if len(graded) else ""
     mesh = TriangleMesh(points, cells, source=f"{name}:resolution={m}{grading}")
     if mesh.n_components != 1 or not mesh.is_manifold:
         raise MeshError(f"meshing {name} failed to produce a connected manifold mesh")
@@ -293,9 +334,13 @@ def read_polygon(path: str | Path) -> np.ndarray:
     if not path.is_file():
         raise FileNotFoundError(f"polygon file not found: {path}")
     try:
-        data = np.loadtxt(path, comments="#", ndmin=2)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data": said below
+            data = np.loadtxt(path, comments="#", ndmin=2)
     except ValueError as err:
         raise MeshFormatError(f"{path}: each line must hold two numbers 'x y' ({err})") from err
+    if data.size == 0:
+        raise MeshFormatError(f"{path}: no vertices (the file is empty or holds only comments)")
     if data.shape[1] != 2:
         raise MeshFormatError(f"{path}: each line must hold two numbers 'x y', found {data.shape[1]} columns")
     return data

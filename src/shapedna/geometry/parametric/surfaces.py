@@ -109,9 +109,10 @@ def _latlon_map(axes: np.ndarray, name: str) -> SurfaceMap:
 
 
 def _ellipsoid_patches(
-    axes: np.ndarray, name: str, map: str, aspect: float, h: float | None, resolution: int | None
+    axes: np.ndarray, name: str, map: str, aspect: float, h: float | None, resolution: int | None, what: str
 ) -> tuple[tuple[ParametricPatch, ...], str]:
-    """The patches of the map, and what the shape's ``source`` adds after ``name``."""
+    """The patches of the map, and what the shape's ``source`` adds after ``name`` (``what``: the shape, for
+    messages)."""
     if map not in SPHERE_MAPS:
         raise ShapeSpecError(f"unknown sphere map {map!r}; the maps are: {', '.join(SPHERE_MAPS)}")
     if map != "latlon" and aspect != 2.0:
@@ -119,12 +120,14 @@ def _ellipsoid_patches(
     if map == "latlon":
         if not aspect > 0:
             raise ShapeSpecError(f"latlon aspect (columns per row) must be positive, got {aspect}")
-        rows = divisions(math.pi * axes.max(), h, resolution, 12, "sphere")
+        rows = divisions(math.pi * axes.max(), h, resolution, 12, what)
+        if rows < 2:
+            raise ShapeSpecError(f"{what}: map=latlon needs at least 2 rows between its poles, got resolution={rows}")
         cols = max(3, round(aspect * rows))
         uv, cells = grid_triangulation(np.linspace(0, math.pi, rows + 1), np.linspace(0, 2 * math.pi, cols + 1))
         patch = ParametricPatch(uv, cells, _latlon_map(axes, f"{name}/latlon"))
         return (patch,), f",map=latlon,aspect={aspect},resolution={rows}"
-    n = divisions(1.1 * axes.max(), h, resolution, 6, "sphere")
+    n = divisions(1.1 * axes.max(), h, resolution, 6, what)
     verts, faces = icosahedron()
     uv, cells = triangle_subdivision(n)
     if map == "gnomonic":  # the original map: its names (and so content hashes) are unchanged
@@ -185,7 +188,7 @@ def ellipsoid_surface(
     if not np.all(axes > 0):
         raise ShapeSpecError(f"ellipsoid semi-axes must be positive, got {axes.tolist()}")
     name = f"ellipsoid:a={a},b={b},c={c}"
-    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution)
+    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution, "ellipsoid")
     area = 4 * math.pi * a * a if a == b == c else None
     return ParametricSurface(patches, source=f"{name}{tail}", exact_area=area)
 
@@ -208,7 +211,7 @@ def sphere_surface(
         raise ShapeSpecError(f"sphere radius must be positive, got {radius}")
     axes = np.full(3, float(radius))
     name = f"ellipsoid:a={radius},b={radius},c={radius}"  # the maps' names, as the ellipsoid's
-    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution)
+    patches, tail = _ellipsoid_patches(axes, name, map, aspect, h, resolution, "sphere")
     return ParametricSurface(patches, source=f"sphere:radius={radius}{tail}", exact_area=4 * math.pi * radius**2)
 
 
