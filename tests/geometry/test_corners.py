@@ -100,8 +100,10 @@ def test_polygon_spec_takes_the_grading(tmp_path):
     mesh = load_shape(f"polygon:{path},corner_ratio=0.4, corner_layers=6,resolution=4")
     assert mesh.source.endswith("resolution=4,corner_ratio=0.4,layers=6")
     assert "layers" not in load_shape(f"polygon:{path},corner_layers=0").source
-    with pytest.raises(ShapeSpecError, match="not a number"):
+    with pytest.raises(ShapeSpecError, match="not an integer"):
         load_shape(f"polygon:{path},corner_layers=many")
+    with pytest.raises(ShapeSpecError, match="not a number"):
+        load_shape(f"polygon:{path},corner_ratio=half")
 
 
 def test_congruent_polygons_get_congruent_meshes():
