@@ -88,6 +88,10 @@ def _size(gmsh: ModuleType) -> float:
 
 
 def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, gmsh: ModuleType):
+    if heal is not None and not heal > 0:
+        raise ValueError(f"the healing tolerance (--heal) must be positive, got {heal}")
+    if h is not None and not h > 0:
+        raise ValueError(f"mesh size h must be positive, got {h}")
     target, unit_note = _units(path, unit)
     notes = import_model(gmsh, path, target_unit=target, heal=heal)
     scale = _size(gmsh)
