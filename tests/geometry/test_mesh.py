@@ -147,6 +147,29 @@ def test_close_pairs_by_sorting_equal_the_k_d_tree_pairs():
         np.testing.assert_array_equal(got, expected)
 
 
+def test_coincident_labels_with_many_equal_points_equal_the_pairwise_components():
+    """Equal points are grouped before the pair search: the labels are those of all pairs within tol,
+    numbered in the order of each group's first point, with near (not equal) copies chained in too."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components as scipy_components
+    from scipy.spatial import cKDTree
+
+    from shapedna.geometry.mesh.topology import coincident_labels
+
+    rng = np.random.default_rng(5)
+    base = rng.uniform(size=(300, 3))
+    pts = base[rng.integers(0, 300, 6000)]  # every point ~20 times, as the nodes of a tet mesh's cells
+    pts[::7] += rng.uniform(-1, 1, (len(pts[::7]), 3)) * 3e-10  # some copies off by rounding-sized amounts
+    pts[-1] = [2.0, 2.0, 2.0]  # and a point alone
+    tol = 1e-9 * float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
+    n = len(pts)
+    expected = scipy_components(sp.coo_array((np.ones(len(pairs)), pairs.T), shape=(n, n)), directed=False)[1]
+    got = coincident_labels(pts)
+    np.testing.assert_array_equal(got, expected)
+    assert got.max() + 1 == len(np.unique(got)) <= 301
+
+
 def test_own_connected_components_agree_with_scipy():
     """Small graphs get their components without scipy.sparse.csgraph: the same count and labels."""
     import scipy.sparse as sp

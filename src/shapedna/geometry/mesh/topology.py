@@ -77,16 +77,40 @@ def coincident_labels(points: np.ndarray, tol: float | None = None) -> np.ndarra
         return np.zeros(0, dtype=np.int32)
     diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
     tol = 1e-9 * diag if tol is None else float(tol)
-    if n > KDTREE_FROM:  # where scipy.spatial's import no longer matters and its tree is faster
+    # equal points first (their distance is 0): the nodes of a mesh's cells repeat each vertex in
+    # every cell around it (~20 times in a tetrahedral mesh), and all pairs of a run of s equal points
+    # are s(s − 1)/2 candidates (P1 on a 4,913-vertex ball: 10 s in the candidates' sort, 0.1 s now)
+    reps, inverse = _equal_rows(pts)
+    sub = pts[reps]
+    m = len(sub)
+    if m > KDTREE_FROM:  # where scipy.spatial's import no longer matters and its tree is faster
         from scipy.spatial import cKDTree
 
-        pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
+        pairs = cKDTree(sub).query_pairs(r=tol, output_type="ndarray")
     else:
-        pairs = close_pairs(pts, tol)
+        pairs = close_pairs(sub, tol)
     if len(pairs) == 0:
-        return np.arange(n, dtype=np.int32)
-    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
+        return inverse.astype(np.int32)
+    graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    return connected_components(graph, directed=False)[1][inverse].astype(np.int32)
+
+
+def _equal_rows(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Groups of equal rows: each group's first index (ascending) and each row's group number.
+
+    Groups are numbered in the order of their first row, so labels of the groups' components
+    number them in the order of their first point too.
+    """
+    n = len(pts)
+    order = np.lexsort(pts.T[::-1])
+    srt = pts[order]
+    starts = np.flatnonzero(np.r_[True, np.any(srt[1:] != srt[:-1], axis=1)])
+    first = np.minimum.reduceat(order, starts)  # the smallest index of each group
+    rank = np.empty(len(starts), dtype=np.intp)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(starts))
+    inverse = np.empty(n, dtype=np.intp)
+    inverse[order] = np.repeat(rank, np.diff(np.r_[starts, n]))
+    return np.sort(first), inverse
 
 
 def close_pairs(points: np.ndarray, tol: float) -> np.ndarray:
