@@ -1,8 +1,19 @@
 """Sparse factorizations of the shifted matrix ``A − σB`` (symmetric positive definite).
 
-Backends, fastest first (measured on a 200k-vertex sphere, k = 50): cholespy
-(CHOLMOD in a plain wheel, extra ``fast``), scikit-sparse's CHOLMOD, SciPy's
-SuperLU.  ``"auto"`` takes the first one installed.
+Backends:
+
+* ``cholmod``: scikit-sparse's CHOLMOD (extra ``cholmod``; it builds against the system's
+  SuiteSparse, e.g. Debian's ``libsuitesparse-dev``, with METIS and OpenBLAS).  Supernodal:
+  dense BLAS-3 kernels on the factor's supernodes.  One BLAS thread, measured here (k = 50 or 20):
+  a 104k-vertex tetrahedral cube factorizes in 3.8 s against cholespy's 44 s, a 36k one in 0.9 s
+  against 6.3 s, a 164k-vertex icosphere in 1.5 s against 2.5 s; block solves cost the same.
+* ``cholespy``: CHOLMOD in a plain wheel (extra ``fast``), but simplicial (no supernodes, no BLAS):
+  the fastest on small problems (below :data:`SUPERNODAL_FROM` non-zeros: no METIS ordering to
+  pay for), and the only fast one without SuiteSparse installed.
+* ``superlu``: SciPy's, always there, several times slower.
+
+``"auto"`` takes ``cholmod`` from :data:`SUPERNODAL_FROM` non-zeros on, cholespy below, each when
+installed, and SuperLU when neither is.
 """
 
 from __future__ import annotations
@@ -23,12 +34,20 @@ __all__ = [
     "count_eigenvalues_below",
     "estimate_factor_bytes",
     "factorize",
+    "resolve_backend",
 ]
 
 logger = logging.getLogger(__name__)
 
 BACKENDS = ("cholespy", "cholmod", "superlu")
 _MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "scipy.sparse.linalg"}
+#: From this many non-zeros of the matrix on, ``"auto"`` prefers the supernodal CHOLMOD (about 7k P1
+#: vertices of a solid, 7k of a surface; a 3.9k-vertex surface factorizes in 4 ms either way).
+SUPERNODAL_FROM = 50_000
+_EXTRAS = {
+    "cholespy": ("fast", "the cholespy backend"),
+    "cholmod": ("cholmod", "the CHOLMOD backend (it builds against SuiteSparse: apt-get install libsuitesparse-dev)"),
+}
 
 
 @dataclass(frozen=True)
@@ -61,13 +80,10 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factor
     MissingDependencyError
         The requested backend is not installed.
     """
-    if backend == "auto":
-        backend = available_backends()[0]
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
+    backend = resolve_backend(backend, matrix.nnz)
     n = matrix.shape[0]
     if backend == "cholespy":
-        cholespy = require("cholespy", extra="fast", purpose="the cholespy backend")
+        cholespy = require("cholespy", extra="fast", purpose=_EXTRAS["cholespy"][1])
         csr = sp.csr_array(matrix)
         csr.sum_duplicates()
         csr.sort_indices()
@@ -88,8 +104,14 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factor
 
         return Factorization(solve, backend, n)
     if backend == "cholmod":
-        cholmod = require("sksparse.cholmod", extra="cholmod", purpose="the CHOLMOD backend")
-        factor = cholmod.cholesky(sp.csc_matrix(matrix))
+        cholmod = require("sksparse.cholmod", extra="cholmod", purpose=_EXTRAS["cholmod"][1])
+        try:  # supernodal LLᵀ: it stops at a non-positive pivot (simplicial LDLᵀ would factorize on)
+            factor = cholmod.cholesky(sp.csc_matrix(matrix, dtype=np.float64), mode="supernodal")
+        except cholmod.CholmodNotPositiveDefiniteError as err:
+            raise ValueError(
+                "the shifted matrix is not positive definite (CHOLMOD); the stiffness or mass matrix is broken: "
+                "check the mesh for degenerate cells"
+            ) from err
         return Factorization(lambda b: factor(np.asarray(b, dtype=np.float64)), backend, n)
     from scipy.sparse.linalg import splu
 
@@ -100,6 +122,23 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factor
         options={"SymmetricMode": True},
     )
     return Factorization(lambda b: lu.solve(np.asarray(b, dtype=np.float64)), backend, n)
+
+
+def resolve_backend(backend: str, nnz: int) -> str:
+    """The backend that ``backend`` stands for on a matrix with ``nnz`` non-zeros, imported.
+
+    Call it before limiting BLAS threads around :func:`factorize`: ``threadpoolctl`` limits only
+    the BLAS libraries loaded when the limit is set, and CHOLMOD brings the system's own.
+    """
+    if backend == "auto":
+        order = ("cholmod", "cholespy") if nnz >= SUPERNODAL_FROM else ("cholespy", "cholmod")
+        return next((name for name in order if available(_MODULES[name])), "superlu")
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
+    if backend != "superlu":
+        extra, purpose = _EXTRAS[backend]
+        require(_MODULES[backend], extra=extra, purpose=purpose)
+    return backend
 
 
 def count_eigenvalues_below(a: sp.sparray, b: sp.sparray, mu: float) -> int | None:

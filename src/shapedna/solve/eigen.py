@@ -33,7 +33,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import EigenNoConvergence
-from .backends import BACKENDS, factorize
+from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
 from .dense import dense_eigenpairs
 from .lanczos import block_lanczos
@@ -267,16 +267,18 @@ def _shift_invert(
         margin = 0 if method == "block" and check != "inertia" else max(4, k // 10)
     nev = min(k + margin, n // 3)
     block_size = block_params(nev, n, block)[0]
-    fac = factorize((a - sigma * b).tocsr(), backend)
-    t_fac = time.perf_counter() - t0
     solves = [0]
+    shifted = (a - sigma * b).tocsr()
+    backend = resolve_backend(backend, shifted.nnz)  # imported before the BLAS limit, which covers loaded libraries
+    with _blas_threads(blas_threads):  # the supernodal factorization's BLAS too: the same digits on every machine
+        fac = factorize(shifted, backend)
+        t_fac = time.perf_counter() - t0
 
-    def counted(x: np.ndarray) -> np.ndarray:
-        solves[0] += 1 if x.ndim == 1 else x.shape[1]
-        return fac.solve(x)
+        def counted(x: np.ndarray) -> np.ndarray:
+            solves[0] += 1 if x.ndim == 1 else x.shape[1]
+            return fac.solve(x)
 
-    t1 = time.perf_counter()
-    with _blas_threads(blas_threads):
+        t1 = time.perf_counter()
         if method == "block":
             lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, block, maxiter)
         else:

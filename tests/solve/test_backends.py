@@ -1,0 +1,63 @@
+"""The factorization backends: which one ``"auto"`` takes, and the supernodal CHOLMOD against the others.
+
+scikit-sparse (extra ``cholmod``) builds against the system's SuiteSparse; ``.ci/run`` installs both,
+and with ``SHAPEDNA_REQUIRE_SERVERS=1`` its absence fails these tests instead of skipping them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from shapedna import compute_spectrum
+from shapedna.geometry.meshing.polyhedra import box_tet_mesh
+from shapedna.solve.backends import SUPERNODAL_FROM, factorize, resolve_backend
+
+from ..servers import unavailable
+
+
+@pytest.fixture(scope="module")
+def cholmod():
+    try:
+        import sksparse.cholmod as module
+    except ImportError:
+        unavailable("scikit-sparse is not installed (pip install 'shapedna[cholmod]' after libsuitesparse-dev)")
+    return module
+
+
+def test_auto_takes_the_supernodal_cholmod_for_large_matrices_and_cholespy_for_small(cholmod):
+    pytest.importorskip("cholespy")
+    assert resolve_backend("auto", SUPERNODAL_FROM) == "cholmod"
+    assert resolve_backend("auto", SUPERNODAL_FROM - 1) == "cholespy"
+    assert resolve_backend("superlu", 10**9) == "superlu"
+    with pytest.raises(ValueError, match="unknown solver backend"):
+        resolve_backend("mumps", 10)
+
+
+def test_cholmod_refuses_an_indefinite_matrix(cholmod):
+    # a simplicial LDLᵀ would factorize it (and the shift-invert would run on a wrong operator)
+    m = sp.csr_array(sp.diags([1.0, -1.0, 2.0]))
+    with pytest.raises(ValueError, match="not positive definite"):
+        factorize(m, "cholmod")
+
+
+def test_cholmod_solves_blocks_to_the_conditioning_of_the_matrix(cholmod):
+    rng = np.random.default_rng(0)
+    lap = sp.diags([-np.ones(399), 2.0 * np.ones(400) + 1e-3, -np.ones(399)], [-1, 0, 1]).tocsr()
+    x = rng.uniform(-1, 1, (400, 8))
+    got = factorize(lap, "cholmod").solve(np.asfortranarray(lap @ x))
+    cond = 4.0 / 1e-3  # λmax / λmin of the shifted path Laplacian
+    assert np.abs(got - x).max() <= 10 * cond * np.finfo(float).eps * np.abs(x).max()
+
+
+def test_solid_spectrum_is_the_same_with_every_backend(cholmod):
+    """P1 on a tetrahedral cube (17k non-zeros, and 140k at n = 16): the eigenvalues of each backend agree
+    to 1e-10 of λ_k, the bar the iteration's residual tolerance (1e-6, squared over the gap) keeps."""
+    for n in (8, 16):
+        mesh = box_tet_mesh(n=n)
+        spectra = {be: compute_spectrum(mesh, k=20, degree=1, backend=be) for be in ("cholmod", "cholespy", "superlu")}
+        ref = spectra["superlu"].eigenvalues
+        for be, spec in spectra.items():
+            assert spec.solver.backend == be
+            assert np.abs(spec.eigenvalues - ref).max() <= 1e-10 * ref[-1]
