@@ -36,7 +36,7 @@ from ..errors import EigenNoConvergence
 from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
 from .dense import dense_eigenpairs
-from .lanczos import block_lanczos
+from .lanczos import BasisMemory, basis_capacity, block_lanczos
 from .lobpcg import lobpcg_eigenpairs
 from .pairs import fix_signs, verify_pairs
 from .spectrum import EigenResult, SolverInfo
@@ -268,6 +268,10 @@ def _shift_invert(
     nev = min(k + margin, n // 3)
     block_size = block_params(nev, n, block)[0]
     solves = [0]
+    memory = None
+    if method == "block":  # its pages go in on the other core while the factorization runs
+        bs, basis = block_params(nev, n, block)
+        memory = BasisMemory(n, basis_capacity(n, nev, block=bs, basis=basis, buffer=nev - k))
     shifted = (a - sigma * b).tocsr()
     backend = resolve_backend(backend, shifted.nnz)  # imported before the BLAS limit, which covers loaded libraries
     with _blas_threads(blas_threads):  # the supernodal factorization's BLAS too: the same digits on every machine
@@ -280,7 +284,7 @@ def _shift_invert(
 
         t1 = time.perf_counter()
         if method == "block":
-            lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, block, maxiter)
+            lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, block, maxiter, memory)
         else:
             lam, vec = _run_arpack(counted, a, b, sigma, nev, k, tol, seed, maxiter, vectors)
         t_lan = time.perf_counter() - t1
@@ -347,12 +351,22 @@ def _run_block(
     seed: int,
     block: int | None,
     maxiter: int | None,
+    memory: BasisMemory | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``nev`` eigenpairs by block shift-invert Lanczos, ascending; raises EigenNoConvergence with the converged."""
     n = b.shape[0]
     bs, basis = block_params(nev, n, block)
     res = block_lanczos(
-        solve, b, nev, block=bs, basis=basis, tol=tol, seed=seed, buffer=nev - k, max_restarts=maxiter or 200
+        solve,
+        b,
+        nev,
+        block=bs,
+        basis=basis,
+        tol=tol,
+        seed=seed,
+        buffer=nev - k,
+        max_restarts=maxiter or 200,
+        memory=memory,
     )
     lam = sigma + 1.0 / res.nu
     order = np.argsort(lam)

@@ -20,13 +20,14 @@ of the Krylov relation ``OP V = V T + W R Eᵀ``.
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["BlockLanczosResult", "block_lanczos"]
+__all__ = ["BasisMemory", "BlockLanczosResult", "basis_capacity", "block_lanczos"]
 
 logger = logging.getLogger(__name__)
 
@@ -46,6 +47,45 @@ class BlockLanczosResult:
     converged: bool
     n_solves: int
     n_restarts: int
+
+
+#: Bases of at least this many bytes get their pages touched by a helper thread (see :class:`BasisMemory`).
+PREFAULT_FROM = 64e6
+
+
+class BasisMemory:
+    """The basis ``V`` and ``BV``, ``(n, cap)`` column-major, with their pages touched ahead of use.
+
+    The first write to fresh memory costs a page fault per page: for the 2 × 164k × 250 doubles of a
+    k = 50 basis about 0.9 s of the iteration, on one core.  Created before the factorization, a
+    helper thread writes the arrays once on the other core while the factorization runs (numpy's fill
+    releases the GIL); :meth:`arrays` waits for it.  The values written are never read.
+    """
+
+    def __init__(self, n: int, cap: int) -> None:
+        self.v = np.empty((n, cap), order="F")
+        self.bv = np.empty((n, cap), order="F")
+        self._thread: threading.Thread | None = None
+        if 16.0 * n * cap >= PREFAULT_FROM:
+            self._thread = threading.Thread(target=self._touch, name="shapedna-prefault", daemon=True)
+            self._thread.start()
+
+    def _touch(self) -> None:
+        self.v.fill(0.0)
+        self.bv.fill(0.0)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``V, BV``, once their pages are in."""
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        return self.v, self.bv
+
+
+def basis_capacity(n: int, nev: int, *, block: int, basis: int, buffer: int = 0, n_deflated: int = 0) -> int:
+    """Columns of the basis :func:`block_lanczos` allocates for these arguments."""
+    cap = max(basis, nev + buffer + block + 2 * block)
+    return min(cap, n - n_deflated)
 
 
 def _cholqr(
@@ -136,6 +176,7 @@ def block_lanczos(
     deflate: tuple[np.ndarray, np.ndarray] | None = None,
     max_restarts: int = 200,
     value_tol: float | None = None,
+    memory: BasisMemory | None = None,
 ) -> BlockLanczosResult:
     """The ``nev`` largest eigenpairs of ``OP = solve(B ·)`` in the B-inner product.
 
@@ -167,16 +208,20 @@ def block_lanczos(
         this (relative) from one block step to the next: enough to locate
         the top of the spectrum when the vectors need not converge (the
         vectors returned then carry their residuals).
+    memory : BasisMemory, optional
+        Preallocated basis arrays of at least :func:`basis_capacity` columns (fresh ones otherwise).
     """
     n = b.shape[0]
     rng = np.random.default_rng(seed)
     bs = block
     keep_n = nev + buffer + bs
-    cap = max(basis, keep_n + 2 * bs)
-    cap = min(cap, n - (0 if deflate is None else deflate[0].shape[1]))
+    cap = basis_capacity(
+        n, nev, block=bs, basis=basis, buffer=buffer, n_deflated=0 if deflate is None else len(deflate[0].T)
+    )
     # column-major, so that the leading columns V[:, :j] are one contiguous BLAS operand
-    v = np.empty((n, cap), order="F")
-    bv = np.empty((n, cap), order="F")
+    if memory is None or memory.v.shape[0] != n or memory.v.shape[1] < cap:
+        memory = BasisMemory(n, cap)
+    v, bv = memory.arrays()
     t = np.zeros((cap, cap))
 
     def project(w: np.ndarray) -> np.ndarray:
@@ -187,7 +232,7 @@ def block_lanczos(
 
     # work arrays, allocated once: fresh memory for every block product would cost page faults
     work = tuple(np.empty((n, bs), order="F") for _ in range(4))
-    tmp = np.empty((n, bs))
+    tmp = np.empty((n, bs), order="F")  # re-made in the order of the solves' output (CHOLMOD's F, cholespy's C)
     q, bq, _ = _b_orthonormalize(project(rng.uniform(-1.0, 1.0, (n, bs))), b, rng)
     v[:, :bs], bv[:, :bs] = q, bq
     j, cur = bs, slice(0, bs)
@@ -199,6 +244,8 @@ def block_lanczos(
     first_ritz = _first_ritz(nev, n, bs)
     while True:
         w = project(solve(bv[:, cur]))
+        if w.flags.f_contiguous != tmp.flags.f_contiguous:
+            tmp = np.empty_like(w)
         n_solves += bs
         # B-orthogonalize against the basis: first the last two blocks, which carry the three-term
         # recurrence (most of w), then one full classical Gram–Schmidt pass, repeated only if it
