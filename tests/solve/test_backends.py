@@ -61,3 +61,24 @@ def test_solid_spectrum_is_the_same_with_every_backend(cholmod):
         for be, spec in spectra.items():
             assert spec.solver.backend == be
             assert np.abs(spec.eigenvalues - ref).max() <= 1e-10 * ref[-1]
+
+
+def test_prefaulted_basis_gives_the_same_eigenpairs_bit_for_bit(monkeypatch):
+    """The basis whose pages a helper thread touched (while a factorization would run) is only memory:
+    the iteration on it returns exactly what it returns on fresh arrays."""
+    from shapedna.solve import lanczos
+    from shapedna.solve.lanczos import BasisMemory, basis_capacity, block_lanczos
+
+    monkeypatch.setattr(lanczos, "PREFAULT_FROM", 0)  # the thread even for this small basis
+    n = 3000
+    lap = sp.diags([-np.ones(n - 1), 2.0 * np.ones(n) + 1e-4, -np.ones(n - 1)], [-1, 0, 1]).tocsc()
+    mass = sp.identity(n, format="csr")
+    fac = factorize(lap, "superlu")
+    kw = {"block": 6, "basis": 60, "tol": 1e-8, "seed": 2}
+    memory = BasisMemory(n, basis_capacity(n, 12, block=6, basis=60))
+    assert memory._thread is not None
+    fresh = block_lanczos(fac.solve, mass, 12, **kw)
+    reused = block_lanczos(fac.solve, mass, 12, memory=memory, **kw)
+    assert fresh.converged and np.array_equal(fresh.nu, reused.nu)
+    exact = 1.0 / (2.0 + 1e-4 - 2.0 * np.cos(np.pi * np.arange(1, 13) / (n + 1)))  # ν = 1/λ of the path
+    np.testing.assert_allclose(np.sort(fresh.nu)[::-1], exact, rtol=1e-10)
