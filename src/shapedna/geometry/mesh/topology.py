@@ -77,18 +77,18 @@ def coincident_labels(points: np.ndarray, tol: float | None = None) -> np.ndarra
         return np.zeros(0, dtype=np.int32)
     diag = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))) or 1.0
     tol = 1e-9 * diag if tol is None else float(tol)
-    # equal points first (their distance is 0): the nodes of a mesh's cells repeat each vertex in
-    # every cell around it (~20 times in a tetrahedral mesh), and all pairs of a run of s equal points
-    # are s(s − 1)/2 candidates (P1 on a 4,913-vertex ball: 10 s in the candidates' sort, 0.1 s now)
-    reps, inverse = _equal_rows(pts)
-    sub = pts[reps]
-    m = len(sub)
-    if m > KDTREE_FROM:  # where scipy.spatial's import no longer matters and its tree is faster
+    if n > KDTREE_FROM:  # where scipy.spatial's import no longer matters and its tree is faster
         from scipy.spatial import cKDTree
 
-        pairs = cKDTree(sub).query_pairs(r=tol, output_type="ndarray")
+        reps, inverse = np.arange(n), np.arange(n)  # the tree takes equal points in its stride
+        pairs = cKDTree(pts).query_pairs(r=tol, output_type="ndarray")
     else:
-        pairs = close_pairs(sub, tol)
+        # equal points first (their distance is 0): the nodes of a mesh's cells repeat each vertex in
+        # every cell around it (~20 times in a tetrahedral mesh), and all pairs of a run of s equal points
+        # are s(s − 1)/2 candidates (P1 on a 4,913-vertex ball: 10 s in the candidates' sort, 0.1 s now)
+        reps, inverse = _equal_rows(pts)
+        pairs = close_pairs(pts[reps], tol)
+    m = len(reps)
     if len(pairs) == 0:
         return inverse.astype(np.int32)
     graph = sp.coo_array((np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
