@@ -153,7 +153,13 @@ def compute_spectrum(
         a, b = a[free][:, free], b[free][:, free]
     solver_options = {"method": method, "backend": backend, "check": check, "seed": seed}
     result = smallest_eigenpairs(
-        a, b, k, vectors=vectors, factor_bytes=estimate_factor_bytes(a.shape[0], shape.dim), **solver_options
+        a,
+        b,
+        k,
+        vectors=vectors,
+        factor_bytes=estimate_factor_bytes(a.shape[0], shape.dim),
+        dim=shape.dim,
+        **solver_options,
     )
     vecs = result.eigenvectors
     if vecs is not None and free is not None:

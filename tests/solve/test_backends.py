@@ -82,3 +82,23 @@ def test_prefaulted_basis_gives_the_same_eigenpairs_bit_for_bit(monkeypatch):
     assert fresh.converged and np.array_equal(fresh.nu, reused.nu)
     exact = 1.0 / (2.0 + 1e-4 - 2.0 * np.cos(np.pi * np.arange(1, 13) / (n + 1)))  # ν = 1/λ of the path
     np.testing.assert_allclose(np.sort(fresh.nu)[::-1], exact, rtol=1e-10)
+
+
+def test_cholmod_orders_surfaces_by_amd_and_solves_the_same(cholmod):
+    """dim=2 takes AMD (cheaper to compute on surfaces, measured), anything else CHOLMOD's default; both solve
+    the shifted torus matrix to its conditioning, and the spectra agree to the iteration's 1e-10 of λ_k."""
+    from shapedna.fem.discretize import discretize
+    from shapedna.geometry.meshing.polyhedra import torus_mesh
+    from shapedna.solve.backends import CHOLMOD_ORDERING
+    from shapedna.solve.eigen import smallest_eigenpairs
+
+    assert CHOLMOD_ORDERING == {2: "amd"}
+    a, b, _ = discretize(torus_mesh(resolution=14), 2)
+    m = (a + 0.1 * b).tocsr()
+    x = np.random.default_rng(1).uniform(-1, 1, (m.shape[0], 4))
+    rhs = np.asfortranarray(m @ x)
+    for dim in (2, 3, None):
+        assert np.abs(factorize(m, "cholmod", dim=dim).solve(rhs) - x).max() < 1e-9
+    surface = smallest_eigenpairs(a, b, 30, backend="cholmod", dim=2).eigenvalues
+    default = smallest_eigenpairs(a, b, 30, backend="cholmod").eigenvalues
+    assert np.abs(surface - default).max() <= 1e-10 * default[-1]

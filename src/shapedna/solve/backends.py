@@ -44,6 +44,13 @@ _MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "s
 #: From this many non-zeros of the matrix on, ``"auto"`` prefers the supernodal CHOLMOD (about 7k P1
 #: vertices of a solid, 7k of a surface; a 3.9k-vertex surface factorizes in 4 ms either way).
 SUPERNODAL_FROM = 50_000
+#: CHOLMOD's fill-reducing ordering by cell dimension.  Surfaces: AMD, measured against METIS (which CHOLMOD's
+#: default picks for its lower fill) at one BLAS thread, factorization + 29 block solves of 8:
+#: P1 164k DOFs 2.9 s against 3.6 s (factorization 0.95 against 1.6 s), P1 1M 19.9 against 24.7 s, P2 164k
+#: 3.1 against 3.8 s, P3 369k 7.4 against 8.3 s, P4 655k 14.4 against 16.5 s (1.2-1.25 times METIS's fill).
+#: Solids: the default (the better of AMD and METIS): a 36k-vertex cube's factor is 10.6M entries with
+#: METIS against 16.4M with AMD, and its block solves take 48 against 65 ms.
+CHOLMOD_ORDERING = {2: "amd"}
 _EXTRAS = {
     "cholespy": ("fast", "the cholespy backend"),
     "cholmod": ("cholmod", "the CHOLMOD backend (it builds against SuiteSparse: apt-get install libsuitesparse-dev)"),
@@ -65,13 +72,16 @@ def available_backends() -> list[str]:
     return [b for b in BACKENDS if b == "superlu" or available(_MODULES[b])]
 
 
-def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factorization:
+def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: int | None = None) -> Factorization:
     """Factorize a sparse symmetric positive definite matrix.
 
     Parameters
     ----------
     matrix : sparse (n, n)
     backend : {"auto", "cholespy", "cholmod", "superlu"}
+    dim : int, optional
+        Dimension of the cells the matrix comes from; CHOLMOD orders a surface's (2) by AMD and
+        anything else by the better of AMD and METIS (see :data:`CHOLMOD_ORDERING`).
 
     Raises
     ------
@@ -106,7 +116,10 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto") -> Factor
     if backend == "cholmod":
         cholmod = require("sksparse.cholmod", extra="cholmod", purpose=_EXTRAS["cholmod"][1])
         try:  # supernodal LLᵀ: it stops at a non-positive pivot (simplicial LDLᵀ would factorize on)
-            factor = cholmod.cholesky(sp.csc_matrix(matrix, dtype=np.float64), mode="supernodal")
+            ordering = CHOLMOD_ORDERING.get(dim, "default")
+            factor = cholmod.cholesky(
+                sp.csc_matrix(matrix, dtype=np.float64), mode="supernodal", ordering_method=ordering
+            )
         except cholmod.CholmodNotPositiveDefiniteError as err:
             raise ValueError(
                 "the shifted matrix is not positive definite (CHOLMOD); the stiffness or mass matrix is broken: "

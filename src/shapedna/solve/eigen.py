@@ -109,6 +109,7 @@ def smallest_eigenpairs(
     max_rounds: int = 10,
     maxiter: int | None = None,
     factor_bytes: float | None = None,
+    dim: int | None = None,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -163,6 +164,9 @@ def smallest_eigenpairs(
     factor_bytes : float, optional
         The caller's estimate of the Cholesky factor's size (see
         :func:`shapedna.solve.backends.estimate_factor_bytes`), for ``method="auto"``.
+    dim : int, optional
+        Dimension of the cells (2 surfaces, 3 solids): chooses the factorization's ordering
+        (:func:`shapedna.solve.backends.factorize`).
 
     Raises
     ------
@@ -200,6 +204,7 @@ def smallest_eigenpairs(
         max_rounds=max_rounds,
         maxiter=maxiter,
         t0=t0,
+        dim=dim,
     )
 
 
@@ -254,6 +259,7 @@ def _shift_invert(
     max_rounds: int,
     maxiter: int | None,
     t0: float,
+    dim: int | None = None,
 ) -> EigenResult:
     """Factorize ``A − σB``, run block Lanczos or ARPACK, then the completeness check (options as above)."""
     n = a.shape[0]
@@ -275,7 +281,7 @@ def _shift_invert(
     shifted = (a - sigma * b).tocsr()
     backend = resolve_backend(backend, shifted.nnz)  # imported before the BLAS limit, which covers loaded libraries
     with _blas_threads(blas_threads):  # the supernodal factorization's BLAS too: the same digits on every machine
-        fac = factorize(shifted, backend)
+        fac = factorize(shifted, backend, dim=dim)
         t_fac = time.perf_counter() - t0
 
         def counted(x: np.ndarray) -> np.ndarray:
