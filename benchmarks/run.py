@@ -343,19 +343,25 @@ def section_solids(args) -> dict:
     rows: list[dict] = []
     meshes = [(f"cube n={n}", box_tet_mesh(n=n)) for n in args.cube_sizes]
     meshes += [(f"ball (straight) res={n}", straight_tet_mesh(ball_solid(resolution=n))) for n in args.ball_sizes]
+    compute_spectrum(box_tet_mesh(n=4), k=5, degree=1)  # first-call imports out of the timings
     for name, mesh in meshes:
-        t = time.perf_counter()
-        ours = compute_spectrum(mesh, k=k, degree=1).eigenvalues
-        t_ours = time.perf_counter() - t
-        t = time.perf_counter()
-        ev, _ = Solver(LapyTet(np.array(mesh.points), np.array(mesh.cells)), use_cholmod=True).eigs(k=k)
-        t_lapy = time.perf_counter() - t
+        t_ours, t_lapy = [], []
+        for _ in range(args.repeat):  # alternating, so that a drift of the machine's speed hits both
+            t = time.perf_counter()
+            spec = compute_spectrum(mesh, k=k, degree=1)
+            t_ours.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            ev, _ = Solver(LapyTet(np.array(mesh.points), np.array(mesh.cells)), use_cholmod=True).eigs(k=k)
+            t_lapy.append(time.perf_counter() - t)
+        ours, t_ours, t_lapy = spec.eigenvalues, statistics.median(t_ours), statistics.median(t_lapy)
         row = {
             "mesh": name,
             "vertices": mesh.n_points,
             "tets": mesh.n_cells,
             "shapedna_s": t_ours,
             "lapy_s": t_lapy,
+            "backend": spec.solver.backend,
+            "phases": {key: round(val, 3) for key, val in spec.timings.items()},
             "agreement": agreement(ours.tolist(), np.sort(ev).tolist()),
         }
         rows.append(row)
@@ -388,13 +394,17 @@ def write_solids_report(res: dict, path: Path) -> None:
         "",
         "## P1 on the same tetrahedral mesh: shapedna vs LaPy `Solver(TetMesh)`, k = 20, Neumann, in process",
         "",
-        "| mesh | vertices | tets | shapedna s | LaPy s | max rel. diff |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
+        "Median of the repeats, shapedna and LaPy alternating; shapedna's phases are those of its last run.",
+        "",
+        "| mesh | vertices | tets | shapedna s | LaPy s | shapedna/LaPy | backend | shapedna phases (s) "
+        "| max rel. diff |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: |",
     ]
     for r in res["p1_vs_lapy"]:
+        phases = ", ".join(f"{key} {val:.2f}" for key, val in r["phases"].items())
         lines.append(
             f"| {r['mesh']} | {r['vertices']} | {r['tets']} | {r['shapedna_s']:.2f} | {r['lapy_s']:.2f} "
-            f"| {r['agreement']:.1e} |"
+            f"| {r['shapedna_s'] / r['lapy_s']:.2f} | {r['backend']} | {phases} | {r['agreement']:.1e} |"
         )
     lines += [
         "",
