@@ -87,6 +87,8 @@ def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> 
     boundary: list[np.ndarray] = [vertex_dofs[np.flatnonzero(np.bincount(boundary_facets.ravel(), minlength=n_points))]]
     for edim in range(1, dim):
         per = comb(p - 1, edim)
+        if per == 0:  # no DOFs on these entities (edges and faces of P1, faces of P2 solids): nothing to number
+            continue
         loc = local_entities(cells, edim + 1)  # (m, n_ent, edim+1)
         n_ent = loc.shape[1]
         if edim == dim - 1:
