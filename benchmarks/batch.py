@@ -43,7 +43,8 @@ def collection(extra: Path | None, k: int) -> list[Path]:
     """OFF files of 1k–50k vertices that both tools can solve."""
     import numpy as np
 
-    from shapedna.geometry.mesh_files import read_off
+    from shapedna.errors import MeshError
+    from shapedna.geometry.mesh_files import read_mesh, read_off
 
     dirs = [SHARED] + ([extra] if extra else [])
     out = []
@@ -56,6 +57,14 @@ def collection(extra: Path | None, k: int) -> list[Path]:
             continue
         if len(np.unique(faces[0])) != len(pts):  # LaPy cannot factor a stiffness matrix with empty rows
             continue
+        try:  # shapedna refuses what it cannot solve correctly (diplodocus: edges of three triangles after welding)
+            read_mesh(path).validate()
+        except MeshError as err:
+            print(f"left out {path.name}: {err}", file=sys.stderr)
+            continue
+        if not _lapy_reads(path):
+            print(f"left out {path.name}: LaPy's OFF reader refuses it", file=sys.stderr)
+            continue
         out.append(path)
     names, unique = set(), []
     for p in out:  # the same mesh in both folders once
@@ -63,6 +72,21 @@ def collection(extra: Path | None, k: int) -> list[Path]:
             names.add(p.name)
             unique.append(p)
     return unique
+
+
+def _lapy_reads(path: Path) -> bool:
+    """Whether LaPy's own OFF reader takes the file (it wants the keyword alone on the first line)."""
+    import contextlib
+    import io
+
+    from lapy import TriaMesh
+
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            TriaMesh.read_off(str(path))
+    except (OSError, ValueError):
+        return False
+    return True
 
 
 def halves(files: list[Path]) -> tuple[list[Path], list[Path]]:
