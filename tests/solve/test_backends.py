@@ -26,20 +26,24 @@ def cholmod():
     return module
 
 
-def test_auto_takes_the_supernodal_cholmod_for_large_matrices_and_cholespy_for_small(cholmod):
-    pytest.importorskip("cholespy")
-    assert resolve_backend("auto", SUPERNODAL_FROM) == "cholmod"
-    assert resolve_backend("auto", SUPERNODAL_FROM - 1) == "cholespy"
-    assert resolve_backend("superlu", 10**9) == "superlu"
+def test_auto_takes_cholmod_and_it_is_supernodal_only_for_large_matrices(cholmod):
+    assert resolve_backend("auto") == "cholmod"
+    assert resolve_backend("superlu") == "superlu"
     with pytest.raises(ValueError, match="unknown solver backend"):
-        resolve_backend("mumps", 10)
+        resolve_backend("mumps")
 
 
-def test_cholmod_refuses_an_indefinite_matrix(cholmod):
-    # a simplicial LDLᵀ would factorize it (and the shift-invert would run on a wrong operator)
-    m = sp.csr_array(sp.diags([1.0, -1.0, 2.0]))
+@pytest.mark.parametrize("n", [3, SUPERNODAL_FROM + 10])
+def test_cholmod_refuses_an_indefinite_matrix_simplicial_or_supernodal(cholmod, n):
+    # the simplicial LDLᵀ (small matrices) factorizes an indefinite matrix on: its pivots are checked;
+    # the supernodal LLᵀ stops at the negative pivot
+    d = np.ones(n)
+    d[n // 2] = -1.0
     with pytest.raises(ValueError, match="not positive definite"):
-        factorize(m, "cholmod")
+        factorize(sp.csr_array(sp.diags(d)), "cholmod")
+    d[n // 2] = 0.0  # a zero pivot too
+    with pytest.raises(ValueError, match="not positive definite"):
+        factorize(sp.csr_array(sp.diags(d)), "cholmod")
 
 
 def test_cholmod_solves_blocks_to_the_conditioning_of_the_matrix(cholmod):

@@ -3,17 +3,18 @@
 Backends:
 
 * ``cholmod``: scikit-sparse's CHOLMOD (extra ``cholmod``; it builds against the system's
-  SuiteSparse, e.g. Debian's ``libsuitesparse-dev``, with METIS and OpenBLAS).  Supernodal:
-  dense BLAS-3 kernels on the factor's supernodes.  One BLAS thread, measured here (k = 50 or 20):
-  a 104k-vertex tetrahedral cube factorizes in 3.8 s against cholespy's 44 s, a 36k one in 0.9 s
-  against 6.3 s, a 164k-vertex icosphere in 1.5 s against 2.5 s; block solves cost the same.
-* ``cholespy``: CHOLMOD in a plain wheel (extra ``fast``), but simplicial (no supernodes, no BLAS):
-  the fastest on small problems (below :data:`SUPERNODAL_FROM` non-zeros: no METIS ordering to
-  pay for), and the only fast one without SuiteSparse installed.
+  SuiteSparse, e.g. Debian's ``libsuitesparse-dev``, with METIS and OpenBLAS).  From
+  :data:`SUPERNODAL_FROM` non-zeros on supernodal: dense BLAS-3 kernels on the factor's supernodes.
+  One BLAS thread, measured here (k = 50 or 20): a 104k-vertex tetrahedral cube factorizes in 3.8 s
+  against cholespy's 44 s, a 36k one in 0.9 s against 6.3 s, a 164k-vertex icosphere in 0.95 s
+  against 2.5 s (:data:`CHOLMOD_ORDERING`).  Below, simplicial ``LDLᵀ`` with AMD, whose pivots are
+  checked: 3–4 ms against cholespy's 11–17 ms on surfaces of 2.9k–3.9k vertices, the block solves
+  the same.
+* ``cholespy``: CHOLMOD in a plain wheel (extra ``fast``), simplicial with METIS's nested dissection
+  (no supernodes, no BLAS): the fast one without SuiteSparse installed.
 * ``superlu``: SciPy's, always there, several times slower.
 
-``"auto"`` takes ``cholmod`` from :data:`SUPERNODAL_FROM` non-zeros on, cholespy below, each when
-installed, and SuperLU when neither is.
+``"auto"`` takes the first of these installed.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 import scipy.sparse as sp
@@ -39,10 +41,13 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+Solver = Callable[[np.ndarray], np.ndarray]
+
 BACKENDS = ("cholespy", "cholmod", "superlu")
 _MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "scipy.sparse.linalg"}
-#: From this many non-zeros of the matrix on, ``"auto"`` prefers the supernodal CHOLMOD (about 7k P1
-#: vertices of a solid, 7k of a surface; a 3.9k-vertex surface factorizes in 4 ms either way).
+#: From this many non-zeros of the matrix on, CHOLMOD factorizes supernodally (about 7k P1 vertices of a
+#: surface, 3.5k of a solid); below, the simplicial factorization is faster (3.9k-vertex surface: 4 ms
+#: against 8 ms, block solves 0.36 against 0.63 ms).
 SUPERNODAL_FROM = 50_000
 #: CHOLMOD's fill-reducing ordering by cell dimension.  Surfaces: AMD, measured against METIS (which CHOLMOD's
 #: default picks for its lower fill) at one BLAS thread, factorization + 29 block solves of 8:
@@ -90,7 +95,7 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
     MissingDependencyError
         The requested backend is not installed.
     """
-    backend = resolve_backend(backend, matrix.nnz)
+    backend = resolve_backend(backend)
     n = matrix.shape[0]
     if backend == "cholespy":
         cholespy = require("cholespy", extra="fast", purpose=_EXTRAS["cholespy"][1])
@@ -115,17 +120,7 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
         return Factorization(solve, backend, n)
     if backend == "cholmod":
         cholmod = require("sksparse.cholmod", extra="cholmod", purpose=_EXTRAS["cholmod"][1])
-        try:  # supernodal LLᵀ: it stops at a non-positive pivot (simplicial LDLᵀ would factorize on)
-            ordering = CHOLMOD_ORDERING.get(dim, "default")
-            factor = cholmod.cholesky(
-                sp.csc_matrix(matrix, dtype=np.float64), mode="supernodal", ordering_method=ordering
-            )
-        except cholmod.CholmodNotPositiveDefiniteError as err:
-            raise ValueError(
-                "the shifted matrix is not positive definite (CHOLMOD); the stiffness or mass matrix is broken: "
-                "check the mesh for degenerate cells"
-            ) from err
-        return Factorization(lambda b: factor(np.asarray(b, dtype=np.float64)), backend, n)
+        return Factorization(_cholmod_solver(cholmod, matrix, dim), backend, n)
     from scipy.sparse.linalg import splu
 
     lu = splu(
@@ -137,15 +132,36 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
     return Factorization(lambda b: lu.solve(np.asarray(b, dtype=np.float64)), backend, n)
 
 
-def resolve_backend(backend: str, nnz: int) -> str:
-    """The backend that ``backend`` stands for on a matrix with ``nnz`` non-zeros, imported.
+def _cholmod_solver(cholmod: ModuleType, matrix: sp.sparray | sp.spmatrix, dim: int | None) -> Solver:
+    """CHOLMOD's factorization of ``matrix``, as a solve; ValueError if it is not positive definite.
+
+    Supernodal ``LLᵀ`` stops at a non-positive pivot; the simplicial ``LDLᵀ`` would factorize an
+    indefinite matrix on, so its pivots ``D`` are checked.
+    """
+    csc = sp.csc_matrix(matrix, dtype=np.float64)
+    supernodal = csc.nnz >= SUPERNODAL_FROM
+    ordering = CHOLMOD_ORDERING.get(dim, "default") if supernodal else "amd"
+    try:
+        factor = cholmod.cholesky(csc, mode="supernodal" if supernodal else "simplicial", ordering_method=ordering)
+        positive = supernodal or bool(np.all(factor.D() > 0))  # NaN pivots are not > 0 either
+    except cholmod.CholmodNotPositiveDefiniteError:
+        positive = False
+    if not positive:
+        raise ValueError(
+            "the shifted matrix is not positive definite (CHOLMOD); the stiffness or mass matrix is broken: "
+            "check the mesh for degenerate cells"
+        )
+    return lambda b: factor(np.asarray(b, dtype=np.float64))
+
+
+def resolve_backend(backend: str) -> str:
+    """The backend that ``backend`` stands for (``"auto"``: the first installed), imported.
 
     Call it before limiting BLAS threads around :func:`factorize`: ``threadpoolctl`` limits only
     the BLAS libraries loaded when the limit is set, and CHOLMOD brings the system's own.
     """
     if backend == "auto":
-        order = ("cholmod", "cholespy") if nnz >= SUPERNODAL_FROM else ("cholespy", "cholmod")
-        return next((name for name in order if available(_MODULES[name])), "superlu")
+        return next((name for name in ("cholmod", "cholespy") if available(_MODULES[name])), "superlu")
     if backend not in BACKENDS:
         raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
     if backend != "superlu":

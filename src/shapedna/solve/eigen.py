@@ -279,7 +279,7 @@ def _shift_invert(
         bs, basis = block_params(nev, n, block)
         memory = BasisMemory(n, basis_capacity(n, nev, block=bs, basis=basis, buffer=nev - k))
     shifted = (a - sigma * b).tocsr()
-    backend = resolve_backend(backend, shifted.nnz)  # imported before the BLAS limit, which covers loaded libraries
+    backend = resolve_backend(backend)  # imported before the BLAS limit, which covers loaded libraries
     with _blas_threads(blas_threads):  # the supernodal factorization's BLAS too: the same digits on every machine
         fac = factorize(shifted, backend, dim=dim)
         t_fac = time.perf_counter() - t0
