@@ -71,3 +71,27 @@ def test_p1_stiffness_is_the_cotangent_laplacian():
     np.fill_diagonal(ref, -ref.sum(axis=1))
     vd = dm.vertex_dofs
     np.testing.assert_allclose(a.toarray()[np.ix_(vd, vd)], ref, atol=1e-12)
+
+
+@pytest.mark.parametrize(("d", "p"), [(2, 3), (3, 1), (3, 4)])
+def test_curved_cell_products_equal_the_defining_sums(d, p, monkeypatch):
+    """The blocked matrix products of curved cells are the sums A_ij = Σ_q w |J| ∇φ_iᵀ G⁻¹ ∇φ_j and
+    B_ij = Σ_q w |J| φ_i φ_j, to rounding (blocks of a few cells, so that several blocks are summed)."""
+    from shapedna.fem import assemble
+    from shapedna.fem.lagrange import lagrange_element
+    from shapedna.fem.quadrature import simplex_quadrature
+
+    monkeypatch.setattr(assemble, "CURVED_BLOCK", 1)  # one cell per block
+    el = lagrange_element(d, p)
+    rule = simplex_quadrature(d, 2 * p + 2)
+    phi, dphi = el.tabulate(rule.points)
+    rng = np.random.default_rng(p)
+    m, q = 7, rule.n_points
+    wdet = rng.uniform(0.5, 2.0, (m, q))
+    half = rng.standard_normal((m, q, d, d))
+    ginv = half @ half.transpose(0, 1, 3, 2) + d * np.eye(d)  # symmetric positive definite, as G⁻¹ is
+    a, b = assemble._curved_local(wdet, ginv, phi, dphi)
+    a_ref = np.einsum("mq,qia,mqab,qjb->mij", wdet, dphi, ginv, dphi)
+    b_ref = np.einsum("mq,qi,qj->mij", wdet, phi, phi)
+    np.testing.assert_allclose(a, a_ref, rtol=1e-13, atol=1e-13 * np.abs(a_ref).max())
+    np.testing.assert_allclose(b, b_ref, rtol=1e-13, atol=1e-13 * np.abs(b_ref).max())

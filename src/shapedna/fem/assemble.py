@@ -131,11 +131,43 @@ def local_matrices(
         x, jac = cell_map.evaluate(rule.points)
         sqrt_det, ginv = metric(jac)
         _check_measure(sqrt_det, _scale(x, jac))
-        wdet = sqrt_det * rule.weights
-        b_loc = np.einsum("mq,qi,qj->mij", wdet, phi, phi, optimize=True)
-        t = np.einsum("mqab,qjb->mqaj", ginv, dphi, optimize=True)
-        a_loc = np.einsum("mq,qia,mqaj->mij", wdet, dphi, t, optimize=True)
+        a_loc, b_loc = _curved_local(sqrt_det * rule.weights, ginv, phi, dphi)
     a_loc = 0.5 * (a_loc + a_loc.transpose(0, 2, 1))
+    return a_loc, b_loc
+
+
+#: Doubles of the (cells × points × d × n_basis) product per block of curved cells: blocks of a few MB stay
+#: in cache, where one product over all cells took 1.1 GB at P4 on 6k curved tetrahedra.
+CURVED_BLOCK = 2**21
+
+
+def _curved_local(
+    wdet: np.ndarray, ginv: np.ndarray, phi: np.ndarray, dphi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Local matrices of curved cells from the weighted measure ``(m, q)`` and ``G⁻¹`` ``(m, q, d, d)``.
+
+    ``B = wdet · (φ_i φ_j)`` is one matrix product over all cells; ``A_ij = Σ_{q,a} ∂_aφ_i T_{qaj}`` with
+    ``T = wdet G⁻¹ ∇φ`` is one batched product per block of cells (P4 on 6,144 curved tetrahedra with
+    216 points each: 0.6 s against 4.7 s for the equivalent optimized ``einsum``, which built 1.1 GB
+    intermediates).
+    """
+    m, q = wdet.shape
+    nb, d = dphi.shape[1], dphi.shape[2]
+    b_loc = (wdet @ (phi[:, :, None] * phi[:, None, :]).reshape(q, nb * nb)).reshape(m, nb, nb)
+    grad = np.ascontiguousarray(dphi.transpose(0, 2, 1))  # (q, d, nb)
+    grad_t = np.ascontiguousarray(grad.reshape(q * d, nb).T)  # (nb, q d): rows i, columns (point, direction)
+    a_loc = np.empty((m, nb, nb))
+    step = max(1, CURVED_BLOCK // (q * d * nb))
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):  # thousands of small products: threads only contend
+        for start in range(0, m, step):
+            stop = min(m, start + step)
+            w = wdet[start:stop, :, None, None] * ginv[start:stop]
+            t = w[:, :, :, 0, None] * grad[:, None, 0] + w[:, :, :, 1, None] * grad[:, None, 1]  # T = W ∇φ
+            for c in range(2, d):
+                t += w[:, :, :, c, None] * grad[:, None, c]
+            np.matmul(grad_t, t.reshape(stop - start, q * d, nb), out=a_loc[start:stop])
     return a_loc, b_loc
 
 
