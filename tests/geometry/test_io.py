@@ -43,7 +43,7 @@ def test_nonconvex_polygon_is_ear_clipped(tmp_path):
 def test_line_and_token_off_paths_read_the_same_arrays_and_the_line_path_declines_other_layouts():
     """The loadtxt path (one vertex or triangle per line) gives exactly the token path's arrays, and leaves
     every layout it cannot prove (several vertices on a line, a quad, trailing data, colours) to the others."""
-    from shapedna.geometry.mesh_files import _read_line_triangle_off, _read_plain_triangle_off
+    from shapedna.geometry.off_format import _read_line_triangle_off, _read_plain_triangle_off
 
     m = icosphere(resolution=2)
     rng = np.random.default_rng(0)

@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-import re
 import warnings
 from pathlib import Path
 
@@ -30,6 +29,7 @@ from .mesh import quality
 from .mesh.tet import TetMesh
 from .mesh.triangle import DEGENERACY_TOLERANCE, TriangleMesh
 from .mesh.weld import welded_cells
+from .off_format import POINT_CLOUD_REMEDY, read_off
 
 __all__ = [
     "MESHIO_SURFACE_TYPES",
@@ -48,13 +48,6 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
-_COMMENT = re.compile(r"#[^\n]*")
-
-#: What to do with a point cloud (points without faces).
-POINT_CLOUD_REMEDY = (
-    "a spectrum needs a surface or a solid: reconstruct a mesh from the points first (e.g. screened Poisson "
-    "or ball pivoting in MeshLab, Open3D or CGAL) and give that mesh"
-)
 
 
 def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool = True) -> TriangleMesh | TetMesh:
@@ -172,157 +165,6 @@ def write_off(mesh: TriangleMesh, path: str | Path) -> Path:
         np.savetxt(fh, mesh.points, fmt="%.17g")
         np.savetxt(fh, np.column_stack([np.full(mesh.n_cells, 3), mesh.cells]), fmt="%d")
     return path
-
-
-def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Parse an OFF file.
-
-    Returns
-    -------
-    points : (n, 3) float array
-    faces : list of (f_k, k) int arrays
-        Faces grouped by number of vertices.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="replace")  # -sig: a byte-order mark is not data
-    except OSError as err:
-        raise MeshFormatError(f"cannot read {path}: {err}") from err
-    if "#" in text:
-        text = _COMMENT.sub("", text)
-    fast = _read_line_triangle_off(text)
-    if fast is None:
-        fast = _read_plain_triangle_off(text)
-    if fast is not None:
-        return fast
-    lines = [ln for ln in (s.strip() for s in text.splitlines()) if ln]
-    if not lines:
-        raise MeshFormatError(f"{path} is empty")
-    head = lines[0].split()
-    keyword = head[0].upper()
-    if not keyword.endswith("OFF"):
-        raise MeshFormatError(f"{path} does not start with an OFF header (found {head[0]!r})")
-    prefix = keyword[:-3]
-    if not set(prefix) <= set("STCN") or "4" in prefix:
-        raise MeshFormatError(f"{path}: OFF variant {head[0]!r} is not supported (only 3-D OFF, COFF, NOFF, STOFF)")
-    counts = head[1:]
-    rest = lines[1:]
-    if not counts:
-        if not rest:
-            raise MeshFormatError(f"{path}: missing vertex/face counts after the OFF header")
-        counts, rest = rest[0].split(), rest[1:]
-    try:
-        nv, nf = int(counts[0]), int(counts[1])
-    except (ValueError, IndexError):
-        raise MeshFormatError(
-            f"{path}: bad counts line {' '.join(counts)!r}; expected 'n_vertices n_faces n_edges'"
-        ) from None
-    if nv < 0 or nf < 0:
-        raise MeshFormatError(f"{path}: negative counts ({nv} vertices, {nf} faces) in the OFF header; fix the header")
-    if nf == 0 and nv > 0:
-        raise UnsupportedFormatError(f"{path} holds {nv} vertices and no faces: a point cloud; {POINT_CLOUD_REMEDY}")
-    if len(rest) < nv + nf:
-        raise MeshFormatError(
-            f"{path} is truncated: header promises {nv} vertices and {nf} faces, file has {len(rest)} data lines"
-        )
-    try:
-        points = _parse_rows(rest[:nv], float)[:, :3]
-    except (ValueError, IndexError):
-        raise MeshFormatError(f"{path}: a vertex line does not hold three numbers") from None
-    if points.shape[1] != 3:
-        raise MeshFormatError(f"{path}: vertices need 3 coordinates, found {points.shape[1]}")
-    faces = _parse_faces(rest[nv : nv + nf], path)
-    return points, faces
-
-
-_OFF_HEAD = re.compile(r"\s*OFF\s+(\d+)\s+(\d+)\s+\d+[ \t]*\r?\n")
-
-
-def _read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
-    """Fastest path: plain ``OFF``, one vertex of three coordinates per line, one triangle per line.
-
-    numpy's C line parser (``loadtxt``) takes 1.8 s for a million vertices and two million
-    triangles, against 3.2 s for splitting the text into tokens.  Returns ``None`` (try the
-    token path) unless the lines prove that layout and nothing but whitespace follows.
-    """
-    head = _OFF_HEAD.match(text)
-    if head is None:
-        return None
-    nv, nf = int(head.group(1)), int(head.group(2))
-    if nv <= 0 or nf <= 0:
-        return None
-    stream = io.StringIO(text)
-    stream.seek(head.end())
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # "input contained no data" and the like: not this layout
-            points = np.loadtxt(stream, dtype=np.float64, max_rows=nv, ndmin=2, comments=None)
-            faces = np.loadtxt(stream, dtype=np.intp, max_rows=nf, ndmin=2, comments=None)
-    except (ValueError, OverflowError, UserWarning):
-        return None
-    if points.shape != (nv, 3) or faces.shape != (nf, 4) or not np.all(faces[:, 0] == 3) or stream.read().strip():
-        return None
-    return points, [faces[:, 1:]]
-
-
-def _read_plain_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
-    """Fast path for the common case: plain ``OFF``, three coordinates per vertex, only triangles.
-
-    Returns ``None`` (use the general parser) unless the token count proves that layout.
-    """
-    tokens = text.split()
-    if len(tokens) < 4 or tokens[0].upper() != "OFF":
-        return None
-    try:
-        nv, nf = int(tokens[1]), int(tokens[2])
-    except ValueError:
-        return None
-    data = tokens[4:]
-    if nv < 0 or nf <= 0 or len(data) != 3 * nv + 4 * nf:
-        return None
-    try:
-        points = np.array(data[: 3 * nv], dtype=np.float64).reshape(nv, 3)
-        faces = np.array(data[3 * nv :], dtype=np.intp).reshape(nf, 4)
-    except (ValueError, OverflowError):  # OverflowError: an index beyond int64; the general parser says so
-        return None
-    if not np.all(faces[:, 0] == 3):
-        return None
-    return points, [faces[:, 1:]]
-
-
-def _parse_rows(lines: list[str], dtype: type) -> np.ndarray:
-    """Rows of numbers; fast path when all rows have the same length, else the common prefix."""
-    if not lines:
-        return np.zeros((0, 3), dtype=dtype)
-    toks = [ln.split() for ln in lines]
-    width = min(len(t) for t in toks)
-    if all(len(t) == width for t in toks):
-        return np.array(" ".join(lines).split(), dtype=dtype).reshape(len(lines), width)
-    return np.array([t[:width] for t in toks], dtype=dtype)
-
-
-def _parse_faces(lines: list[str], path: Path) -> list[np.ndarray]:
-    toks = [ln.split() for ln in lines]
-    groups: dict[int, list[list[str]]] = {}
-    for t in toks:
-        try:
-            k = int(t[0])
-        except ValueError:
-            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} does not start with a vertex count") from None
-        if k < 3:
-            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} has fewer than 3 vertices")
-        if len(t) < k + 1:
-            raise MeshFormatError(f"{path}: face line {' '.join(t)!r} lists fewer than {k} vertices")
-        groups.setdefault(k, []).append(t[1 : k + 1])
-    try:
-        return [np.array(g, dtype=np.intp) for _, g in sorted(groups.items())]
-    except ValueError:
-        raise MeshFormatError(f"{path}: a face line holds something that is not a vertex index") from None
-    except OverflowError:
-        raise MeshFormatError(
-            f"{path}: a face line holds a vertex index beyond {np.iinfo(np.intp).max} (the file has far fewer "
-            "vertices); fix the face list"
-        ) from None
 
 
 def meshio_knows(path: Path) -> bool:
