@@ -39,7 +39,7 @@ def test_not_exact_beyond_its_degree(dim, degree):
     assert max(errs) > 1e-6 * exact_monomial(monomials(dim, degree + 1)[0])
 
 
-@pytest.mark.parametrize("degree", [4, 5, 6])
+@pytest.mark.parametrize("degree", [4, 5, 6, 7, 8, 9, 10])
 def test_symmetric_tetrahedron_rules(degree):
     # fewer points than the collapsed rule, and the same rule whichever vertex is called which
     rule = simplex_quadrature(3, degree)

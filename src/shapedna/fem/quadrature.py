@@ -7,10 +7,16 @@ inside the simplex; a rule of degree ``q`` integrates every polynomial of total
 degree ``≤ q`` exactly.  On tetrahedra, where the collapsed rules need
 ``ceil((q + 1) / 2)³`` points, fully symmetric rules with positive weights and
 interior points replace them where they are known here (:data:`TET_SYMMETRIC`):
-14 points for degrees 4–5 (27 collapsed), 24 for degree 6 (64).  Their orbit
-parameters were found by solving the moment equations (Newton / least squares
-from random starts, residual below 1e-16) and are checked against every monomial
-in the tests; they are the rules of the literature (Walkington's and Keast's).
+14 points for degrees 4–5 (27 collapsed), 24 for degree 6 (64), 35 for degree 7
+(64), 46 for degree 8 (125), 66 for degree 9 (125) and 94 for degree 10 (216).
+Their orbit parameters were found by solving the S4-invariant moment equations
+(Levenberg–Marquardt from random starts with the points mapped into the
+tetrahedron and the weights kept positive, then Newton; residual ~1e-14) and are
+checked against every monomial in the tests.  Degrees 4–8 have the point counts
+of the literature's rules (Keast's, Walkington's, Xiao–Gimbutas'); for degrees 9
+and 10 smaller rules are known (about 59–61 and 81 points) but were not found here.
+Curved tetrahedra integrate with degree ``2p + 2``: P3 takes the 46-point rule,
+P4 the 94-point one.
 """
 
 from __future__ import annotations
@@ -70,8 +76,9 @@ def _gauss_jacobi01(n: int, alpha: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: Fully symmetric tetrahedron rules by exact degree: orbits in barycentric coordinates
-#: ``(kind, parameters, weight)`` with ``S31 = (a, a, a, 1 − 3a)``, ``S22 = (a, a, ½ − a, ½ − a)``,
-#: ``S211 = (a, a, b, 1 − 2a − b)`` and all their distinct permutations; weights sum to 1/6.
+#: ``(kind, parameters, weight)`` with ``S4 = (¼, ¼, ¼, ¼)``, ``S31 = (a, a, a, 1 − 3a)``,
+#: ``S22 = (a, a, ½ − a, ½ − a)``, ``S211 = (a, a, b, 1 − 2a − b)``, ``S1111 = (a, b, c, 1 − a − b − c)``
+#: and all their distinct permutations; the weight is each point's, and all weights sum to 1/6.
 TET_SYMMETRIC: dict[int, tuple[tuple[str, tuple[float, ...], float], ...]] = {
     5: (
         ("S31", (0.09273525031089104,), 0.012248840519393584),
@@ -84,6 +91,45 @@ TET_SYMMETRIC: dict[int, tuple[tuple[str, tuple[float, ...], float], ...]] = {
         ("S31", (0.32233789014228437,), 0.009226196923939363),
         ("S211", (0.06366100187501397, 0.6030056647916521), 0.008035714285713412),
     ),
+    7: (
+        ("S4", (), 0.015914214910688347),
+        ("S31", (0.3157011497782027,), 0.007054930201661195),
+        ("S22", (0.05048982259839615,), 0.005316154638809601),
+        ("S211", (0.18883383102600093, 0.04716070036099762), 0.006201188454722434),
+        ("S211", (0.021265472541483154, 0.8108302410985492), 0.0013517951383172219),
+    ),
+    8: (
+        ("S31", (0.1838300994974898,), 0.009823054650795946),
+        ("S31", (0.08596143950892203,), 0.0035209243208993123),
+        ("S31", (0.3152083964845488,), 0.005888763535475193),
+        ("S31", (0.026748455835804853,), 0.0004812037393678397),
+        ("S22", (0.06049049590266467,), 0.005660334548079859),
+        ("S211", (0.02307042381830891, 0.22698302944138354), 0.001242740270373046),
+        ("S211", (0.2063546504207182, 0.569460217150989), 0.003244665928963143),
+    ),
+    9: (
+        ("S31", (0.2802709387132365,), 0.0036067443725759686),
+        ("S31", (0.04284029883826011,), 0.0012882962123329485),
+        ("S31", (0.32752263723289843,), 0.0032154184559866953),
+        ("S22", (0.11685517795318001,), 0.005269730373930397),
+        ("S211", (0.45413684798530174, 0.007569218225327105), 0.0016661293310435788),
+        ("S211", (0.030284756359693257, 0.22373135091660298), 0.0014535742106858052),
+        ("S211", (0.20434370800499893, 0.06616410338491892), 0.0033410134122155615),
+        ("S211", (0.16034843354244627, 0.6484926793476419), 0.0020898204010135497),
+    ),
+    10: (
+        ("S31", (0.2720197058290935,), 0.0022014686390806042),
+        ("S31", (0.10248605353832373,), 0.0015549354471204697),
+        ("S31", (0.3140644890292485,), 0.002316576202376293),
+        ("S31", (0.017757425331082013,), 0.00016078178784501132),
+        ("S22", (0.1596877842987132,), 0.0011447410200551066),
+        ("S211", (0.1736554868905159, 0.6332805483174195), 0.001982888773247511),
+        ("S211", (0.41340160537657705, 0.010751582513395891), 0.0014915961344167544),
+        ("S211", (0.37128706605746864, 0.2072462114233532), 0.0012552814838928134),
+        ("S211", (0.11640382870278417, 0.2676801673406758), 0.003810919011999181),
+        ("S211", (0.03318644052308377, 0.3416360972050482), 0.0017010629519722132),
+        ("S211", (0.02961219452331565, 0.8065936990919249), 0.0009968493311920711),
+    ),
 }
 
 
@@ -91,15 +137,20 @@ def _orbit(kind: str, params: tuple[float, ...]) -> np.ndarray:
     """The distinct permutations of one orbit's barycentric point, ``(n, 4)``."""
     import itertools
 
-    if kind == "S31":
+    if kind == "S4":
+        base = (0.25, 0.25, 0.25, 0.25)
+    elif kind == "S31":
         (a,) = params
         base = (a, a, a, 1 - 3 * a)
     elif kind == "S22":
         (a,) = params
         base = (a, a, 0.5 - a, 0.5 - a)
-    else:
+    elif kind == "S211":
         a, b = params
         base = (a, a, b, 1 - 2 * a - b)
+    else:  # S1111
+        a, b, c = params
+        base = (a, b, c, 1 - a - b - c)
     return np.array(sorted(set(itertools.permutations(base))))
 
 
