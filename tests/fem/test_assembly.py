@@ -76,15 +76,15 @@ def test_p1_stiffness_is_the_cotangent_laplacian():
 @pytest.mark.parametrize(("d", "p"), [(2, 3), (3, 1), (3, 4)])
 def test_curved_cell_products_equal_the_defining_sums(d, p, monkeypatch):
     """The blocked matrix products of curved cells are the sums A_ij = Σ_q w |J| ∇φ_iᵀ G⁻¹ ∇φ_j and
-    B_ij = Σ_q w |J| φ_i φ_j, to rounding (blocks of a few cells, so that several blocks are summed)."""
+    B_ij = Σ_q w |J| φ_i φ_j, to rounding (blocks of 3 of the 7 cells: two full blocks and a partial one)."""
     from shapedna.fem import assemble
     from shapedna.fem.lagrange import lagrange_element
     from shapedna.fem.quadrature import simplex_quadrature
 
-    monkeypatch.setattr(assemble, "CURVED_BLOCK", 1)  # one cell per block
     el = lagrange_element(d, p)
     rule = simplex_quadrature(d, 2 * p + 2)
     phi, dphi = el.tabulate(rule.points)
+    monkeypatch.setattr(assemble, "CURVED_BLOCK", 3 * rule.n_points * d * el.n_basis)  # 3 cells per block
     rng = np.random.default_rng(p)
     m, q = 7, rule.n_points
     wdet = rng.uniform(0.5, 2.0, (m, q))

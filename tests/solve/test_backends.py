@@ -33,10 +33,13 @@ def test_auto_takes_cholmod_and_it_is_supernodal_only_for_large_matrices(cholmod
         resolve_backend("mumps")
 
 
-@pytest.mark.parametrize("n", [3, SUPERNODAL_FROM + 10])
-def test_cholmod_refuses_an_indefinite_matrix_simplicial_or_supernodal(cholmod, n):
+@pytest.mark.parametrize(("n", "mode"), [(3, "simplicial"), (SUPERNODAL_FROM + 10, "supernodal")])
+def test_cholmod_refuses_an_indefinite_matrix_simplicial_or_supernodal(cholmod, monkeypatch, n, mode):
     # the simplicial LDLᵀ (small matrices) factorizes an indefinite matrix on: its pivots are checked;
-    # the supernodal LLᵀ stops at the negative pivot
+    # the supernodal LLᵀ stops at the negative pivot.  NaN entries are refused before either.
+    modes = []
+    real = cholmod.cholesky
+    monkeypatch.setattr(cholmod, "cholesky", lambda m, **kw: modes.append(kw["mode"]) or real(m, **kw))
     d = np.ones(n)
     d[n // 2] = -1.0
     with pytest.raises(ValueError, match="not positive definite"):
@@ -44,6 +47,13 @@ def test_cholmod_refuses_an_indefinite_matrix_simplicial_or_supernodal(cholmod, 
     d[n // 2] = 0.0  # a zero pivot too
     with pytest.raises(ValueError, match="not positive definite"):
         factorize(sp.csr_array(sp.diags(d)), "cholmod")
+    assert modes == [mode, mode]
+    d[n // 2] = 1.0
+    assert np.array_equal(factorize(sp.csr_array(sp.diags(d)), "cholmod").solve(d), np.ones(n))
+    d[n // 2] = np.nan
+    for backend in ("cholmod", "superlu"):
+        with pytest.raises(ValueError, match="NaN or infinite"):
+            factorize(sp.csr_array(sp.diags(d)), backend)
 
 
 def test_cholmod_solves_blocks_to_the_conditioning_of_the_matrix(cholmod):
@@ -74,6 +84,8 @@ def test_prefaulted_basis_gives_the_same_eigenpairs_bit_for_bit(monkeypatch):
     from shapedna.solve.lanczos import BasisMemory, basis_capacity, block_lanczos
 
     monkeypatch.setattr(lanczos, "PREFAULT_FROM", 0)  # the thread even for this small basis
+    # NaN where the pages are touched: a column read before it is written would show in the result
+    monkeypatch.setattr(lanczos.BasisMemory, "_touch", lambda self: (self.v.fill(np.nan), self.bv.fill(np.nan)))
     n = 3000
     lap = sp.diags([-np.ones(n - 1), 2.0 * np.ones(n) + 1e-4, -np.ones(n - 1)], [-1, 0, 1]).tocsc()
     mass = sp.identity(n, format="csr")
@@ -82,7 +94,13 @@ def test_prefaulted_basis_gives_the_same_eigenpairs_bit_for_bit(monkeypatch):
     memory = BasisMemory(n, basis_capacity(n, 12, block=6, basis=60))
     assert memory._thread is not None
     fresh = block_lanczos(fac.solve, mass, 12, **kw)
+    made = []
+    real = lanczos.BasisMemory.__init__
+    monkeypatch.setattr(lanczos.BasisMemory, "__init__", lambda self, *a, **k: made.append(a) or real(self, *a, **k))
+    v, bv = memory.arrays()
+    assert np.isnan(v).all() and np.isnan(bv).all()  # the thread touched every page
     reused = block_lanczos(fac.solve, mass, 12, memory=memory, **kw)
+    assert made == []  # the iteration used the memory it was given
     assert fresh.converged and np.array_equal(fresh.nu, reused.nu)
     exact = 1.0 / (2.0 + 1e-4 - 2.0 * np.cos(np.pi * np.arange(1, 13) / (n + 1)))  # ν = 1/λ of the path
     np.testing.assert_allclose(np.sort(fresh.nu)[::-1], exact, rtol=1e-10)
@@ -106,3 +124,22 @@ def test_cholmod_orders_surfaces_by_amd_and_solves_the_same(cholmod):
     surface = smallest_eigenpairs(a, b, 30, backend="cholmod", dim=2).eigenvalues
     default = smallest_eigenpairs(a, b, 30, backend="cholmod").eigenvalues
     assert np.abs(surface - default).max() <= 1e-10 * default[-1]
+
+
+def test_first_and_second_solve_of_a_fresh_process_agree_bit_for_bit():
+    """The BLAS thread limit covers only libraries loaded when it is set: every backend's (and the dense
+    path's) library is loaded before, so a fresh process's first spectrum equals its second, bit for bit."""
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np\n"
+        "from shapedna import compute_spectrum\n"
+        "from shapedna.geometry.meshing.polyhedra import box_tet_mesh\n"
+        "for n, backend in ((7, 'auto'), (14, 'superlu')):\n"
+        "    m = box_tet_mesh(n=n)\n"
+        "    a, b = (compute_spectrum(m, k=20, backend=backend).eigenvalues for _ in range(2))\n"
+        "    assert np.array_equal(a, b), (n, backend, np.abs(a - b).max())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 0, out.stderr[-2000:]

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import re
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +19,9 @@ from ..errors import MeshFormatError, UnsupportedFormatError
 __all__ = ["POINT_CLOUD_REMEDY", "read_off"]
 
 _COMMENT = re.compile(r"#[^\n]*")
+#: numpy 2's loadtxt refuses a non-integer in an integer column (numpy 1 truncated it, with a warning).
+_LOADTXT_STRICT = int(np.__version__.split(".")[0]) >= 2
+_DATA = re.compile(r"\S")
 
 #: What to do with a point cloud (points without faces).
 POINT_CLOUD_REMEDY = (
@@ -103,16 +105,24 @@ def _read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | 
     if head is None:
         return None
     nv, nf = int(head.group(1)), int(head.group(2))
-    if nv <= 0 or nf <= 0:
+    # fewer lines than rows: not this layout (and loadtxt would warn that a block holds no data);
+    # numpy < 2 reads "1.5" as the integer 1 with only a DeprecationWarning: the token path then
+    if not _LOADTXT_STRICT or nv <= 0 or nf <= 0 or text.count("\n", head.end()) + 1 < nv + nf:
         return None
     stream = io.StringIO(text)
     stream.seek(head.end())
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # "input contained no data" and the like: not this layout
-            points = np.loadtxt(stream, dtype=np.float64, max_rows=nv, ndmin=2, comments=None)
-            faces = np.loadtxt(stream, dtype=np.intp, max_rows=nf, ndmin=2, comments=None)
-    except (ValueError, OverflowError, UserWarning):
+    try:  # no warning filters: they are process-wide, and files are read in threads (Dask workers)
+        # loadtxt warns on empty lines within max_rows (comments stripped leave them): the token path takes those
+        blank = min(
+            (i for i in (text.find("\n\n", head.end() - 1), text.find("\n\r\n", head.end() - 1)) if i >= 0), default=-1
+        )
+        if _DATA.search(text, head.end()) is None or (blank >= 0 and _DATA.search(text, blank + 1)):
+            return None
+        points = np.loadtxt(stream, dtype=np.float64, max_rows=nv, ndmin=2, comments=None)
+        if _DATA.search(text, stream.tell()) is None:  # no face rows at all
+            return None
+        faces = np.loadtxt(stream, dtype=np.intp, max_rows=nf, ndmin=2, comments=None)
+    except (ValueError, OverflowError):
         return None
     if points.shape != (nv, 3) or faces.shape != (nf, 4) or not np.all(faces[:, 0] == 3) or stream.read().strip():
         return None

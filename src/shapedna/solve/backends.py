@@ -72,7 +72,7 @@ class Factorization:
 
 
 def available_backends() -> list[str]:
-    """Backends importable here, fastest first."""
+    """Backends importable here, in the order of :data:`BACKENDS` (``"auto"`` prefers ``cholmod``)."""
     # SuperLU comes with scipy (a core dependency): importing scipy.sparse.linalg to check would cost ~0.1 s
     return [b for b in BACKENDS if b == "superlu" or available(_MODULES[b])]
 
@@ -96,6 +96,11 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
         The requested backend is not installed.
     """
     backend = resolve_backend(backend)
+    if not np.all(np.isfinite(matrix.data)):
+        raise ValueError(
+            "the matrix to factorize has NaN or infinite entries; the mesh has non-finite coordinates or "
+            "degenerate cells: check and repair it"
+        )
     n = matrix.shape[0]
     if backend == "cholespy":
         cholespy = require("cholespy", extra="fast", purpose=_EXTRAS["cholespy"][1])
@@ -164,7 +169,9 @@ def resolve_backend(backend: str) -> str:
         return next((name for name in ("cholmod", "cholespy") if available(_MODULES[name])), "superlu")
     if backend not in BACKENDS:
         raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
-    if backend != "superlu":
+    if backend == "superlu":
+        import scipy.sparse.linalg  # noqa: F401  (scipy's own BLAS is loaded here, before any limit)
+    else:
         extra, purpose = _EXTRAS[backend]
         require(_MODULES[backend], extra=extra, purpose=purpose)
     return backend

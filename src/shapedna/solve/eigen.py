@@ -180,6 +180,8 @@ def smallest_eigenpairs(
     _validate(k, n, method, check, backend)
     t0 = time.perf_counter()
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
+        import scipy.linalg  # noqa: F401  (its BLAS loaded before the limit, which covers loaded libraries)
+
         with _blas_threads(blas_threads):
             return dense_eigenpairs(a, b, k, vectors=vectors, tol=tol, backend=backend, t0=t0)
     method = _resolve_method(method, factor_bytes)
@@ -280,7 +282,9 @@ def _shift_invert(
         memory = BasisMemory(n, basis_capacity(n, nev, block=bs, basis=basis, buffer=nev - k))
     shifted = (a - sigma * b).tocsr()
     backend = resolve_backend(backend)  # imported before the BLAS limit, which covers loaded libraries
-    with _blas_threads(blas_threads):  # the supernodal factorization's BLAS too: the same digits on every machine
+    if method == "arpack":
+        import scipy.sparse.linalg  # noqa: F401  (the same: scipy's BLAS)
+    with _blas_threads(blas_threads):  # the factorization's BLAS too: the same digits whatever the thread count
         fac = factorize(shifted, backend, dim=dim)
         t_fac = time.perf_counter() - t0
 

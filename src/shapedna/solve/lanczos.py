@@ -62,11 +62,11 @@ class BasisMemory:
     releases the GIL); :meth:`arrays` waits for it.  The values written are never read.
     """
 
-    def __init__(self, n: int, cap: int) -> None:
+    def __init__(self, n: int, cap: int, *, prefault: bool = True) -> None:
         self.v = np.empty((n, cap), order="F")
         self.bv = np.empty((n, cap), order="F")
         self._thread: threading.Thread | None = None
-        if 16.0 * n * cap >= PREFAULT_FROM:
+        if prefault and 16.0 * n * cap >= PREFAULT_FROM:
             self._thread = threading.Thread(target=self._touch, name="shapedna-prefault", daemon=True)
             self._thread.start()
 
@@ -220,7 +220,7 @@ def block_lanczos(
     )
     # column-major, so that the leading columns V[:, :j] are one contiguous BLAS operand
     if memory is None or memory.v.shape[0] != n or memory.v.shape[1] < cap:
-        memory = BasisMemory(n, cap)
+        memory = BasisMemory(n, cap, prefault=False)  # nothing to overlap with: pages come in as used
     v, bv = memory.arrays()
     t = np.zeros((cap, cap))
 

@@ -252,16 +252,17 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
     """Peak of the eigensolve beside A and B, and its largest items (bytes).
 
     Dense path: B and ``A − σB`` in Fortran order, LAPACK's workspace (36 n²).
-    Factorization: CHOLMOD's peak while factorizing, or the factor it keeps
-    beside the Lanczos basis ``V, BV`` (``2 · 8 n · basis``), the Ritz vectors
-    and a few blocks, whichever is larger.  LOBPCG (no factor): the AMG
+    Factorization: CHOLMOD's peak while factorizing beside the Lanczos basis ``V, BV``
+    (``2 · 8 n · basis``, whose pages are touched meanwhile), or the factor it keeps beside
+    that basis, the Ritz vectors and a few blocks, whichever is larger.  LOBPCG (no factor): the AMG
     hierarchy and its ``k + max(8, k/2)``-column blocks (SciPy keeps ~22 of them).
     """
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
         return 36.0 * n * n, {"dense matrices": 36.0 * n * n}
     nev = min(k, int(n) // 3)
     bs, basis = block_params(nev, int(n), None)
-    lanczos = 16.0 * n * max(basis, nev + 3 * bs) + 8.0 * n * (nev + 5 * bs)
+    basis_bytes = 16.0 * n * max(basis, nev + 3 * bs)  # V and BV
+    lanczos = basis_bytes + 8.0 * n * (nev + 5 * bs)
     if method == "lobpcg" or (method == "auto" and (estimate_factor_bytes(round(n), d) or 0.0) > FACTOR_MEMORY_LIMIT):
         block = min(k + max(8, k // 2), int(n) // 3)
         lobpcg = 48.0 * nnz + 8.0 * n * block * 22  # 1.0–1.04 of the peak on a P2 sphere and cube (36k–41k DOFs)
@@ -277,7 +278,8 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
         kept = 0.85 * peak  # 0.6–0.95
     if (available_backends()[0] if backend == "auto" else backend) == "superlu":  # measured on P2, 36k–41k DOFs
         peak, kept = peak * _SUPERLU_FILL[d], kept * _SUPERLU_FILL[d]
-    return max(peak, kept + lanczos), {"Cholesky factorization": peak, "Lanczos basis": lanczos}
+    # the basis's pages go in while the factorization runs (lanczos.BasisMemory): both are resident at its peak
+    return max(peak + basis_bytes, kept + lanczos), {"Cholesky factorization": peak, "Lanczos basis": lanczos}
 
 
 def _dof_counts(n_vertices: int, m: int, d: int, p: int) -> tuple[float, float]:
