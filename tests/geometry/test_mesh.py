@@ -188,3 +188,24 @@ def test_own_connected_components_agree_with_scipy():
         g = sp.coo_array((np.ones(len(u), dtype=np.int8), (u, v)), shape=(n, n))
         ours, theirs = connected_components(g), scipy_components(g, directed=False)
         assert ours[0] == theirs[0] and np.array_equal(ours[1], theirs[1])
+
+
+def test_fans_of_a_large_bow_tie_mesh_are_counted_without_scipy_and_as_scipy_does(monkeypatch):
+    """Two 41k-vertex spheres sharing one vertex (245k corners, above the general own-components size):
+    that vertex has two fans, every other one; the own search and scipy's agree on every vertex."""
+    from shapedna.geometry.mesh import topology
+
+    s = icosphere(resolution=6)
+    n = s.n_points
+    top = int(np.argmax(s.points[:, 2]))
+    bottom = int(np.argmin(s.points[:, 2]))
+    second = s.cells + n
+    second[second == bottom + n] = top  # the second sphere's bottom is the first one's top
+    cells = np.vstack([s.cells, second])
+    assert 3 * len(cells) > topology.OWN_COMPONENTS_UPTO
+    own = topology.count_vertex_fans(2 * n, cells)
+    monkeypatch.setattr(topology, "FAN_COMPONENTS_UPTO", 0)
+    theirs = topology.count_vertex_fans(2 * n, cells)
+    np.testing.assert_array_equal(own, theirs)
+    assert own[top] == 2 and own[bottom + n] == 0
+    assert np.all(np.delete(own, [top, bottom + n]) == 1)

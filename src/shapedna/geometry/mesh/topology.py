@@ -14,20 +14,25 @@ import scipy.sparse as sp
 #: Graphs up to this many nodes get their components here (a few ms): importing ``scipy.sparse.csgraph``
 #: (it pulls in ``scipy.sparse.linalg``) takes ~0.12 s, more than a small mesh's whole spectrum.
 OWN_COMPONENTS_UPTO = 200_000
+#: Corners (3 per triangle) up to which the fans around vertices get their components here.
+FAN_COMPONENTS_UPTO = 1_000_000
 #: Rounds of hooking after which the own search gives the graph to scipy.
 MOST_ROUNDS = 64
 
 
-def connected_components(graph: sp.coo_array, directed: bool = False) -> tuple[int, np.ndarray]:
+def connected_components(
+    graph: sp.coo_array, directed: bool = False, *, own_upto: int = OWN_COMPONENTS_UPTO
+) -> tuple[int, np.ndarray]:
     """Connected components of an undirected graph: their number and each node's label.
 
     Labels number the components in the order of their smallest node (as scipy's
     ``connected_components`` does).  Small graphs: min-label hooking with pointer
     jumping, vectorized (converges in ~log n rounds); large ones, or ``directed``:
-    scipy's, imported on first use.
+    scipy's, imported on first use.  ``own_upto``: graphs known to have small components (triangle fans)
+    converge in a few rounds and are worth doing here at larger sizes.
     """
     n = graph.shape[0]
-    if not directed and n <= OWN_COMPONENTS_UPTO:
+    if not directed and n <= own_upto:
         coo = sp.coo_array(graph)
         found = _min_label_components(n, coo.row.astype(np.intp), coo.col.astype(np.intp))
         if found is not None:
@@ -361,7 +366,9 @@ def count_vertex_fans(
     r = np.concatenate([3 * f + jfa, 3 * f + jfb])
     c = np.concatenate([3 * g + jga, 3 * g + jgb])
     graph = sp.coo_array((np.ones(len(r), dtype=np.int8), (r, c)), shape=(3 * m, 3 * m))
-    n_labels, labels = connected_components(graph, directed=False)
+    # fans have a few corners each: the own search converges in ~3 rounds (bunny00, 37.7k vertices, 226k corners:
+    # 0.09 s against 0.19 s for importing scipy.sparse.csgraph; at 983k corners 0.40 s against 0.29 s + import)
+    n_labels, labels = connected_components(graph, directed=False, own_upto=FAN_COMPONENTS_UPTO)
     # every fan (label) lies at one vertex: count the labels per vertex, no sorting needed
     vertex_of_fan = np.empty(n_labels, dtype=np.intp)
     vertex_of_fan[labels] = corners
