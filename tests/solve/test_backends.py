@@ -126,20 +126,25 @@ def test_cholmod_orders_surfaces_by_amd_and_solves_the_same(cholmod):
     assert np.abs(surface - default).max() <= 1e-10 * default[-1]
 
 
-def test_first_and_second_solve_of_a_fresh_process_agree_bit_for_bit():
+@pytest.mark.parametrize(("n", "backend", "hidden"), [(7, "auto", False), (14, "superlu", False), (14, "auto", True)])
+def test_first_and_second_solve_of_a_fresh_process_agree_bit_for_bit(n, backend, hidden):
     """The BLAS thread limit covers only libraries loaded when it is set: every backend's (and the dense
-    path's) library is loaded before, so a fresh process's first spectrum equals its second, bit for bit."""
+    path's) library is loaded before, so a fresh process's first spectrum equals its second, bit for bit —
+    the dense path (7), SuperLU asked for (14), and SuperLU as what "auto" falls back to without the extras."""
     import subprocess
     import sys
 
     code = (
         "import numpy as np\n"
+        "import shapedna.solve.backends as backends\n"
         "from shapedna import compute_spectrum\n"
         "from shapedna.geometry.meshing.polyhedra import box_tet_mesh\n"
-        "for n, backend in ((7, 'auto'), (14, 'superlu')):\n"
-        "    m = box_tet_mesh(n=n)\n"
-        "    a, b = (compute_spectrum(m, k=20, backend=backend).eigenvalues for _ in range(2))\n"
-        "    assert np.array_equal(a, b), (n, backend, np.abs(a - b).max())\n"
+        f"if {hidden}:\n"
+        "    backends.available = lambda module: False\n"
+        f"m = box_tet_mesh(n={n})\n"
+        f"a, b = (compute_spectrum(m, k=20, backend={backend!r}) for _ in range(2))\n"
+        f"assert a.solver.backend == {'superlu' if n > 7 else 'lapack'!r}, a.solver.backend\n"
+        "assert np.array_equal(a.eigenvalues, b.eigenvalues), np.abs(a.eigenvalues - b.eigenvalues).max()\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False)
     assert out.returncode == 0, out.stderr[-2000:]

@@ -166,7 +166,7 @@ def resolve_backend(backend: str) -> str:
     the BLAS libraries loaded when the limit is set, and CHOLMOD brings the system's own.
     """
     if backend == "auto":
-        return next((name for name in ("cholmod", "cholespy") if available(_MODULES[name])), "superlu")
+        backend = next((name for name in ("cholmod", "cholespy") if available(_MODULES[name])), "superlu")
     if backend not in BACKENDS:
         raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
     if backend == "superlu":

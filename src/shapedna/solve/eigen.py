@@ -274,12 +274,11 @@ def _shift_invert(
     if margin is None:  # the inertia count needs computed eigenvalues above λ_k to find a gap
         margin = 0 if method == "block" and check != "inertia" else max(4, k // 10)
     nev = min(k + margin, n // 3)
-    block_size = block_params(nev, n, block)[0]
+    block_size, basis = block_params(nev, n, block)
     solves = [0]
     memory = None
     if method == "block":  # its pages go in on the other core while the factorization runs
-        bs, basis = block_params(nev, n, block)
-        memory = BasisMemory(n, basis_capacity(n, nev, block=bs, basis=basis, buffer=nev - k))
+        memory = BasisMemory(n, basis_capacity(n, nev, block=block_size, basis=basis, buffer=nev - k))
     shifted = (a - sigma * b).tocsr()
     backend = resolve_backend(backend)  # imported before the BLAS limit, which covers loaded libraries
     if method == "arpack":
