@@ -110,3 +110,27 @@ def test_cli_memory_limit(capsys):
         main(["spectrum", "sphere", "--memory-limit", "lots"])
     assert info.value.code == 2
     assert main(["spectrum", "icosphere", "--resolution", "2", "-k", "3", "--memory-limit", "1G"]) == 0
+
+
+def test_the_estimate_covers_the_measured_peak():
+    """A fresh process's peak RSS for a 41k-DOF sphere (k = 50) against the estimate made before it.
+
+    Too low is the failure that matters (a job let through that then runs out of memory): with the
+    supernodal CHOLMOD backend the previous model gave 0.70 of the peak here.
+    """
+    import json
+    import subprocess
+    import sys
+
+    code = (
+        "import json, resource\n"
+        "from shapedna import compute_spectrum, load_shape\n"
+        "from shapedna.solve.memory import estimate_memory\n"
+        "shape = load_shape('icosphere', resolution=6)\n"
+        "estimate = estimate_memory(shape.cell_geometry(), 1, 50).peak\n"
+        "compute_spectrum(shape, k=50)\n"
+        "print(json.dumps([estimate, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    estimate, peak = json.loads(out.stdout.strip().splitlines()[-1])
+    assert 0.9 <= estimate / peak <= 1.3, (estimate, peak)

@@ -294,6 +294,7 @@ def _shift_invert(
         t1 = time.perf_counter()
         if method == "block":
             lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, block, maxiter, memory)
+            memory = None  # the basis (2 · 8 n · basis bytes) is not needed by the check: free it first
         else:
             lam, vec = _run_arpack(counted, a, b, sigma, nev, k, tol, seed, maxiter, vectors)
         t_lan = time.perf_counter() - t1

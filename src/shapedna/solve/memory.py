@@ -14,12 +14,12 @@ alone, before anything is assembled:
 :func:`memory_available` reads what the process may use: the cgroup limit
 less the group's usage where there is a limit, else ``MemAvailable``.
 :func:`check_memory` refuses with :class:`~shapedna.errors.InsufficientMemoryError`
-when the estimate exceeds it.  The constants were fitted to the peak RSS of
-P1–P8 surfaces (10k–41k vertices) and P1–P4 cube tetrahedra (CHOLMOD through
-cholespy, block Lanczos with k = 50); on 25 meshes of 13k–655k DOFs (curved
-and straight, dense and sparse paths) the estimate was 0.86–1.18 of the
-measured peak of ``compute_spectrum``; below ~10k DOFs it overestimates by
-the fixed allowance for the process's own small arrays.
+when the estimate exceeds it.  The factorization's constants were fitted to the peak RSS of
+P1–P8 surfaces (10k–41k vertices) and P1–P4 cube tetrahedra with CHOLMOD through
+cholespy; with the supernodal CHOLMOD that ``auto`` now takes, the whole estimate was refitted
+(``benchmarks/memory_model.py``, k = 50): on 14 surfaces and solids of 30k–1M DOFs (P1–P4) it is
+0.92–1.10 of the measured peak of ``compute_spectrum`` (it was 0.70–0.98 before the refit, too low
+on every case).  Below ~10k DOFs it overestimates by the fixed allowance for the process itself.
 """
 
 from __future__ import annotations
@@ -51,8 +51,13 @@ logger = logging.getLogger(__name__)
 #: indices (8 + 8), their int32 copies in the COO array (8), the CSR being built (12) and the
 #: stiffness matrix already assembled (~12, it keeps the unpruned capacity).
 _ASSEMBLY_BYTES_PER_ENTRY = 64.0
-#: Process memory not counted by the model (allocator slack, small arrays, SciPy's temporaries).
-_OVERHEAD = 30e6
+#: Process memory not counted by the model: Python with numpy, SciPy and a backend imported (59 MB
+#: measured), allocator slack, small arrays.
+_OVERHEAD = 90e6
+#: Bytes per DOF of a surface's solve beside its factor and basis, fitted to the peak RSS with CHOLMOD
+#: (``benchmarks/memory_model.py``): what the loaded mesh and the allocator's retained pages of its
+#: reading and assembly keep resident (0.2–1 GB measured at 164k–1M vertices, beyond the model's terms).
+_SURFACE_RESIDENT_PER_DOF = 700.0
 #: SuperLU's (MMD ordering) peak while factorizing, relative to CHOLMOD's: surfaces, solids.
 _SUPERLU_FILL = {2: 1.25, 3: 2.7}
 _UNITS = {"": 1, "k": 1024, "m": 1024**2, "g": 1024**3, "t": 1024**4}
@@ -262,7 +267,8 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
     nev = min(k, int(n) // 3)
     bs, basis = block_params(nev, int(n), None)
     basis_bytes = 16.0 * n * max(basis, nev + 3 * bs)  # V and BV
-    lanczos = basis_bytes + 8.0 * n * (nev + 5 * bs)
+    # beside the basis at the end of the iteration: the Ritz vectors and their sorted copy, five blocks
+    lanczos = basis_bytes + 8.0 * n * (2 * nev + 5 * bs) + (_SURFACE_RESIDENT_PER_DOF * n if d == 2 else 0.0)
     if method == "lobpcg" or (method == "auto" and (estimate_factor_bytes(round(n), d) or 0.0) > FACTOR_MEMORY_LIMIT):
         block = min(k + max(8, k // 2), int(n) // 3)
         lobpcg = 48.0 * nnz + 8.0 * n * block * 22  # 1.0–1.04 of the peak on a P2 sphere and cube (36k–41k DOFs)
