@@ -435,3 +435,34 @@ def test_healing_that_breaks_a_curved_part_is_one_typed_line(tmp_path):
     path = write_part(tmp_path / "ball", lambda o: o.addSphere(0, 0, 0, 1))
     with pytest.raises(CadTopologyError, match=r"ball\.step"):
         load_shape(path, heal=1e-6)
+
+
+def test_a_truncated_step_file_is_an_error_not_a_crash(tmp_path):
+    """screw.step with 9 lines cut from its middle segfaults inside OpenCASCADE's reader (plain gmsh too)."""
+    from tests.conftest import SHARED_DATA
+
+    source = SHARED_DATA / "cad" / "screw.step"
+    if not source.is_file():
+        pytest.skip(f"shared CAD data not found at {source}")
+    lines = source.read_text().splitlines(keepends=True)
+    half = len(lines) // 2
+    path = tmp_path / "cut.step"
+    path.write_text("".join(lines[:half] + lines[half + 9 :]))
+    with pytest.raises(CadFileError) as info:
+        load_shape(path)
+    message = str(info.value)
+    assert str(path) in message and "\n" not in message
+    assert "crashed" in message or "cannot read" in message  # a later OpenCASCADE may refuse it instead
+
+
+@pytest.mark.parametrize(
+    ("sig", "words"), [("SIGSEGV", "the file is damaged or truncated"), ("SIGKILL", "possibly out of memory")]
+)
+def test_a_reader_killed_by_a_signal_is_reported(tmp_path, monkeypatch, sig, words):
+    from shapedna.geometry.cad import session
+
+    monkeypatch.setattr(session, "_PROBE", f"import os, signal\nos.kill(os.getpid(), signal.{sig})\n")
+    with pytest.raises(CadFileError, match=f"crashed reading it \\({sig}; {words}\\)"):
+        session.probe_readable(tmp_path / "any.step")
+    monkeypatch.setattr(session, "_PROBE", "raise SystemExit(3)\n")  # an error exit is left to the real import
+    session.probe_readable(tmp_path / "any.step")

@@ -6,6 +6,11 @@ gmsh without reading configuration files and with its terminal output off,
 and always finalizes it — gmsh is never left initialized.  Inside one process
 two sessions never overlap; threads wait for each other.
 
+OpenCASCADE can crash the process on a damaged file (a STEP file with lines cut from its middle
+segfaults inside its reader, in plain gmsh too): :func:`import_model` first reads the file in a
+child process, and a child killed by a signal becomes a :class:`~shapedna.errors.CadFileError`
+here (about 0.3 s per file).
+
 A missing ``gmsh`` package is a :class:`~shapedna.errors.MissingDependencyError`
 naming the extra ``cad``; a ``gmsh`` that is installed but cannot load its
 shared library (no libGLU or X libraries: ``OSError`` on import) is a
@@ -18,6 +23,8 @@ import contextlib
 import importlib
 import logging
 import os
+import signal
+import subprocess
 import sys
 import threading
 from collections.abc import Iterator
@@ -27,7 +34,7 @@ from types import ModuleType
 
 from ...errors import CadFileError, CadLibraryError, MissingDependencyError
 
-__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model"]
+__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model", "probe_readable"]
 
 logger = logging.getLogger(__name__)
 
@@ -85,6 +92,7 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
     (OpenCASCADE's shape healing, which changes the geometry), only when given.
     """
     notes: list[str] = []
+    probe_readable(path)
     try:
         entities = _import_shapes(gmsh, path, target_unit)
     except Exception as err:  # gmsh raises a bare Exception with its last error message
@@ -115,6 +123,43 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
     if not gmsh.model.getEntities(2):
         raise CadFileError(f"{path}: the file holds no faces (empty, or not a CAD model)")
     return notes
+
+
+#: The child of :func:`probe_readable`: import the file with gmsh and leave (errors are the parent's to report).
+_PROBE = """
+import os, sys
+import gmsh
+gmsh.initialize(readConfigFiles=False, interruptible=False)
+gmsh.option.setNumber("General.Terminal", 0)
+try:
+    gmsh.model.occ.importShapes(sys.argv[1], highestDimOnly=False)
+except Exception:
+    pass
+sys.stdout.flush()
+os._exit(0)
+"""
+
+
+def probe_readable(path: Path) -> None:
+    """Read ``path`` once with OpenCASCADE in a child process; a crash there is a CadFileError here.
+
+    Only a child ended by a signal counts (a segfault, an abort, or the kernel's out-of-memory
+    killer); read errors are left to the real import, which reports them with gmsh's message.
+    """
+    child = subprocess.run(
+        [sys.executable, "-c", _PROBE, str(path)], stdin=subprocess.DEVNULL, capture_output=True, check=False
+    )
+    if child.returncode >= 0:
+        return
+    try:
+        name = signal.Signals(-child.returncode).name
+    except ValueError:
+        name = f"signal {-child.returncode}"
+    why = "possibly out of memory" if name == "SIGKILL" else "the file is damaged or truncated"
+    raise CadFileError(
+        f"{path}: OpenCASCADE crashed reading it ({name}; {why}): export the model again from the CAD system, "
+        "or check that the file was copied whole"
+    )
 
 
 @contextmanager
