@@ -146,6 +146,8 @@ def probe_readable(path: Path) -> None:
     Only a child ended by a signal counts (a segfault, an abort, or the kernel's out-of-memory
     killer); read errors are left to the real import, which reports them with gmsh's message.
     """
+    if not sys.executable:  # an embedded interpreter: no Python to start
+        return
     child = subprocess.run(
         [sys.executable, "-c", _PROBE, str(path)], stdin=subprocess.DEVNULL, capture_output=True, check=False
     )
