@@ -18,7 +18,7 @@ when the estimate exceeds it.  The factorization's constants were fitted to the 
 P1–P8 surfaces (10k–41k vertices) and P1–P4 cube tetrahedra with CHOLMOD through
 cholespy; with the supernodal CHOLMOD that ``auto`` now takes, the whole estimate was refitted
 (``benchmarks/memory_model.py``, k = 50): on 14 surfaces and solids of 30k–1M DOFs (P1–P4) it is
-0.92–1.10 of the measured peak of ``compute_spectrum`` (it was 0.70–0.98 before the refit, too low
+0.92–1.08 of the measured peak of ``compute_spectrum`` (it was 0.70–0.98 before the refit, too low
 on every case).  Below ~10k DOFs it overestimates by the fixed allowance for the process itself.
 """
 
