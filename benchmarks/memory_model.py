@@ -2,9 +2,10 @@
 
 Run ``python benchmarks/memory_model.py`` (``--quick`` leaves out the cases above 300k DOFs).  Each
 case runs ``compute_spectrum`` (k = 50) in a fresh process, which prints the estimate of
-:func:`shapedna.solve.memory.estimate_memory` for its shape; the peak RSS of that process is read
-from ``getrusage`` after it ends.  The ratio estimate/peak should stay near 1 (at most ~1.2 above,
-never far below: an estimate below the peak lets a job through that then runs out of memory).
+:func:`shapedna.solve.memory.estimate_memory` for its shape and its own peak RSS (``VmHWM``: its
+memory alone; ``ru_maxrss`` would keep the forking parent's).  The ratio estimate/peak should stay
+near 1 (at most ~1.2 above, never far below: an estimate below the peak lets a job through that then
+runs out of memory).
 Written to ``results/memory-model.json`` and ``.md``, with the backend that ``auto`` chose.
 """
 
@@ -12,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 import tempfile
@@ -50,13 +50,14 @@ spec, resolution, degree = sys.argv[1], json.loads(sys.argv[2]), int(sys.argv[3]
 shape = load_shape(spec) if resolution is None else load_shape(spec, resolution=resolution)
 est = estimate_memory(shape.cell_geometry(), degree, 50)
 s = compute_spectrum(shape, k=50, degree=degree, memory_limit="inf")
-print(json.dumps({"estimate": est.peak, "dofs": s.n_dofs, "backend": s.solver.backend}))
+hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")][0]
+print(json.dumps({"estimate": est.peak, "dofs": s.n_dofs, "backend": s.solver.backend,
+                  "peak": float(hwm.split()[1]) * 1024}))
 """
 
 
 def measure(spec: str, resolution: int | None, degree: int) -> dict:
     """Estimate, DOFs, backend and peak RSS (bytes) of one case in a fresh process."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
     out = subprocess.run(
         [sys.executable, "-c", CHILD, spec, json.dumps(resolution), str(degree)],
@@ -64,11 +65,8 @@ def measure(spec: str, resolution: int | None, degree: int) -> dict:
         capture_output=True,
         text=True,
     )
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    if peak <= before:  # ru_maxrss is the largest child so far: a smaller case after a larger one is unreadable
-        raise RuntimeError("run the cases in increasing size, or one per process")
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    row.update(peak=peak * 1024.0, seconds=time.perf_counter() - t0)
+    row.update(seconds=time.perf_counter() - t0)
     return row
 
 

@@ -123,14 +123,16 @@ def test_the_estimate_covers_the_measured_peak():
     import sys
 
     code = (
-        "import json, resource\n"
+        "import json\n"
         "from shapedna import compute_spectrum, load_shape\n"
         "from shapedna.solve.memory import estimate_memory\n"
         "shape = load_shape('icosphere', resolution=6)\n"
         "estimate = estimate_memory(shape.cell_geometry(), 1, 50).peak\n"
         "compute_spectrum(shape, k=50)\n"
-        "print(json.dumps([estimate, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024]))\n"
+        "hwm = [line for line in open('/proc/self/status') if line.startswith('VmHWM:')][0]\n"
+        "print(json.dumps([estimate, float(hwm.split()[1]) * 1024]))\n"
     )
+    # VmHWM: the peak of this process's own memory (ru_maxrss would keep the forking parent's, pytest's)
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
     estimate, peak = json.loads(out.stdout.strip().splitlines()[-1])
     assert 0.9 <= estimate / peak <= 1.3, (estimate, peak)
