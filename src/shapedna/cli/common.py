@@ -18,6 +18,7 @@ from ..fingerprint import NORMALIZATIONS
 from ..geometry import Shape, load_shape
 from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
+from ..solve.backends import BACKENDS
 from ..solve.memory import parse_memory_limit
 from ..solve.spectrum_io import read_if_spectrum
 
@@ -88,7 +89,7 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument(
         "--backend",
         default="auto",
-        choices=("auto", "cholespy", "cholmod", "superlu"),
+        choices=("auto", *BACKENDS),
         help="sparse factorization (default: fastest installed)",
     )
     sp.add_argument(

@@ -43,7 +43,8 @@ logger = logging.getLogger(__name__)
 
 Solver = Callable[[np.ndarray], np.ndarray]
 
-BACKENDS = ("cholespy", "cholmod", "superlu")
+#: The backends, in the order ``"auto"`` prefers them.
+BACKENDS = ("cholmod", "cholespy", "superlu")
 _MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "scipy.sparse.linalg"}
 #: From this many non-zeros of the matrix on, CHOLMOD factorizes supernodally (about 7k P1 vertices of a
 #: surface, 3.5k of a solid); below, the simplicial factorization is faster (3.9k-vertex surface: 4 ms
@@ -72,7 +73,7 @@ class Factorization:
 
 
 def available_backends() -> list[str]:
-    """Backends importable here, in the order of :data:`BACKENDS` (``"auto"`` prefers ``cholmod``)."""
+    """Backends importable here, in the order of :data:`BACKENDS`: the first is what ``"auto"`` takes."""
     # SuperLU comes with scipy (a core dependency): importing scipy.sparse.linalg to check would cost ~0.1 s
     return [b for b in BACKENDS if b == "superlu" or available(_MODULES[b])]
 
@@ -166,7 +167,7 @@ def resolve_backend(backend: str) -> str:
     the BLAS libraries loaded when the limit is set, and CHOLMOD brings the system's own.
     """
     if backend == "auto":
-        backend = next((name for name in ("cholmod", "cholespy") if available(_MODULES[name])), "superlu")
+        backend = available_backends()[0]
     if backend not in BACKENDS:
         raise ValueError(f"unknown solver backend {backend!r}; choose from auto, {', '.join(BACKENDS)}")
     if backend == "superlu":

@@ -293,7 +293,7 @@ def _shift_invert(
 
         t1 = time.perf_counter()
         if method == "block":
-            lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, block, maxiter, memory)
+            lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, (block_size, basis), maxiter, memory)
             memory = None  # the basis (2 · 8 n · basis bytes) is not needed by the check: free it first
         else:
             lam, vec = _run_arpack(counted, a, b, sigma, nev, k, tol, seed, maxiter, vectors)
@@ -359,13 +359,15 @@ def _run_block(
     k: int,
     tol: float,
     seed: int,
-    block: int | None,
+    sizes: tuple[int, int],
     maxiter: int | None,
     memory: BasisMemory | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``nev`` eigenpairs by block shift-invert Lanczos, ascending; raises EigenNoConvergence with the converged."""
-    n = b.shape[0]
-    bs, basis = block_params(nev, n, block)
+    """``nev`` eigenpairs by block shift-invert Lanczos, ascending; raises EigenNoConvergence with the converged.
+
+    ``sizes``: the block and basis sizes (:func:`block_params`).
+    """
+    bs, basis = sizes
     res = block_lanczos(
         solve,
         b,
