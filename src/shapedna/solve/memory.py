@@ -268,7 +268,7 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
     bs, basis = block_params(nev, int(n), None)
     basis_bytes = 16.0 * n * max(basis, nev + 3 * bs)  # V and BV
     # beside the basis at the end of the iteration: the Ritz vectors and their sorted copy, five blocks
-    lanczos = basis_bytes + 8.0 * n * (2 * nev + 5 * bs) + (_SURFACE_RESIDENT_PER_DOF * n if d == 2 else 0.0)
+    lanczos = basis_bytes + 8.0 * n * (2 * nev + 5 * bs)
     if method == "lobpcg" or (method == "auto" and (estimate_factor_bytes(round(n), d) or 0.0) > FACTOR_MEMORY_LIMIT):
         block = min(k + max(8, k // 2), int(n) // 3)
         lobpcg = 48.0 * nnz + 8.0 * n * block * 22  # 1.0–1.04 of the peak on a P2 sphere and cube (36k–41k DOFs)
@@ -284,8 +284,13 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
         kept = 0.85 * peak  # 0.6–0.95
     if (available_backends()[0] if backend == "auto" else backend) == "superlu":  # measured on P2, 36k–41k DOFs
         peak, kept = peak * _SUPERLU_FILL[d], kept * _SUPERLU_FILL[d]
-    # the basis's pages go in while the factorization runs (lanczos.BasisMemory): both are resident at its peak
-    return max(peak + basis_bytes, kept + lanczos), {"Cholesky factorization": peak, "Lanczos basis": lanczos}
+    # the basis's pages go in while the factorization runs (lanczos.BasisMemory): both are resident at its peak;
+    # a surface's loaded mesh and the allocator's retained pages stay beside either
+    resident = _SURFACE_RESIDENT_PER_DOF * n if d == 2 else 0.0
+    parts = {"Cholesky factorization": peak, "Lanczos basis": lanczos}
+    if resident:
+        parts["loaded mesh and allocator"] = resident
+    return max(peak + basis_bytes, kept + lanczos) + resident, parts
 
 
 def _dof_counts(n_vertices: int, m: int, d: int, p: int) -> tuple[float, float]:
