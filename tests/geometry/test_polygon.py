@@ -53,10 +53,13 @@ def test_cli_polygon_file(tmp_path, capsys):
     assert "9.6397" in out
 
 
+@pytest.mark.filterwarnings("error")  # said in the message, not as a warning as well
 @pytest.mark.parametrize(
     "content, spec_tail, problem",
     [
         ("", "", "no vertices"),
+        ("# an outline to come\n\n", "", "no vertices"),
+        ("0 0\n1 0\n\xff\xfe 1\n", "", "two numbers 'x y'"),
         ("0 0\n1 0\n1 1\n0 1\n", ",Resolution=3", "unknown parameter 'Resolution'"),
         ("0 0\n1 0\n1 1\n0 1\n", ",corner_layers=1.5", "is not an integer"),
         ("0 0\n1 0\n1 1\n0 1\n", ",h=1e-9", "give a larger h"),
@@ -73,6 +76,6 @@ def test_bad_polygon_files_and_parameters_are_one_line(tmp_path, content, spec_t
     from shapedna.geometry import shape_from_spec
 
     path = tmp_path / "drum.txt"
-    path.write_text(content)
+    path.write_bytes(content.encode("latin-1") if "\xff" in content else content.encode())
     with pytest.raises((ShapeSpecError, MeshFormatError), match=problem):
         shape_from_spec(f"polygon:{path}{spec_tail}")

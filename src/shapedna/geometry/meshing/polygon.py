@@ -18,8 +18,8 @@ open.
 
 from __future__ import annotations
 
+import io
 import math
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -64,12 +64,6 @@ def _crossing_edges(p: np.ndarray) -> tuple[int, int] | None:
     """The first pair ``(i, j)`` of non-adjacent edges that properly cross, or None (all pairs at once)."""
     a, b = p, np.roll(p, -1, axis=0)
     n = len(p)
-
-    def orient(o: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
-        return np.sign(
-            (q[..., 0] - o[..., 0]) * (r[..., 1] - o[..., 1]) - (q[..., 1] - o[..., 1]) * (r[..., 0] - o[..., 0])
-        )
-
     ai, bi, aj, bj = a[:, None], b[:, None], a[None, :], b[None, :]
     cross = (_orient(ai, bi, aj) * _orient(ai, bi, bj) < 0) & (_orient(aj, bj, ai) * _orient(aj, bj, bi) < 0)
     i, j = np.nonzero(np.triu(cross, 2))
@@ -334,13 +328,15 @@ def read_polygon(path: str | Path) -> np.ndarray:
     if not path.is_file():
         raise FileNotFoundError(f"polygon file not found: {path}")
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # numpy's "input contained no data": said below
-            data = np.loadtxt(path, comments="#", ndmin=2)
-    except ValueError as err:
+        text = path.read_text(encoding="utf-8-sig")
+        # no data at all: said here (loadtxt would warn; a warning filter is process-wide, files are read in threads)
+        if not any(line.split("#", 1)[0].strip() for line in text.splitlines()):
+            raise MeshFormatError(f"{path}: no vertices (the file is empty or holds only comments)")
+        data = np.loadtxt(io.StringIO(text), comments="#", ndmin=2)
+    except MeshFormatError:
+        raise
+    except ValueError as err:  # UnicodeDecodeError too: not a text file
         raise MeshFormatError(f"{path}: each line must hold two numbers 'x y' ({err})") from err
-    if data.size == 0:
-        raise MeshFormatError(f"{path}: no vertices (the file is empty or holds only comments)")
     if data.shape[1] != 2:
         raise MeshFormatError(f"{path}: each line must hold two numbers 'x y', found {data.shape[1]} columns")
     return data
