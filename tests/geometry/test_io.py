@@ -67,6 +67,22 @@ def test_line_and_token_off_paths_read_the_same_arrays_and_the_line_path_decline
     ):
         assert _read_line_triangle_off(text) is None
     assert _read_line_triangle_off(tri + "3 0 1 2\n\n") is not None
+    assert _read_line_triangle_off(tri + "3 0 1 2\n \t\n") is not None  # whitespace after the data: still this layout
+
+
+@pytest.mark.filterwarnings("error")  # numpy's loadtxt warns on a blank line inside the rows it reads
+@pytest.mark.parametrize("blank", ["\n", "   \n", "\t\r\n"])
+def test_an_off_file_with_a_blank_line_inside_reads_without_a_warning(tmp_path, blank):
+    from shapedna.geometry.off_format import read_off
+
+    rows = ["0 0 0\n", "1 0 0\n", "0 1 0\n", "0 0 1\n", "3 0 1 2\n", "3 0 1 3\n", "3 0 2 3\n", "3 1 2 3\n"]
+    plain = tmp_path / "plain.off"
+    plain.write_text("OFF\n4 4 0\n" + "".join(rows))
+    gapped = tmp_path / "gapped.off"
+    gapped.write_text("OFF\n4 4 0\n" + "".join(rows[:4]) + blank + "".join(rows[4:]))
+    (p0, f0), (p1, f1) = read_off(plain), read_off(gapped)
+    np.testing.assert_array_equal(p0, p1)
+    np.testing.assert_array_equal(f0[0], f1[0])
 
 
 @pytest.mark.parametrize(

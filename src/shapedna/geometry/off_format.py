@@ -22,6 +22,8 @@ _COMMENT = re.compile(r"#[^\n]*")
 #: numpy 2's loadtxt refuses a non-integer in an integer column (numpy 1 truncated it, with a warning).
 _LOADTXT_STRICT = int(np.__version__.split(".")[0]) >= 2
 _DATA = re.compile(r"\S")
+#: A line holding nothing but whitespace (after the comments are stripped).
+_BLANK_LINE = re.compile(r"\n[ \t\r\f\v]*\n")
 
 #: What to do with a point cloud (points without faces).
 POINT_CLOUD_REMEDY = (
@@ -112,11 +114,9 @@ def _read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | 
     stream = io.StringIO(text)
     stream.seek(head.end())
     try:  # no warning filters: they are process-wide, and files are read in threads (Dask workers)
-        # loadtxt warns on empty lines within max_rows (comments stripped leave them): the token path takes those
-        blank = min(
-            (i for i in (text.find("\n\n", head.end() - 1), text.find("\n\r\n", head.end() - 1)) if i >= 0), default=-1
-        )
-        if _DATA.search(text, head.end()) is None or (blank >= 0 and _DATA.search(text, blank + 1)):
+        # loadtxt warns on blank lines within max_rows (comments stripped leave them): the token path takes those
+        blank = _BLANK_LINE.search(text, head.end() - 1)
+        if _DATA.search(text, head.end()) is None or (blank is not None and _DATA.search(text, blank.end())):
             return None
         points = np.loadtxt(stream, dtype=np.float64, max_rows=nv, ndmin=2, comments=None)
         if _DATA.search(text, stream.tell()) is None:  # no face rows at all
