@@ -466,3 +466,23 @@ def test_a_reader_killed_by_a_signal_is_reported(tmp_path, monkeypatch, sig, wor
         session.probe_readable(tmp_path / "any.step")
     monkeypatch.setattr(session, "_PROBE", "raise SystemExit(3)\n")  # an error exit is left to the real import
     session.probe_readable(tmp_path / "any.step")
+
+
+def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts, monkeypatch):
+    import os
+    import subprocess
+
+    from shapedna.geometry.cad import session
+
+    calls = []
+    real = subprocess.run
+    monkeypatch.setattr(session.subprocess, "run", lambda *a, **kw: calls.append(a) or real(*a, **kw))
+    monkeypatch.setattr(session, "_PROBED", set())
+    path = parts["disk"]
+    session.probe_readable(path)
+    session.probe_readable(path)
+    assert len(calls) == 1
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # the file changed: probed again
+    session.probe_readable(path)
+    assert len(calls) == 2

@@ -9,7 +9,7 @@ two sessions never overlap; threads wait for each other.
 OpenCASCADE can crash the process on a damaged file (a STEP file with lines cut from its middle
 segfaults inside its reader, in plain gmsh too): :func:`import_model` first reads the file in a
 child process, and a child killed by a signal becomes a :class:`~shapedna.errors.CadFileError`
-here (about 0.3 s per file).
+here (about 0.3 s per file; a file read again unchanged is not probed again).
 
 A missing ``gmsh`` package is a :class:`~shapedna.errors.MissingDependencyError`
 naming the extra ``cad``; a ``gmsh`` that is installed but cannot load its
@@ -140,18 +140,33 @@ os._exit(0)
 """
 
 
+#: Files whose probe ended normally, by (path, size, modification time): not probed again.
+_PROBED: set[tuple[str, int, int]] = set()
+
+
 def probe_readable(path: Path) -> None:
     """Read ``path`` once with OpenCASCADE in a child process; a crash there is a CadFileError here.
 
     Only a child ended by a signal counts (a segfault, an abort, or the kernel's out-of-memory
     killer); read errors are left to the real import, which reports them with gmsh's message.
+    A file that passed is not probed again while its size and modification time stay the same.
     """
     if not sys.executable:  # an embedded interpreter: no Python to start
+        return
+    try:
+        st = Path(path).stat()
+        key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+    except OSError:  # the import reports it
+        key = None
+    if key is not None and key in _PROBED:
         return
     child = subprocess.run(
         [sys.executable, "-c", _PROBE, str(path)], stdin=subprocess.DEVNULL, capture_output=True, check=False
     )
     if child.returncode >= 0:
+        with _LOCK:
+            if key is not None:
+                _PROBED.add(key)
         return
     try:
         name = signal.Signals(-child.returncode).name
