@@ -149,6 +149,7 @@ def test_a_damaged_snapshot_is_noticed_read_around_and_rebuilt(tmp_path, caplog)
         "UPDATE packed SET eigenvalues = randomblob(length(eigenvalues))",
         "UPDATE packed SET ids = randomblob(length(ids))",
         "UPDATE meta SET value = 'abc' WHERE key = 'packed_upto'",
+        "UPDATE packed SET k = 0, eigenvalues = x''",  # sizes that agree with a zero k
     ):
         with sqlite3.connect(location) as con:
             con.execute(damage)

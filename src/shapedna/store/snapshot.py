@@ -68,7 +68,7 @@ def decode_chunk(chunk: tuple) -> tuple[np.ndarray, ...] | None:
     blobs = (ids, flags, n_components, dims, measures, eigenvalues)
     if not all(isinstance(b, bytes) for b in blobs) or not all(isinstance(x, int) for x in (k, n, first_id, last_id)):
         return None
-    if tuple(len(b) for b in blobs) != (8 * n, n, 4 * n, 4 * n, 8 * n, 8 * n * k) or n < 1:
+    if tuple(len(b) for b in blobs) != (8 * n, n, 4 * n, 4 * n, 8 * n, 8 * n * k) or n < 1 or k < 1:
         return None
     id_values = np.frombuffer(ids, dtype="<i8").astype(np.int64)
     dim_values = np.frombuffer(dims, dtype="<i4").astype(np.int64)
