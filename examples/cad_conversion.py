@@ -27,6 +27,11 @@ from shapedna.geometry.cad.session import import_model
 DATA = Path(os.environ.get("SHAPEDNA_DATA", Path(__file__).resolve().parents[2] / "shared" / "data")) / "cad"
 
 
+#: τ of the check: an STL tessellation preserves the part when its eigenvalues agree to 0.2 % (RMS), proven by
+#: the error bounds of both spectra (``verify``'s rule; its default 0.1 % is more than coarse STLs resolve at P2).
+TOLERANCE = 2e-3
+
+
 def filleted_box(path: Path, radius: float = 0.2) -> Path:
     """A unit cube with one edge filleted, written to ``path`` (STEP)."""
     with gmsh_session() as gmsh:
@@ -76,7 +81,7 @@ def main(argv: list[str] | None = None) -> dict:
             stl = tessellate(part, out / f"{part.stem}_h{h:.3g}.stl", h)
             mesh = load_shape(stl)
             converted = compute_spectrum(mesh, k=k, degree=2, estimate_errors=True)
-            result = verify(original, converted, tolerance=0.0)
+            result = verify(original, converted, tolerance=TOLERANCE)
             n_tri = len(mesh.stacked_mesh()[1])
             worst = float(result.relative_difference.max())
             budget = float(result.relative_budget[result.relative_difference.argmax()])

@@ -135,7 +135,7 @@ def test_compare_gives_distances_and_a_verdict(capsys):
     assert main(same) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["verdict"] == "same shape" and res["mean_relative_difference"] < 1e-8
-    assert set(res["distances"]) == {"euclidean", "p-norm", "hausdorff", "correlation", "wesd"}
+    assert set(res["distances"]) == {"log-rms", "euclidean", "p-norm", "hausdorff", "correlation", "wesd"}
     diff = ["compare", "sphere", "ellipsoid:a=1,b=1,c=1.4", "-p", "2", "-k", "20", "--resolution", "4"]
     assert main(diff) == 3  # a negative verdict, like identify's and verify's
     text = capsys.readouterr().out

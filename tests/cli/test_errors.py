@@ -48,8 +48,8 @@ def test_every_help_documents_the_exit_codes_and_the_real_defaults(capsys):
     for name, p in leaves:
         assert "exit status: 0" in p.format_help(), name
     helps = {name: " ".join(p.format_help().split()) for name, p in leaves}
-    assert "3 different shapes" in helps["compare"] and "3 no copy or ambiguous" in helps["identify"]
-    assert "3 changed" in helps["verify"] and "failures table" in helps["db add"]
+    assert "3 different shapes" in helps["compare"] and "3 no copy, 4 undetermined" in helps["identify"]
+    assert "3 changed, 4 undetermined" in helps["verify"] and "failures table" in helps["db add"]
     assert "(default 3)" in helps["invariants"] and "(default 300)" in helps["invariants"]  # not 1 and 50
     assert "(default 30)" in helps["verify"] and "stored spectra of the suspect's kind" in helps["identify"]
 

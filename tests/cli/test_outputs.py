@@ -79,8 +79,11 @@ def test_mds_takes_a_folder_and_writes_the_matrix_as_csv_and_npy(tmp_path, spect
     assert main([*base, "--matrix", str(csv_path)]) == 0
     assert main([*base, "--matrix", str(npy)]) == 0
     d = np.load(npy)
-    want = distance_matrix(np.array([fingerprint(_made_up(i), n=11).values for i in range(4)]))
+    # the defaults: "first" normalization, the log-RMS distance, every pair on its common length (here all 11)
+    fps = np.array([fingerprint(_made_up(i), normalization="first", n=11).values for i in range(4)])
+    want = np.sqrt(((np.log(fps)[:, None, :] - np.log(fps)[None, :, :]) ** 2).mean(axis=2))
     np.testing.assert_allclose(d, want, rtol=1e-12, atol=1e-15)
+    assert np.allclose(want, distance_matrix(fps, method="log-rms"), rtol=1e-12, atol=1e-15)
     rows = list(csv.reader(csv_path.open()))
     assert rows[0] == ["name", "s0", "s1", "s2", "s3"] and np.array_equal(np.array(rows[1:])[:, 1:].astype(float), d)
     capsys.readouterr()
@@ -111,8 +114,8 @@ def test_invariants_take_a_file_without_degree_as_exact(tmp_path):
 def test_identify_computes_the_suspect_like_the_stored_spectra(tmp_path, capsys):
     db = str(tmp_path / "p2.sqlite")
     shapes = ["sphere", "torus", "ellipsoid:a=1,b=1,c=1.3"]
-    assert main(["db", "add", *shapes, "--db", db, "-p", "2", "-k", "8", "--resolution", "2", "--estimate-errors"]) == 0
+    assert main(["db", "add", *shapes, "--db", db, "-p", "2", "-k", "12", "--resolution", "6"]) == 0  # with estimates
     capsys.readouterr()
-    assert main(["identify", "torus", "--resolution", "2", "--db", db]) == 0  # no --degree, no -k: the store's P2, k 8
+    assert main(["identify", "torus", "--resolution", "6", "--db", db]) == 0  # no --degree, no -k: the store's P2, k 12
     out = capsys.readouterr().out
-    assert "# torus: P2" in out and "P2 and k = 8 as 3 of the 3 stored spectra" in out and "copy of #2 torus" in out
+    assert "# torus: P2" in out and "P2 and k = 12 as 3 of the 3 stored spectra" in out and "copy of #2 torus" in out

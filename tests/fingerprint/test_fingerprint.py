@@ -89,7 +89,8 @@ def test_distances_against_direct_formulas():
     rng = np.random.default_rng(0)
     x = np.sort(rng.uniform(1, 10, (5, 12)), axis=1)
     a, b = x[0], x[1]
-    assert distance(a, b) == pytest.approx(np.linalg.norm(a - b))
+    assert distance(a, b) == pytest.approx(np.sqrt(np.mean(np.log(a / b) ** 2)))  # the default: log-RMS
+    assert distance(a, b, method="euclidean") == pytest.approx(np.linalg.norm(a - b))
     assert distance(a, b, method="p-norm", p=1) == pytest.approx(np.abs(a - b).sum())
     assert distance(a, b, method="p-norm", p=3) == pytest.approx((np.abs(a - b) ** 3).sum() ** (1 / 3))
     hd = max(max(min(abs(u - v) for v in b) for u in a), max(min(abs(u - v) for u in a) for v in b))
@@ -107,8 +108,10 @@ def test_wesd_converges_with_n_while_euclidean_grows():
     n = np.arange(1, 2001, dtype=float)
     a, b = n * 1.00, n * 1.01  # Weyl-like growth, 1 % apart
     w = [distance(a[:k], b[:k], method="wesd") for k in (250, 500, 1000, 2000)]
-    e = [distance(a[:k], b[:k]) for k in (250, 500, 1000, 2000)]
+    e = [distance(a[:k], b[:k], method="euclidean") for k in (250, 500, 1000, 2000)]
+    r = [distance(a[:k], b[:k]) for k in (250, 500, 1000, 2000)]  # log-RMS: log(1.01) whatever the length
     assert abs(w[-1] - w[-2]) < 0.01 * w[-1] and e[-1] > 2.5 * e[-2]
+    np.testing.assert_allclose(r, np.log(1.01), rtol=1e-12)
 
 
 def test_mds_recovers_a_euclidean_configuration():

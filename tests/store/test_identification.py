@@ -94,13 +94,15 @@ def test_identify_across_representations_mesh_against_exact_surface(store):
     assert result.verdict == "copy" and result.match.name == "sphere"
 
 
-def test_identify_rejects_a_different_shape_and_reports_ambiguity(store):
+def test_identify_rejects_a_different_shape_and_a_coarse_suspect_is_undetermined(store):
     with Store(store) as db:
         other = compute_spectrum("ellipsoid:a=1,b=1,c=1.05", k=20, degree=2, estimate_errors=True)
         assert identify(other, db).verdict == "no copy"
         coarse = compute_spectrum("icosphere", k=20, degree=1, resolution=3, estimate_errors=True)
-        result = identify(coarse, db)  # its P1 error (4 %) exceeds the sphere–ellipsoid difference
-        assert result.verdict == "ambiguous" and result.match is None
+        result = identify(coarse, db)  # its P1 error (4 %) exceeds τ: never a copy, whatever is near
+        assert result.verdict == "undetermined" and result.match is None
+        assert result.decision.low <= result.tolerance < result.decision.high
+        assert result.resolution["degree"] >= 2 and 0 < result.resolution["budget_factor"] < 1
 
 
 def test_cli_identify_and_verify(store, capsys):
@@ -139,7 +141,7 @@ def test_identify_a_nurbs_patch_converted_to_a_triangle_mesh():
             mesh = TriangleMesh(2.0 * patch.evaluate(uv)[0], cells, source="patch 3 as a mesh")
             verdicts.append(identify(compute_spectrum(mesh, k=20, degree=1, estimate_errors=True), db))
     coarse, fine = verdicts
-    assert coarse.verdict == "ambiguous"  # 24 × 24 with P1: its error is larger than the patches' differences
+    assert coarse.verdict == "undetermined"  # 24 × 24 with P1: its error is larger than τ
     assert fine.verdict == "copy" and fine.match.name == "patch 3"
 
 
@@ -155,7 +157,8 @@ def test_compare_says_same_shape_below_the_mean_relative_difference_threshold():
     assert not differ.same and differ.verdict == "different shapes" and differ.n == 5
     assert compare_spectra(a, other, threshold=1.0).same  # the threshold is the rule
     keys = ["n", "normalization", "distances", "mean_relative_difference", "threshold", "verdict"]
-    assert list(differ.to_dict()) == keys  # the order of `shapedna compare --json`
+    assert list(differ.to_dict())[: len(keys)] == keys  # the order of `shapedna compare --json` (new ones after)
+    assert differ.rule is None  # no error estimates: no rule verdict
 
 
 @pytest.mark.parametrize(

@@ -84,13 +84,14 @@ def test_a_store_answers_from_the_fast_path_like_the_slow_one(tmp_path):
             from shapedna.fingerprint import distance_matrix, fingerprint
 
             q = fingerprint(query, normalization=normalization, n=15).values
-            d = distance_matrix(q[None], mat)[0]
+            d = distance_matrix(q[None], mat, method="log-rms")[0]
             best = np.lexsort((ids, d))[:7]
             assert [h.id for _, h in fast] == ids[best].tolist()
             np.testing.assert_allclose([x for x, _ in fast], d[best], rtol=1e-9, atol=1e-12)
         assert fast[0][1].name == "s42" or normalization == "area"
         slow = db.query(query, top=7, normalization="first", method="p-norm")  # the slow path
-        assert [h.id for _, h in slow] == [h.id for _, h in db.query(query, top=7, normalization="first")]
+        fast = db.query(query, top=7, normalization="first", method="euclidean")
+        assert [h.id for _, h in slow] == [h.id for _, h in fast]
 
 
 @pytest.mark.parametrize("backend", ["sqlite", pytest.param("postgres", marks=pytest.mark.servers)])

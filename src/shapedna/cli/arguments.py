@@ -37,8 +37,9 @@ __all__ = [
 #: The exit codes, for the top-level help.
 EXIT_STATUS = (
     "exit status: 0 success; 1 refused input or failed computation (one line 'shapedna: error: ...' on stderr); "
-    "2 usage error (with the usage line); 3 negative verdict (identify: no copy or ambiguous; verify: changed; "
-    "compare: different shapes). A batch (db add) records each failure, goes on, and exits 1 if any failed."
+    "2 usage error (with the usage line); 3 negative verdict (identify: no copy; verify: changed; "
+    "compare: different shapes); 4 undetermined (identify, verify: the error bounds are too wide to decide). "
+    "A batch (db add) records each failure, goes on, and exits 1 if any failed."
 )
 #: Files a folder among several inputs offers: shapes and spectrum files.
 INPUT_SUFFIXES = tuple(dict.fromkeys((*SHAPE_FILE_SUFFIXES, ".ev")))
@@ -46,10 +47,11 @@ INPUT_SUFFIXES = tuple(dict.fromkeys((*SHAPE_FILE_SUFFIXES, ".ev")))
 MATRIX_FORMATS = (".csv", ".npy")
 
 _USAGE_AND_ERROR = "1 refused input or failed computation, 2 usage error"
+_WIDE = "4 undetermined (the error bounds are too wide)"
 _COMMAND_STATUS = {
     "compare": f"exit status: 0 same shape, 3 different shapes, {_USAGE_AND_ERROR}",
-    "identify": f"exit status: 0 copy, 3 no copy or ambiguous, {_USAGE_AND_ERROR}",
-    "verify": f"exit status: 0 preserved, 3 changed, {_USAGE_AND_ERROR}",
+    "identify": f"exit status: 0 copy, 3 no copy, {_WIDE}, {_USAGE_AND_ERROR}",
+    "verify": f"exit status: 0 preserved, 3 changed, {_WIDE}, {_USAGE_AND_ERROR}",
     "db add": "exit status: 0 every input stored or already there; 1 an input failed (each failure is recorded in "
     "the store's failures table and the others are stored) or the store refused; 2 usage error",
     "db remove": "exit status: 0 every id removed; 1 an id is not in the store, or the store refused; 2 usage error",

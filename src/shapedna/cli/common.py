@@ -14,7 +14,7 @@ import numpy as np
 
 from ..compute import compute_spectrum
 from ..errors import ShapeDNAError, StoreError
-from ..fingerprint import NORMALIZATIONS
+from ..fingerprint import DEFAULT_NORMALIZATION, NORMALIZATIONS
 from ..geometry import Shape, load_shape
 from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "NEGATIVE_VERDICT",
+    "UNDETERMINED_VERDICT",
     "add_fingerprint_options",
     "add_spectrum_options",
     "error_text",
@@ -37,14 +38,21 @@ __all__ = [
     "write_matrix",
 ]
 
-#: Exit status of identify/verify when the verdict is negative (1 is an error, 2 a usage error).
+#: Exit status of identify/verify/compare when the verdict is negative (1 is an error, 2 a usage error).
 NEGATIVE_VERDICT = 3
+#: Exit status of identify/verify when the error bounds are too wide to decide.
+UNDETERMINED_VERDICT = 4
 
 
-def add_fingerprint_options(p: argparse.ArgumentParser, default: str = "slope") -> None:
+def add_fingerprint_options(p: argparse.ArgumentParser, default: str = DEFAULT_NORMALIZATION) -> None:
     """``--normalization`` (default ``default``), ``-n`` and ``--reweight``."""
     p.add_argument("--normalization", choices=NORMALIZATIONS, default=default, help=f"default {default}")
-    p.add_argument("-n", type=int, default=None, help="number of values after dropping zero modes (default: all)")
+    p.add_argument(
+        "-n",
+        type=int,
+        default=None,
+        help="number of values after dropping zero modes (default: all that each compared pair has in common)",
+    )
     p.add_argument("--reweight", action="store_true", help="divide value i by i")
 
 

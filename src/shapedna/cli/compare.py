@@ -10,11 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from ..fingerprint import (
+    DEFAULT_DISTANCE,
     DISTANCES,
+    PRESERVED_TOLERANCE,
     SAFETY,
     SAME_SHAPE_THRESHOLD,
+    SAME_SHAPE_TOLERANCE,
     classical_mds,
     compare_spectra,
+    compared_length,
     distance_matrix,
     fingerprint,
     verify,
@@ -24,6 +28,7 @@ from ..solve.spectrum import problem_kind
 from ..solve.spectrum_io import read_if_spectrum
 from .common import (
     NEGATIVE_VERDICT,
+    UNDETERMINED_VERDICT,
     add_fingerprint_options,
     add_spectrum_options,
     open_store,
@@ -51,7 +56,8 @@ def add_compare_parser(sub: argparse._SubParsersAction) -> None:
         help="distances between two shapes and a verdict",
         description="Fingerprint two shapes (or spectrum JSON files) the same way and compare them under every "
         "distance. The verdict says 'same shape' when the mean relative difference of the fingerprint values is "
-        "below --threshold. A and B may be spectrum files (.json, .ev).",
+        "below --threshold; with --estimate-errors (or spectrum files with estimates) the same-shape rule of "
+        "identify is reported beside it. A and B may be spectrum files (.json, .ev).",
     )
     cp.add_argument("a", metavar="A")
     cp.add_argument("b", metavar="B")
@@ -78,7 +84,9 @@ def add_mds_parser(sub: argparse._SubParsersAction) -> None:
     md.add_argument("inputs", metavar="INPUT", nargs="+", help="shapes, spectrum files (.json, .ev), folders, globs")
     add_spectrum_options(md)
     add_fingerprint_options(md)
-    md.add_argument("--distance", default="euclidean", choices=DISTANCES, help="distance (default euclidean)")
+    md.add_argument(
+        "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
+    )
     md.add_argument("--groups", help="comma-separated group name per INPUT (colours)")
     md.add_argument(
         "--matrix",
@@ -93,14 +101,15 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``shapedna identify`` (error estimates always on)."""
     idf = sub.add_parser(
         "identify",
-        help="is SUSPECT a copy of a stored shape? (verdict with evidence)",
-        description="Compute the suspect's spectrum with error estimates (degree p and p+1), rank the stored "
-        "shapes by fingerprint distance and compare the nearest ones with a threshold calibrated from the "
-        "estimated discretization error of both spectra: ‖b_suspect + b_stored‖₂ with b = |f(λ − 2e) − f(λ)|. "
-        "Verdict: copy (exactly one stored shape within its threshold, the nearest), ambiguous (several: the "
-        "numerical error is too large to tell them apart — refine or raise the degree), or no copy. "
-        "Without --degree or -k the suspect is computed like the stored spectra of its kind (their commonest degree "
-        "and k), and the output says so.",
+        help="is SUSPECT a copy of a stored shape? (copy / no copy / undetermined, with evidence)",
+        description="Compute the suspect's spectrum with error estimates (degree p and p+1 on the same cells), "
+        "rank the stored shapes by the RMS log-difference of their fingerprints and put the nearest to the "
+        "same-shape rule: every exact eigenvalue lies in [λ − 2e, λ − e]; the pair is the same shape when the "
+        f"distance is ≤ τ (--tolerance, default {SAME_SHAPE_TOLERANCE:g}) at every end of both bounds, different "
+        "when it is > τ at every end. Verdict: copy (a stored shape proven the same), no copy (every examined "
+        "one proven different), undetermined (the bounds are too wide: the output says what degree or mesh "
+        "would decide; --refine recomputes). Without --degree or -k the suspect is computed like the stored "
+        "spectra of its kind (their commonest degree and k), and the output says so.",
     )
     idf.add_argument("input", metavar="SUSPECT", help="shape, mesh file or spectrum file (.json, .ev) with errors")
     add_spectrum_options(idf)
@@ -108,11 +117,23 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
         idf, "degree", "Lagrange element degree p, 1–7 (default: that of the stored spectra of the suspect's kind)"
     )
     set_help(idf, "k", "number of eigenvalues (default: that of the stored spectra of the suspect's kind)")
-    add_fingerprint_options(idf, default="first")
+    add_fingerprint_options(idf)
     idf.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
-    idf.add_argument("--top", type=int, default=5, help="stored shapes examined (default 5)")
     idf.add_argument(
-        "--tolerance", type=float, default=0.0, help="accepted relative change of each value on top of the budget"
+        "--top", type=int, default=10, help="stored shapes examined at least (more while undecided; default 10)"
+    )
+    idf.add_argument(
+        "--tolerance",
+        type=float,
+        default=SAME_SHAPE_TOLERANCE,
+        help=f"τ: RMS relative difference of the normalized eigenvalues up to which two shapes are the same "
+        f"(default {SAME_SHAPE_TOLERANCE:g})",
+    )
+    idf.add_argument(
+        "--refine",
+        action="store_true",
+        help="when undetermined: recompute the suspect and the undecided stored shapes (from their sources) at "
+        "the degree that would decide, and decide again (nothing is stored)",
     )
     idf.add_argument("--json", action="store_true", help="print the verdict and its evidence as JSON")
     idf.set_defaults(func=cmd_identify, estimate_errors=True, degree=None, k=None)
@@ -122,17 +143,23 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``shapedna verify`` (error estimates always on, -k 30)."""
     vf = sub.add_parser(
         "verify",
-        help="did a conversion preserve the shape? (per-eigenvalue error budget)",
-        description="Compute both spectra with error estimates (degree p and p+1 on the same cells) and compare "
-        "every eigenvalue: preserved when each relative difference is within the budget of both spectra "
-        "(+ --tolerance). The default normalization 'none' counts a change of size or units as a change.",
+        help="did a conversion preserve the shape? (preserved / changed / undetermined)",
+        description="Compute both spectra with error estimates (degree p and p+1 on the same cells) and put them "
+        "to the same-shape rule of identify with τ = --tolerance: preserved when the RMS relative difference of "
+        "the eigenvalues is ≤ τ at every end of both error bounds, changed when it is > τ at every end, otherwise "
+        "undetermined. The default normalization 'none' counts a change of size or units as a change (the output "
+        "says when all values differ by one factor).",
     )
     vf.add_argument("original", metavar="ORIGINAL")
     vf.add_argument("converted", metavar="CONVERTED")
     add_spectrum_options(vf)
     add_fingerprint_options(vf, default="none")
     vf.add_argument(
-        "--tolerance", type=float, default=0.0, help="accepted relative change of each eigenvalue (default 0)"
+        "--tolerance",
+        type=float,
+        default=PRESERVED_TOLERANCE,
+        help=f"τ: RMS relative change of the eigenvalues up to which the shape is preserved "
+        f"(default {PRESERVED_TOLERANCE:g})",
     )
     vf.add_argument("--json", action="store_true", help="print the per-eigenvalue table and verdict as JSON")
     vf.add_argument(
@@ -160,7 +187,26 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"mean relative difference {result.mean_relative_difference:.3g} {'<' if result.same else '≥'} "
         f"threshold {args.threshold:g}: {result.verdict}"
     )
+    if result.rule is not None:
+        r = result.rule
+        print(f"same-shape rule (error bounds of both): {r.verdict} — {r.reason}")
     return status
+
+
+def _pairwise(spectra: list, args: argparse.Namespace) -> tuple[np.ndarray, list[int]]:
+    """Distances of every pair on the pair's own common length (:func:`compared_length`), and the lengths."""
+    m = len(spectra)
+    d = np.zeros((m, m))
+    lengths = [s.n_nonzero for s in spectra]
+    for i in range(m):
+        for j in range(i + 1, m):
+            n = compared_length(lengths[i], lengths[j], n=args.n)
+            fi, fj = (
+                fingerprint(x, normalization=args.normalization, n=n, reweight=args.reweight)
+                for x in (spectra[i], spectra[j])
+            )
+            d[i, j] = d[j, i] = distance_matrix(fi.values[None], fj.values[None], method=args.distance)[0, 0]
+    return d, lengths
 
 
 def cmd_mds(args: argparse.Namespace) -> int:
@@ -168,9 +214,7 @@ def cmd_mds(args: argparse.Namespace) -> int:
     from ..plot import plot_mds
 
     spectra = [spectrum_of(x, args) for x in args.inputs]
-    n = args.n or min(s.n_nonzero for s in spectra)
-    fps = [fingerprint(s, normalization=args.normalization, n=n, reweight=args.reweight) for s in spectra]
-    d = distance_matrix(np.array([f.values for f in fps]), method=args.distance)
+    d, lengths = _pairwise(spectra, args)
     coords, explained = classical_mds(d)
     labels = [Path(x).stem if Path(x).is_file() else x for x in args.inputs]
     groups = args.groups.split(",") if args.groups else None
@@ -178,8 +222,11 @@ def cmd_mds(args: argparse.Namespace) -> int:
         raise ValueError(f"--groups names {len(groups)} groups for {len(labels)} inputs")
     path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
     out = sys.stderr if args.matrix == "-" else sys.stdout
+    span = f"n = {min(lengths)}" if len(set(lengths)) == 1 or args.n else f"n = {min(lengths)}–{max(lengths)} per pair"
+    if args.n:
+        span = f"n = {compared_length(*lengths, n=args.n)}"
     print(
-        f"# {len(fps)} fingerprints, n = {n}, {args.normalization}, {args.distance}; "
+        f"# {len(spectra)} fingerprints, {span}, {args.normalization}, {args.distance}; "
         f"{100 * explained:.1f} % of the variance in 2-D",
         file=out,
     )
@@ -193,8 +240,11 @@ def cmd_mds(args: argparse.Namespace) -> int:
     return 0
 
 
+_STATUS = {"copy": 0, "no copy": NEGATIVE_VERDICT, "undetermined": UNDETERMINED_VERDICT}
+
+
 def cmd_identify(args: argparse.Namespace) -> int:
-    """``shapedna identify``: copy / ambiguous / no copy, with the evidence."""
+    """``shapedna identify``: copy / no copy / undetermined, with the evidence (exit 0 / 3 / 4)."""
     from ..store import identify
 
     with open_store(args.db, readonly=True) as db:
@@ -202,28 +252,109 @@ def cmd_identify(args: argparse.Namespace) -> int:
         chosen = None if spectrum is not None else _settings_from_store(args, db)
         if spectrum is None:
             spectrum = spectrum_of(args.input, args)
-        result = identify(
-            spectrum, db, normalization=args.normalization, n=args.n, top=args.top, tolerance=args.tolerance
-        )
-    notes = ([chosen] if chosen else []) + list(result.notes)
+        options = {"normalization": args.normalization, "n": args.n, "top": args.top, "tolerance": args.tolerance}
+        result = identify(spectrum, db, **options)
+        refined = []
+        if args.refine and result.verdict == "undetermined" and result.resolution:
+            spectrum, result, refined = _refine(args, db, spectrum, result, options)
+    notes = ([chosen] if chosen else []) + refined + list(result.notes)
     if args.json:
         print(json.dumps({"suspect": args.input, **result.to_dict(), "notes": notes}, indent=1))
-    else:
-        print(f"# {args.input}: P{spectrum.degree}, {spectrum.n_dofs} DOFs; {result.n} values, {result.normalization}")
-        print(f"{'rank':>4}  {'id':>6}  {'name':<44} {'distance':>10} {'threshold':>10}  within")
-        for rank, c in enumerate(result.candidates, 1):
-            mark = "yes" if c.within else "no"
-            own = "" if c.stored_budget else " (suspect's budget)"
-            print(f"{rank:>4}  #{c.id:<5}  {c.name[:44]:<44} {c.distance:>10.3g} {c.threshold:>10.3g}  {mark}{own}")
-        for note in notes:
-            print(f"# note: {note}")
-        if result.match is not None:
-            m, r = result.match, result.runner_up
-            gap = f"; runner-up #{r.id} {r.name} at {r.distance:.3g} (threshold {r.threshold:.3g})" if r else ""
-            print(f"verdict: copy of #{m.id} {m.name} (distance {m.distance:.3g} ≤ {m.threshold:.3g}{gap})")
-        else:
-            print(f"verdict: {result.verdict}")
-    return 0 if result.verdict == "copy" else NEGATIVE_VERDICT
+        return _STATUS[result.verdict]
+    degree = f"P{spectrum.degree}" if spectrum.degree is not None else "exact"
+    print(
+        f"# {args.input}: {degree}, {spectrum.n_dofs} DOFs; {result.normalization}, distance = RMS log-difference, "
+        f"τ = {result.tolerance:g}"
+    )
+    print(f"{'rank':>4}  {'id':>6}  {'name':<40} {'distance':>10} {'bounds':>21}  {'n':>4}  decision")
+    for rank, c in enumerate(result.candidates, 1):
+        high = "∞" if c.distance_high is None else f"{c.distance_high:.3g}"
+        bounds = f"{c.distance_low:.3g}–{high}"
+        also = f" (rows {', '.join(f'#{i}' for i in c.same_shape_rows)})" if len(c.same_shape_rows) > 1 else ""
+        print(
+            f"{rank:>4}  #{c.id:<5}  {c.name[:40]:<40} {c.distance:>10.3g} {bounds:>21}  {c.n:>4}  {c.decision}{also}"
+        )
+    for note in notes:
+        print(f"# note: {note}")
+    print(_verdict_line(result))
+    return _STATUS[result.verdict]
+
+
+def _verdict_line(result) -> str:
+    """The verdict with its evidence: distance, bound, worst eigenvalue, runner-up, and what would decide."""
+    dec = result.decision
+    r = result.runner_up
+    runner = f"; runner-up #{r.id} {r.name} at {r.distance:.3g} ({r.decision})" if r else ""
+    if dec is None:
+        return f"verdict: {result.verdict}"
+    w = dec.worst
+    worst = (
+        f"worst λ{w['index']}: {w['eigenvalues'][0]:.8g} ± {w['errors'][0]:.2g} against "
+        f"{w['eigenvalues'][1]:.8g} ± {w['errors'][1]:.2g}"
+    )
+    c = result.match if result.match is not None else result.candidates[0]
+    high = "∞" if c.distance_high is None else f"{c.distance_high:.3g}"
+    if result.verdict == "copy":
+        return (
+            f"verdict: copy of #{c.id} {c.name} (distance {c.distance:.3g}, at most {high} ≤ τ {dec.tolerance:g}; "
+            f"{worst}{runner})"
+        )
+    if result.verdict == "no copy":
+        return (
+            f"verdict: no copy (nearest #{c.id} {c.name} at {c.distance:.3g}, at least {c.distance_low:.3g} > τ "
+            f"{dec.tolerance:g}; {worst}{runner})"
+        )
+    u = result.undecided[0]
+    line = f"verdict: undetermined (#{u.id} {u.name}: {u.reason}; {worst}{runner})"
+    res = result.resolution
+    if res:
+        todo = [f"error bounds ×{res['budget_factor']:.2g}"]
+        if res.get("degree"):
+            todo.append(f"degree {res['degree']} (identify --degree {res['degree']}, or --refine)")
+        if res.get("mesh_size_factor"):
+            todo.append(f"or a mesh {1 / res['mesh_size_factor']:.2g}× finer ({res['dof_factor']:.2g}× the DOFs)")
+        line += "\n# to decide: " + ", ".join(todo)
+    return line
+
+
+def _refine(args, db, suspect, result, options):
+    """``identify --refine``: the suspect and the undecided stored shapes recomputed at the degree that decides."""
+    from ..store import identify
+
+    done = []
+    for _ in range(2):  # at most two rounds of raising the degree
+        res = result.resolution or {}
+        degree = res.get("degree") or ((suspect.degree or 1) + 1)
+        if suspect.degree is None or degree >= 8:
+            break
+        k = len(suspect.eigenvalues)
+        if read_if_spectrum(args.input) is None:
+            args.degree = degree
+            suspect = spectrum_of(args.input, args)
+        replacements = {}
+        for c in result.undecided:
+            row = db.get(c.id)
+            try:
+                replacements[c.id] = compute_stored(row, degree, max(k, len(row.spectrum.eigenvalues)))
+            except (ValueError, OSError) as err:
+                done.append(f"--refine: #{c.id} {c.name} could not be recomputed from {row.spectrum.source!r}: {err}")
+        done.append(
+            f"--refine: the suspect and {len(replacements)} stored shape(s) recomputed at P{degree} "
+            f"(error estimates from P{degree + 1}); nothing stored"
+        )
+        result = identify(suspect, db, replacements=replacements, **options)
+        if result.verdict != "undetermined":
+            break
+    return suspect, result, done
+
+
+def compute_stored(row, degree: int, k: int):
+    """A stored shape computed again from its source at ``degree`` (with estimates), read as it was stored."""
+    from ..compute import compute_spectrum
+
+    s = row.spectrum
+    weld = "weld" in s.recipe.split(";") if s.recipe else True
+    return compute_spectrum(s.source, k=k, degree=degree, bc=s.boundary, estimate_errors=True, weld=weld)
 
 
 def _settings_from_store(args: argparse.Namespace, db) -> str | None:
@@ -254,7 +385,7 @@ def _settings_from_store(args: argparse.Namespace, db) -> str | None:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    """``shapedna verify``: per-eigenvalue differences against the error budget of both spectra."""
+    """``shapedna verify``: the same-shape rule on the eigenvalues (exit 0 preserved, 3 changed, 4 undetermined)."""
     orig, conv = spectrum_of(args.original, args), spectrum_of(args.converted, args)
     result = verify(
         orig,
@@ -264,25 +395,25 @@ def cmd_verify(args: argparse.Namespace) -> int:
         tolerance=args.tolerance,
         ignore_units=getattr(args, "ignore_units", False),
     )
+    status = {"preserved": 0, "changed": NEGATIVE_VERDICT}.get(result.verdict, UNDETERMINED_VERDICT)
     if args.json:
         print(json.dumps({"original": args.original, "converted": args.converted, **result.to_dict()}, indent=1))
-        return 0 if result.preserved else NEGATIVE_VERDICT
+        return status
     print(f"# {args.original} (P{orig.degree}, {orig.n_dofs} DOFs)")
     print(f"# vs {args.converted} (P{conv.degree}, {conv.n_dofs} DOFs)")
     print(
-        f"# {result.n} values, normalization {result.normalization}; budget = estimated error of both × {SAFETY:g}"
-        f" + tolerance {result.tolerance:g}"
+        f"# {result.n} values, normalization {result.normalization}; exact eigenvalues within [λ − {SAFETY:g}e, λ − e];"
+        f" τ = {result.tolerance:g} (RMS relative)"
     )
-    print(f"{'i':>4}  {'original':>16} {'converted':>16} {'rel. diff':>10} {'budget':>10}  ok")
+    print(f"{'i':>4}  {'original':>16} {'converted':>16} {'rel. diff':>10} {'bounds':>10}  within τ")
     for i in range(result.n):
         r, b = result.relative_difference[i], result.relative_budget[i]
         print(
             f"{i + 1:>4}  {result.values_original[i]:>16.10g} {result.values_converted[i]:>16.10g} "
-            f"{r:>10.2e} {b:>10.2e}  {'yes' if r <= b else 'NO'}"
+            f"{r:>10.2e} {b:>10.2e}  {'yes' if r - b <= result.tolerance else 'NO'}"
         )
     for note in result.notes:
         print(f"# note: {note}")
-    bad = result.failing
-    detail = f": {len(bad)} of {result.n} values outside the budget (first: {bad[0]})" if len(bad) else ""
-    print(f"verdict: {result.verdict}{detail}")
-    return 0 if result.preserved else NEGATIVE_VERDICT
+    dec = result.decision
+    print(f"verdict: {result.verdict} ({dec.reason})")
+    return status

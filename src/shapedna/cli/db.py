@@ -12,12 +12,12 @@ import contextlib
 import sys
 from collections.abc import Sequence
 
-from ..fingerprint import DISTANCES, classical_mds, distance_matrix
+from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
 from ..geometry import load_shape
 from ..geometry.io import read_recipe
 from ..solve.spectrum_io import read_if_spectrum
 from .batch import Progress, computed
-from .common import add_fingerprint_options, add_spectrum_options, open_store, spectrum_of, write_matrix
+from .common import add_fingerprint_options, add_spectrum_options, open_store, set_help, spectrum_of, write_matrix
 
 __all__ = [
     "add_db_parser",
@@ -60,7 +60,19 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="with --scheduler: end a worker whose task runs longer (the task is retried, then recorded as failed)",
     )
-    da.set_defaults(func=cmd_db_add)
+    set_help(
+        da,
+        "estimate_errors",
+        "also solve with degree p+1 on the same cells (the default of db add: identify proves a copy only "
+        "against stored rows with error estimates)",
+    )
+    da.add_argument(
+        "--no-estimate-errors",
+        dest="estimate_errors",
+        action="store_false",
+        help="store without error estimates (half the work; such rows can be proven different, never the same)",
+    )
+    da.set_defaults(func=cmd_db_add, estimate_errors=True)
     dsh = dbs.add_parser("show", help="one stored shape")
     dsh.add_argument("id", type=int)
     dsh.add_argument("--db", default="shapedna.sqlite")
@@ -90,7 +102,9 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     add_fingerprint_options(dq)
     dq.add_argument("--db", default="shapedna.sqlite")
     dq.add_argument("--top", type=int, default=5)
-    dq.add_argument("--distance", default="euclidean", choices=DISTANCES)
+    dq.add_argument(
+        "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
+    )
     dq.add_argument("--json", action="store_true", help="machine-readable result")
     dq.set_defaults(func=cmd_db_query)
 
@@ -102,7 +116,9 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     )
     dm.add_argument("--db", default="shapedna.sqlite")
     add_fingerprint_options(dm)
-    dm.add_argument("--distance", default="euclidean", choices=DISTANCES, help="distance (default euclidean)")
+    dm.add_argument(
+        "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
+    )
     dm.add_argument("--bc", choices=("neumann", "dirichlet"), default="neumann", help="which spectra (default neumann)")
     dm.add_argument("--dim", type=int, choices=(2, 3), default=2, help="surfaces (2, default) or solids (3)")
     dm.add_argument(
@@ -293,14 +309,16 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
 
     problem = (args.dim, args.bc == "dirichlet")  # the kind --bc asks for (Spectrum.problem)
     with open_store(args.db, readonly=True) as db:
-        n = args.n or db.min_nonzero_count(problem)
-        if n < 1:
+        ids, d = db.pairwise_distances(
+            problem=problem, normalization=args.normalization, n=args.n, method=args.distance, reweight=args.reweight
+        )
+        if len(ids) == 0:
             raise ValueError(f"{db.location} holds no {args.dim}-D {args.bc} spectra (see --bc, --dim)")
-        ids, mat = db.fingerprint_matrix(n, normalization=args.normalization, reweight=args.reweight, problem=problem)
-        rows = [db.get(int(i)) for i in ids]
+        rows = db.get_many([int(i) for i in ids])
+        counts = sorted({r.spectrum.n_nonzero for r in rows})
     if len(rows) < 3:
         raise ValueError(f"an MDS map needs at least 3 shapes; {_redacted(args.db)} has {len(rows)} of this kind")
-    d = distance_matrix(mat, method=args.distance)
+    n = args.n or (counts[0] if len(counts) == 1 else f"{counts[0]}–{counts[-1]} per pair")
     coords, explained = classical_mds(d)
     labels = short_names([r.name for r in rows])  # file names, not their folders
     groups = [r.tags[0] if r.tags else "untagged" for r in rows]

@@ -62,7 +62,7 @@ def _patch(seed: int):
 def cmd_demo(args: argparse.Namespace) -> int:
     """Run the demo; returns 0 when every suspect gets the expected verdict."""
     from ..compute import compute_spectrum
-    from ..fingerprint import classical_mds, distance_matrix
+    from ..fingerprint import classical_mds
     from ..geometry import load_shape
     from ..store import identify
     from .common import open_store
@@ -94,7 +94,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
                 "random-bspline-patch-2",
             ),
             (
-                "icosphere (polyhedral mesh, P1), rotated",
+                f"icosphere (polyhedral mesh, P{args.degree}), rotated",
                 load_shape("icosphere", resolution=4).transformed(rotation),
                 "sphere",
             ),
@@ -103,23 +103,23 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print("# 2. identify suspects")
         ok = True
         for label, shape, expected in suspects:
-            degree = 1 if label.startswith("icosphere") else args.degree
-            spectrum = compute_spectrum(shape, k=args.k, degree=degree, estimate_errors=True)
+            spectrum = compute_spectrum(shape, k=args.k, degree=args.degree, estimate_errors=True)
             result = identify(spectrum, db)
-            best = result.candidates[0]
+            best = result.match or result.candidates[0]
             runner = result.runner_up
             verdict = f"copy of {result.match.name}" if result.match else result.verdict
             print(f"   {label}")
             print(
-                f"      → {verdict}: nearest {best.name} at {best.distance:.3g} (threshold {best.threshold:.3g}); "
-                f"runner-up {runner.name} at {runner.distance:.3g} (threshold {runner.threshold:.3g})"
+                f"      → {verdict}: nearest {best.name} at {best.distance:.3g} "
+                f"({_bounds(best)}, τ {best.threshold:g}); "
+                f"runner-up {runner.name} at {runner.distance:.3g} ({_bounds(runner)})"
             )
             ok &= (result.match.name if result.match else None) == expected
         print("# 3. MDS map of the collection")
-        ids, mat = db.fingerprint_matrix(args.k - 1, normalization="slope")
+        ids, d = db.pairwise_distances(problem=(2, False))
         rows = {r.id: r for r in db.all()}
         labels = [rows[i].name for i in ids]
-        coords, explained = classical_mds(distance_matrix(mat))
+        coords, explained = classical_mds(d)
     from ..plot import plot_mds
 
     groups = ["B-spline patch" if x.startswith("random-bspline") else x.split(":")[0] for x in labels]
@@ -127,6 +127,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"   wrote {path} ({100 * explained:.0f} % of the variance in 2-D)")
     print(f"# done in {time.perf_counter() - t0:.1f} s; {'all verdicts as expected' if ok else 'UNEXPECTED VERDICT'}")
     return 0 if ok else 1
+
+
+def _bounds(c) -> str:
+    """The bounds of a candidate's exact distance, as the verdict line gives them."""
+    high = "∞" if c.distance_high is None else f"{c.distance_high:.2g}"
+    return f"exact within {c.distance_low:.2g}–{high}"
 
 
 def _rotation(a: float, b: float, c: float) -> np.ndarray:

@@ -10,7 +10,15 @@ from .budget import (
     fingerprint_budget,
     verify,
 )
-from .distance import DISTANCES, distance, distance_matrix
+from .decision import (
+    DEFAULT_NORMALIZATION,
+    PRESERVED_TOLERANCE,
+    SAME_SHAPE_TOLERANCE,
+    Decision,
+    compared_length,
+    decide,
+)
+from .distance import DEFAULT_DISTANCE, DISTANCES, distance, distance_matrix
 from .invariants import (
     Estimate,
     SolidInvariants,
@@ -26,12 +34,17 @@ from .model import Fingerprint
 from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
 
 __all__ = [
+    "DEFAULT_DISTANCE",
+    "DEFAULT_NORMALIZATION",
     "DISTANCES",
     "NORMALIZATIONS",
+    "PRESERVED_TOLERANCE",
     "ROUNDOFF",
     "SAFETY",
     "SAME_SHAPE_THRESHOLD",
+    "SAME_SHAPE_TOLERANCE",
     "Comparison",
+    "Decision",
     "Estimate",
     "Fingerprint",
     "SolidInvariants",
@@ -39,6 +52,8 @@ __all__ = [
     "Verification",
     "classical_mds",
     "compare_spectra",
+    "compared_length",
+    "decide",
     "discrete_constant_term",
     "distance",
     "distance_matrix",

@@ -1,36 +1,26 @@
-"""Same shape or not: fingerprint error budgets, verification of conversions, and the plain comparison.
+"""Same shape or not, for conversions and plain pairs: ``verify``, ``compare_spectra`` and the error budget.
 
-Each kind of verdict has its one rule here (identification of copies in a
-store, :func:`shapedna.store.identify`, uses the same budgets):
+Both go through the one same-shape rule of :mod:`shapedna.fingerprint.decision`
+(identification of copies in a store, :func:`shapedna.store.identify`, does too):
 
 :func:`verify`
     quality assessment of a conversion (NURBS → mesh, remeshing, a file-format
-    round trip): per-eigenvalue differences of the original and the converted
-    shape against an error budget.
+    round trip): "preserved" only when the rule proves the two spectra the same
+    to τ = :data:`~shapedna.fingerprint.decision.PRESERVED_TOLERANCE` (0.1 %;
+    normalization ``"none"`` by default, so a change of size is a change — and
+    the result says when all values differ by one factor, a uniform scale),
+    "changed" when it proves them different, otherwise "undetermined".
 :func:`compare_spectra`
     every distance between two fingerprints, and "same shape" when their mean
-    relative difference is below a fixed threshold (no error estimates needed).
+    relative difference is below a fixed threshold (no error estimates needed);
+    beside it, the rule's verdict when both spectra have error bounds.
 
-The error budget
-----------------
-A spectrum computed with ``estimate_errors=True`` carries ``e_i = λ_i(P_p) −
-λ_i(P_{p+1})`` on the same cells.  The finite element spaces are nested, so by
-the min–max principle ``λ(P_p) ≥ λ(P_{p+1}) ≥ λ`` (the exact eigenvalue of the
-discretized geometry) and ``e_i`` is the error of ``λ_i(P_p)`` up to a factor
-``1 + O(h²)``.  The fingerprint's budget is how far it moves when the
-eigenvalues move to their estimated exact values, with a safety factor
-``κ`` (:data:`SAFETY`)::
-
-    b = |f(λ − κ e) − f(λ)| + ε |f(λ)|          (ε = :data:`ROUNDOFF`)
-
-Two fingerprints agree within their numerical error when ``|f_a − f_b| ≤ b_a +
-b_b`` value by value (:func:`verify`), or in aggregate when the Euclidean
-distance is at most ``‖b_a + b_b‖₂`` (identification).  For a triangle mesh
-that stands for a smooth surface the budget covers the discretization of the
-operator on that mesh, not the polyhedral approximation of the surface: with
-P1 elements the former dominates (on icospheres ×7), with P2/P3 on meshes it
-does not, which the result notes say (:func:`polyhedral_note`).  ``tolerance``
-adds an allowance for shape changes the user accepts (relative to each value).
+:func:`fingerprint_budget` gives the symmetric per-value budget
+``b = |f(λ − κe) − f(λ)| + ε|f(λ)|`` that older code and plots use; the rule
+itself uses the one-sided bounds ``[λ − κe, λ − e]``.  For a triangle mesh that
+stands for a smooth surface the bounds cover the discretization of the operator
+on that mesh, not the polyhedral approximation of the surface, which the result
+notes say (:func:`polyhedral_note`).
 """
 
 from __future__ import annotations
@@ -42,14 +32,27 @@ import numpy as np
 
 from ..geometry.io import CAD_SUFFIXES, SHAPE_FILE_SUFFIXES
 from ..solve import Spectrum
+from .decision import (
+    DEFAULT_NORMALIZATION,
+    PRESERVED_TOLERANCE,
+    ROUNDOFF,
+    SAFETY,
+    SAME_SHAPE_TOLERANCE,
+    Decision,
+    compared_length,
+    decide,
+    log_bounds,
+)
 from .distance import DISTANCES, distance
 from .normalize import fingerprint
 
 __all__ = [
     "POLYHEDRAL_SHAPES",
+    "PRESERVED_TOLERANCE",
     "ROUNDOFF",
     "SAFETY",
     "SAME_SHAPE_THRESHOLD",
+    "SAME_SHAPE_TOLERANCE",
     "Comparison",
     "Verification",
     "compare_spectra",
@@ -59,10 +62,6 @@ __all__ = [
     "verify",
 ]
 
-#: Factor on the estimated eigenvalue errors (covers the error of the estimate itself).
-SAFETY = 2.0
-#: Relative floor of every budget: the eigensolver's accuracy and round-off.
-ROUNDOFF = 1e-9
 #: Built-in shapes that are polyhedral approximations of curved ones.
 POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
 #: Mean relative difference below which :func:`compare_spectra` says "same shape" (1 %).
@@ -132,22 +131,29 @@ def polyhedral_note(spectrum: Spectrum, label: str) -> list[str]:
 
 @dataclass(frozen=True)
 class Verification:
-    """Result of :func:`verify`: per-value differences against the budget, and the verdict.
+    """Result of :func:`verify`: per-value differences, the rule's decision, and the verdict.
 
     Attributes
     ----------
     preserved : bool
-        Every value within its budget (+ tolerance).
+        The rule proved the spectra the same to the tolerance.
     normalization : str
     n : int
         Values compared.
     tolerance : float
+        τ of the rule.
     values_original, values_converted : (n,) arrays
         The two fingerprints (``normalization="none"``: the eigenvalues).
     relative_difference : (n,) array
         ``|f_c − f_o| / |f_o|``.
     relative_budget : (n,) array
-        ``(b_o + b_c) / |f_o| + tolerance``.
+        Per value, the relative width the error bounds of both allow (``(hi − lo)/2`` of each, summed).
+    decision : Decision
+        The rule's decision (distance, its bounds, the worst value).
+    uniform_scale : float or None
+        When the values differ but by one factor (the ``"first"``-normalized
+        spectra are the same by the rule): the length scale ``s`` of the
+        converted shape against the original (eigenvalues scale like ``1/s²``).
     notes : tuple of str
     """
 
@@ -159,17 +165,21 @@ class Verification:
     values_converted: np.ndarray
     relative_difference: np.ndarray
     relative_budget: np.ndarray
+    decision: Decision | None = None
+    uniform_scale: float | None = None
     notes: tuple[str, ...] = ()
 
     @property
     def verdict(self) -> str:
-        """``"preserved"`` or ``"changed"``."""
-        return "preserved" if self.preserved else "changed"
+        """``"preserved"``, ``"changed"`` or ``"undetermined"``."""
+        if self.decision is None:
+            return "preserved" if self.preserved else "changed"
+        return {"same": "preserved", "different": "changed"}.get(self.decision.verdict, "undetermined")
 
     @property
     def failing(self) -> np.ndarray:
-        """1-based indices of the values outside their budget."""
-        return np.flatnonzero(self.relative_difference > self.relative_budget) + 1
+        """1-based indices of the values that alone differ by more than the tolerance, beyond their bounds."""
+        return np.flatnonzero(self.relative_difference - self.relative_budget > self.tolerance) + 1
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
@@ -181,7 +191,7 @@ class Verification:
             "tolerance": self.tolerance,
             "safety_factor": SAFETY,
             "failing": self.failing.tolist(),
-            "max_ratio": float(np.max(self.relative_difference / self.relative_budget)),
+            "max_ratio": float(np.max(self.relative_difference / np.maximum(self.relative_budget, 1e-300))),
             "values": [
                 {
                     "i": i + 1,
@@ -189,7 +199,7 @@ class Verification:
                     "converted": float(c),
                     "relative_difference": float(r),
                     "relative_budget": float(b),
-                    "ok": bool(r <= b),
+                    "ok": bool(r - b <= self.tolerance),
                 }
                 for i, (o, c, r, b) in enumerate(
                     zip(
@@ -201,6 +211,8 @@ class Verification:
                     )
                 )
             ],
+            "decision": self.decision.to_dict() if self.decision else None,
+            "uniform_scale": self.uniform_scale,
             "notes": list(self.notes),
         }
 
@@ -211,10 +223,10 @@ def verify(
     *,
     normalization: str = "none",
     n: int | None = None,
-    tolerance: float = 0.0,
+    tolerance: float = PRESERVED_TOLERANCE,
     ignore_units: bool = False,
 ) -> Verification:
-    """Whether ``converted`` has the spectrum of ``original`` within the numerical error of both.
+    """Whether ``converted`` has the spectrum of ``original``: the same-shape rule with τ = ``tolerance``.
 
     Parameters
     ----------
@@ -222,11 +234,13 @@ def verify(
         Both with error estimates (``compute_spectrum(..., estimate_errors=True)``).
     normalization : str
         ``"none"`` (default) compares the eigenvalues themselves, so a change of
-        size or units counts as a change; ``"first"`` etc. ignore the size.
+        size or units counts as a change (and the result says when it is one
+        uniform scale); ``"first"`` etc. ignore the size.
     n : int, optional
         Values compared (default: all non-zero eigenvalues both have).
     tolerance : float
-        Relative change of each value that is accepted on top of the numerical budget.
+        τ: the RMS relative change of the values up to which the shape is preserved
+        (default :data:`~shapedna.fingerprint.decision.PRESERVED_TOLERANCE`).
     ignore_units : bool
         Compare spectra whose recorded length units (CAD models, ``--unit``) differ.
 
@@ -245,7 +259,7 @@ def verify(
             "(--unit) or compare anyway with --ignore-units"
         )
     for label, s in (("original", original), ("converted", converted)):
-        if s.errors is None:
+        if s.errors is None and s.degree is not None:
             raise ValueError(
                 f"the {label} spectrum has no error estimates; compute it with estimate_errors=True "
                 "(CLI: --estimate-errors)"
@@ -257,19 +271,31 @@ def verify(
         )
     if tolerance < 0:
         raise ValueError(f"tolerance must be ≥ 0, got {tolerance}")
-    n = n or min(original.n_nonzero, converted.n_nonzero)
-    fo, bo = fingerprint_budget(original, normalization=normalization, n=n)
-    fc, bc = fingerprint_budget(converted, normalization=normalization, n=n)
+    decision = decide(original, converted, normalization=normalization, n=n, tolerance=tolerance)
+    n = decision.n
+    fo = fingerprint(original, normalization=normalization, n=n).values
+    fc = fingerprint(converted, normalization=normalization, n=n).values
+    bo, bc = (log_bounds(x, n, normalization=normalization) for x in (original, converted))
     rel = np.abs(fc - fo) / np.abs(fo)
-    budget = (bo + bc) / np.abs(fo) + tolerance
+    budget = (bo.hi - bo.lo) / 2 + (bc.hi - bc.lo) / 2
     notes = polyhedral_note(original, "the original") + polyhedral_note(converted, "the converted shape")
+    scale = None
+    if decision.verdict != "same" and normalization in ("none", "area") and n >= 2:
+        shape_only = decide(original, converted, normalization="first", n=n, tolerance=tolerance)
+        if shape_only.verdict == "same":
+            ratio = float(np.exp(np.mean(np.log(fc / fo))))
+            scale = ratio**-0.5
+            notes.append(
+                f"every value differs by one factor ({ratio:.6g}): the same shape at another size, "
+                f"a uniform scale ×{scale:.6g} (compare with --normalization first to ignore the size)"
+            )
     if units[0] != units[1]:
         notes.append(
             f"length units: {units[0] or 'unknown'} and {units[1] or 'unknown'}"
             + (" (compared anyway, --ignore-units)" if None not in units else " (one is not recorded: assumed equal)")
         )
     return Verification(
-        preserved=bool(np.all(rel <= budget)),
+        preserved=decision.verdict == "same",
         normalization=normalization,
         n=n,
         tolerance=tolerance,
@@ -277,6 +303,8 @@ def verify(
         values_converted=fc,
         relative_difference=rel,
         relative_budget=budget,
+        decision=decision,
+        uniform_scale=scale,
         notes=tuple(notes),
     )
 
@@ -297,6 +325,9 @@ class Comparison:
     threshold : float
     same : bool
         ``mean_relative_difference < threshold``.
+    rule : Decision or None
+        The same-shape rule's decision (τ = :data:`SAME_SHAPE_TOLERANCE`), when
+        both spectra have error bounds (estimates, or exact eigenvalues).
     """
 
     n: int
@@ -305,6 +336,7 @@ class Comparison:
     mean_relative_difference: float
     threshold: float
     same: bool
+    rule: Decision | None = None
 
     @property
     def verdict(self) -> str:
@@ -320,6 +352,7 @@ class Comparison:
             "mean_relative_difference": self.mean_relative_difference,
             "threshold": self.threshold,
             "verdict": self.verdict,
+            "rule": self.rule.to_dict() if self.rule else None,
         }
 
 
@@ -327,7 +360,7 @@ def compare_spectra(
     a: Spectrum,
     b: Spectrum,
     *,
-    normalization: str = "slope",
+    normalization: str = DEFAULT_NORMALIZATION,
     n: int | None = None,
     reweight: bool = False,
     threshold: float = SAME_SHAPE_THRESHOLD,
@@ -344,10 +377,14 @@ def compare_spectra(
     threshold : float
         Mean relative difference of the values below which they are the same shape.
     """
-    n = n or min(a.n_nonzero, b.n_nonzero)
+    n = compared_length(a.n_nonzero, b.n_nonzero, n=n)
     fa = fingerprint(a, normalization=normalization, n=n, reweight=reweight)
     fb = fingerprint(b, normalization=normalization, n=n, reweight=reweight)
     mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
+    bounded = all(x.errors is not None or x.degree is None for x in (a, b))
+    rule = None
+    if bounded and not reweight and normalization in ("first", "slope", "area", "none") and a.problem == b.problem:
+        rule = decide(a, b, normalization=normalization, n=n, tolerance=SAME_SHAPE_TOLERANCE)
     return Comparison(
         n=n,
         normalization=normalization,
@@ -355,4 +392,5 @@ def compare_spectra(
         mean_relative_difference=mean_rel,
         threshold=threshold,
         same=mean_rel < threshold,
+        rule=rule,
     )

@@ -1,6 +1,9 @@
 """Distances between fingerprints, and the pairwise distance matrix of many.
 
-``"euclidean"`` (default) and ``"p-norm"`` (``‖a − b‖_p``), the symmetric
+``"log-rms"`` (default), ``sqrt(mean_i (log a_i − log b_i)²)``: the RMS relative
+difference for small ones, comparable between fingerprints of different lengths,
+and the distance of the same-shape rule (:mod:`shapedna.fingerprint.decision`);
+``"euclidean"`` and ``"p-norm"`` (``‖a − b‖_p``), the symmetric
 ``"hausdorff"`` distance between the two *sets* of values, the
 ``"correlation"`` distance ``1 − r`` (Pearson), and ``"wesd"``, a weighted
 spectral distance after Konukoglu et al. (2013),
@@ -15,9 +18,11 @@ import numpy as np
 
 from .model import Fingerprint
 
-__all__ = ["DISTANCES", "distance", "distance_matrix"]
+__all__ = ["DEFAULT_DISTANCE", "DISTANCES", "distance", "distance_matrix"]
 
-DISTANCES = ("euclidean", "p-norm", "hausdorff", "correlation", "wesd")
+DISTANCES = ("log-rms", "euclidean", "p-norm", "hausdorff", "correlation", "wesd")
+#: The default distance of every ranking (``db query``, ``identify``, ``compare``, ``mds``).
+DEFAULT_DISTANCE = "log-rms"
 
 
 def _values(x: Fingerprint | np.ndarray) -> np.ndarray:
@@ -43,6 +48,15 @@ def distance_matrix(
         raise ValueError(
             f"fingerprints of different lengths ({x.shape[1]} and {y.shape[1]}); truncate them to the same n"
         )
+    if method == "log-rms":  # direct differences (no cancellation), in row blocks of about 4M values
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lx, ly = np.log(x), np.log(y)
+        out = np.empty((len(x), len(y)))
+        step = max(1, 4_000_000 // max(1, len(y) * x.shape[1]))
+        for lo in range(0, len(x), step):
+            diff = lx[lo : lo + step, None, :] - ly[None, :, :]
+            out[lo : lo + step] = np.sqrt(np.mean(diff * diff, axis=2))
+        return out
     if method == "euclidean" or (method == "p-norm" and p == 2):
         d2 = (x * x).sum(1)[:, None] + (y * y).sum(1)[None, :] - 2 * x @ y.T
         out = np.sqrt(np.maximum(d2, 0.0))
@@ -73,7 +87,7 @@ def distance_matrix(
 
 
 def distance(
-    a: Fingerprint | np.ndarray, b: Fingerprint | np.ndarray, *, method: str = "euclidean", p: float = 2.0
+    a: Fingerprint | np.ndarray, b: Fingerprint | np.ndarray, *, method: str = DEFAULT_DISTANCE, p: float = 2.0
 ) -> float:
     """Distance between two fingerprints (see the module docstring)."""
     return float(distance_matrix(_values(a)[None], _values(b)[None], method=method, p=p)[0, 0])

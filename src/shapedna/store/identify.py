@@ -1,30 +1,62 @@
 """Identification of copies (copyright): is a suspect shape a copy of a stored one?
 
-Whatever its position, size, mesh or parametrization: the stored shapes
-nearest to the suspect (Euclidean distance of the fingerprints) each get a
-threshold calibrated from the numerical error of both spectra,
-``‖b_suspect + b_stored‖₂`` with the error budgets ``b`` of
-:mod:`shapedna.fingerprint.budget`; the nearest one is a copy when it alone is
-within its threshold.
+The store ranks its shapes by the log-RMS distance of their fingerprints to the
+suspect's (each pair on its own common length), and each of the nearest is put
+to the same-shape rule of :mod:`shapedna.fingerprint.decision` with the error
+bounds of both spectra.  The verdict is
+
+* ``"copy"``: some stored shape is proven the same as the suspect (to τ, whatever
+  the exact eigenvalues within the bounds are); the nearest such is the match;
+* ``"no copy"``: every examined stored shape is proven different, and the
+  examined ones are all those nearer than the first proven-different shape
+  after them (the examination goes on while the last one examined is not
+  proven different);
+* ``"undetermined"``: neither — some stored shape can be neither confirmed nor
+  excluded with the bounds at hand.  The result says what resolution would
+  decide (:attr:`Identification.resolution`).
+
+Rows with the same content hash, or the same source stored at several k or
+degrees, are one shape: one candidate, decided on its best-bounded row.  A
+stored row without error estimates can be proven different but never the same.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from ..fingerprint.budget import ROUNDOFF, SAFETY, fingerprint_budget, polyhedral_note
+from ..fingerprint.budget import polyhedral_note
+from ..fingerprint.decision import (
+    DEFAULT_NORMALIZATION,
+    ROUNDOFF,
+    SAFETY,
+    SAME_SHAPE_TOLERANCE,
+    Decision,
+    decide,
+)
 from ..solve import Spectrum
 from .base import BaseStore
+from .rows import StoredShape
 
-__all__ = ["Candidate", "Identification", "identify"]
+__all__ = ["MIN_VALUES", "Candidate", "Identification", "identify"]
+
+logger = logging.getLogger(__name__)
+
+#: Fewest informative fingerprint values on which a copy may be claimed (the paper identified 1000
+#: random B-spline patches uniquely with 11 values).
+MIN_VALUES = 10
+#: Stored shapes examined at most, however many stay undecided.
+_MAX_EXAMINED = 200
 
 
 @dataclass(frozen=True)
 class Candidate:
-    """A stored shape ranked for a suspect: its distance and the threshold calibrated for the pair."""
+    """A stored shape ranked for a suspect: its distance, the tolerance, and the rule's decision for the pair.
+
+    ``threshold`` is τ and ``within`` says the rule proved the pair the same shape;
+    ``distance_low``/``distance_high`` bound the distance of the exact spectra.
+    """
 
     id: int
     name: str
@@ -33,10 +65,19 @@ class Candidate:
     threshold: float
     within: bool
     stored_budget: bool
+    decision: str = "undetermined"
+    distance_low: float = 0.0
+    distance_high: float | None = None
+    n: int = 0
+    same_shape_rows: tuple[int, ...] = ()
+    worst: dict = field(default_factory=dict)
+    reason: str = ""
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
-        return dataclasses.asdict(self)
+        out = dataclasses.asdict(self)
+        out["same_shape_rows"] = list(self.same_shape_rows)
+        return out
 
 
 @dataclass(frozen=True)
@@ -45,18 +86,24 @@ class Identification:
 
     Attributes
     ----------
-    verdict : {"copy", "ambiguous", "no copy"}
-        ``"copy"``: the nearest stored shape is within its threshold and no
-        other one is; ``"ambiguous"``: several are (the numerical error is
-        larger than the differences between them — refine the mesh or raise
-        the degree; or the store holds the shape twice); ``"no copy"``: none is.
+    verdict : {"copy", "no copy", "undetermined"}
+        See the module docstring.
     match : Candidate or None
-        The nearest stored shape when the verdict is ``"copy"``.
+        The stored shape proven the same (verdict ``"copy"``).
     candidates : list of Candidate
-        The nearest stored shapes, nearest first (``candidates[1]`` is the runner-up).
+        The examined stored shapes, nearest first (one per shape).
     normalization : str
     n : int
-        Fingerprint values compared.
+        Fingerprint values compared with the deciding candidate (the match, the
+        nearest undetermined one, or the nearest).
+    tolerance : float
+        τ.
+    decision : Decision or None
+        The rule's decision for the deciding candidate.
+    resolution : dict or None
+        For "undetermined": what would decide (see :func:`shapedna.fingerprint.decide`).
+    undecided : list of Candidate
+        The candidates that are neither proven the same nor proven different.
     notes : tuple of str
     """
 
@@ -65,12 +112,17 @@ class Identification:
     candidates: list[Candidate]
     normalization: str
     n: int
+    tolerance: float = SAME_SHAPE_TOLERANCE
+    decision: Decision | None = None
+    resolution: dict | None = None
+    undecided: list[Candidate] = field(default_factory=list)
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
     def runner_up(self) -> Candidate | None:
-        """The second-nearest stored shape."""
-        return self.candidates[1] if len(self.candidates) > 1 else None
+        """The nearest examined shape other than the match (other than the nearest when there is no match)."""
+        first = self.match or (self.candidates[0] if self.candidates else None)
+        return next((c for c in self.candidates if c is not first), None)
 
     def to_dict(self) -> dict:
         """JSON-ready data: the verdict and its evidence."""
@@ -81,89 +133,163 @@ class Identification:
             "candidates": [c.to_dict() for c in self.candidates],
             "normalization": self.normalization,
             "n": self.n,
-            "distance": "euclidean",
+            "distance": "log-rms",
+            "tolerance": self.tolerance,
+            "safety_factor": SAFETY,
+            "decision": self.decision.to_dict() if self.decision else None,
+            "resolution": self.resolution,
+            "undecided": [c.id for c in self.undecided],
             "threshold_rule": (
-                f"distance ≤ ‖b_suspect + b_stored‖₂, b = |f(λ − κe) − f(λ)| + {ROUNDOFF:g}|f|, κ = {SAFETY:g}, "
-                "e = λ(P_p) − λ(P_p+1) on the same cells"
+                f"same shape when the RMS log-difference of the normalized eigenvalues is ≤ τ = {self.tolerance:g} "
+                f"for every exact spectrum within the bounds [λ − {SAFETY:g}e, λ − e] (± {ROUNDOFF:g} relative) of "
+                "both; different when > τ for every one; otherwise undetermined"
             ),
             "notes": list(self.notes),
         }
+
+
+def _shape_key(row: StoredShape) -> str:
+    """What makes two rows one shape: the content hash (else the source)."""
+    return row.spectrum.source_hash or f"source:{row.spectrum.source}"
+
+
+def _candidate(row: StoredShape, d: float, decision: Decision, rows: tuple[int, ...]) -> Candidate:
+    return Candidate(
+        id=row.id,
+        name=row.name,
+        source=row.spectrum.source,
+        distance=d,
+        threshold=decision.tolerance,
+        within=decision.verdict == "same",
+        stored_budget=decision.bounded[1],
+        decision=decision.verdict,
+        distance_low=decision.low,
+        distance_high=None if decision.high == float("inf") else decision.high,
+        n=decision.n,
+        same_shape_rows=rows,
+        worst=decision.worst,
+        reason=decision.reason,
+    )
+
+
+_RANK = {"same": 0, "different": 1, "undetermined": 2}
 
 
 def identify(
     suspect: Spectrum,
     store: BaseStore,
     *,
-    normalization: str = "first",
+    normalization: str = DEFAULT_NORMALIZATION,
     n: int | None = None,
-    top: int = 5,
-    tolerance: float = 0.0,
+    top: int = 10,
+    tolerance: float = SAME_SHAPE_TOLERANCE,
+    min_values: int = MIN_VALUES,
+    replacements: dict[int, Spectrum] | None = None,
 ) -> Identification:
-    """Whether ``suspect`` is a copy of a shape in ``store``.
-
-    The ``top`` nearest stored shapes of the same problem kind (Euclidean
-    distance of the fingerprints) each get a threshold ``‖b_suspect +
-    b_stored‖₂`` from the two error budgets (plus ``tolerance`` relative to
-    each value); the nearest one is a match when its distance is within it and
-    no other one's is.  A stored spectrum without error estimates is given the
-    suspect's budget, and a note says so.
+    """Whether ``suspect`` is a copy of a shape in ``store`` (see the module docstring).
 
     Parameters
     ----------
     suspect : Spectrum
-        With error estimates (``compute_spectrum(..., estimate_errors=True)``).
+        With error estimates (``compute_spectrum(..., estimate_errors=True)``), or exact (``degree=None``).
     store : BaseStore
     normalization : str
-        Fingerprint normalization (default ``"first"``).
+        Fingerprint normalization (default :data:`~shapedna.fingerprint.decision.DEFAULT_NORMALIZATION`).
     n : int, optional
-        Values compared (default: as many as the suspect and every stored spectrum of its kind have).
+        Values compared (default: all each pair has in common).
     top : int
-        Stored shapes examined.
+        Stored shapes examined at least (more while the last one is not proven different).
     tolerance : float
-        Accepted relative change of each value on top of the budgets.
+        τ: the distance up to which two shapes are the same.
+    min_values : int
+        Fewest informative values on which "copy" may be said.
+    replacements : dict of int to Spectrum, optional
+        Spectra to decide with in place of stored rows (by id): the stored shape
+        recomputed finer (``identify --refine``).
 
     Raises
     ------
     ValueError
         The suspect has no error estimates, or the store holds no spectrum of its kind.
     """
-    if suspect.errors is None:
+    if suspect.errors is None and suspect.degree is not None:
         raise ValueError(
             "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
             "(CLI: --estimate-errors is implied by `shapedna identify`)"
         )
-    n = n or min(suspect.n_nonzero, store.min_nonzero_count(suspect.problem))
-    if n < 1:
-        raise ValueError(
-            f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "
-            f"({'Dirichlet' if suspect.problem[1] else 'Neumann/closed'}) "
-            "to compare with; add some with `shapedna db add`"
-        )
-    hits = store.query(suspect, top=top, normalization=normalization, n=n)
-    _, bq = fingerprint_budget(suspect, normalization=normalization, n=n)
+    replacements = replacements or {}
+    examined: dict[str, list[tuple[float, StoredShape, Decision]]] = {}
+    order: list[str] = []
+    want = max(top, 1)
+    while True:
+        hits = store.query(suspect, top=want, normalization=normalization, n=n)
+        if not hits:
+            raise ValueError(
+                f"the store holds no {suspect.dim}-D spectrum of the same kind as the suspect's "
+                f"({'Dirichlet' if suspect.problem[1] else 'Neumann/closed'}) "
+                "to compare with; add some with `shapedna db add`"
+            )
+        seen = {r.id for rows in examined.values() for _, r, _ in rows}
+        for d, row in hits:
+            if row.id in seen:
+                continue
+            spectrum = replacements.get(row.id, row.spectrum)
+            try:
+                decision = decide(
+                    suspect, spectrum, normalization=normalization, n=n, tolerance=tolerance, min_values=min_values
+                )
+            except ValueError as err:  # one bad row: a warning, the rest answer
+                logger.warning("stored shape #%d (%s) cannot be compared: %s; skipped", row.id, row.name, err)
+                continue
+            key = _shape_key(row)
+            if key not in examined:
+                examined[key] = []
+                order.append(key)
+            examined[key].append((d, row, decision))
+        last = examined[order[-1]] if order else []
+        exhausted = len(hits) < want
+        if exhausted or want >= _MAX_EXAMINED or (last and all(x[2].verdict == "different" for x in last)):
+            break
+        want = min(2 * want, _MAX_EXAMINED)
     candidates = []
-    for d, row in hits:
-        fs, bs = fingerprint_budget(row.spectrum, normalization=normalization, n=n)
-        own = bs is not None
-        if not own:
-            bs = bq
-        threshold = float(np.linalg.norm(bq + bs + tolerance * np.abs(fs)))
-        candidates.append(Candidate(row.id, row.name, row.spectrum.source, d, threshold, d <= threshold, own))
-    within = [c for c in candidates if c.within]
-    verdict = "no copy" if not within else "copy" if len(within) == 1 and within[0] is candidates[0] else "ambiguous"
-    match = candidates[0] if verdict == "copy" else None
-    return Identification(verdict, match, candidates, normalization, n, _notes(suspect, candidates, within))
-
-
-def _notes(suspect: Spectrum, candidates: list[Candidate], within: list[Candidate]) -> tuple[str, ...]:
-    """What the verdict leaves out: the polyhedral error, a borrowed budget, several shapes within."""
-    notes = polyhedral_note(suspect, "the suspect")
-    if candidates and not candidates[0].stored_budget:
-        notes.append(f"#{candidates[0].id} was stored without error estimates; the suspect's budget stands in")
-    if len(within) > 1:
+    for key in order:
+        rows = examined[key]
+        d, row, decision = min(rows, key=lambda x: (_RANK[x[2].verdict], x[2].high, x[0], x[1].id))
+        ids = tuple(r.id for _, r, _ in rows)
+        candidates.append((decision, _candidate(row, min(x[0] for x in rows), decision, ids)))
+    candidates.sort(key=lambda x: (x[1].distance, x[1].id))
+    same = [(dec, c) for dec, c in candidates if dec.verdict == "same"]
+    undecided = [(dec, c) for dec, c in candidates if dec.verdict == "undetermined"]
+    if same:
+        verdict, (decision, match) = "copy", same[0]
+    elif undecided:
+        verdict, (decision, match) = "undetermined", undecided[0]
+    else:
+        verdict, (decision, match) = "no copy", candidates[0] if candidates else (None, None)
+    notes = list(polyhedral_note(suspect, "the suspect"))
+    if not all(dec.bounded[1] for dec, _ in undecided):
+        missing = [c for dec, c in undecided if not dec.bounded[1]]
         notes.append(
-            "several stored shapes are within their thresholds ("
-            + ", ".join(f"#{c.id}" for c in within)
-            + "): the numerical error is larger than their differences; refine the meshes or raise the degree"
+            "stored without error estimates (so never proven the same): "
+            + ", ".join(f"#{c.id}" for c in missing)
+            + "; store them with estimates (`shapedna db add` does by default) or use `identify --refine`"
         )
-    return tuple(notes)
+    if len(same) > 1:
+        notes.append(
+            "several stored shapes are proven the same as the suspect to τ ("
+            + ", ".join(f"#{c.id}" for _, c in same)
+            + "): the store holds shapes within 2τ of each other"
+        )
+    resolution = decision.resolution if verdict == "undetermined" and decision is not None else None
+    return Identification(
+        verdict=verdict,
+        match=match if verdict == "copy" else None,
+        candidates=[c for _, c in candidates],
+        normalization=normalization,
+        n=decision.n if decision else 0,
+        tolerance=tolerance,
+        decision=decision,
+        resolution=resolution,
+        undecided=[c for _, c in undecided],
+        notes=tuple(notes),
+    )

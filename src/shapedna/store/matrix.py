@@ -56,6 +56,7 @@ class SpectraMatrix:
     def __init__(self, groups: list[tuple[np.ndarray, ...]]) -> None:
         self.groups = groups
         self._prepared: OrderedDict[tuple, _Prepared] = OrderedDict()
+        self._masks: dict[tuple, np.ndarray] = {}
 
     @property
     def n_rows(self) -> int:
@@ -77,17 +78,67 @@ class SpectraMatrix:
         counts = [c for c in counts if len(c)]
         return int(min(c.min() for c in counts)) if counts else 0
 
-    def _selected(self, n: int, problem: tuple[int, bool] | None) -> list[tuple[int, np.ndarray]]:
-        """``(group index, row indices)`` of the spectra of kind ``problem`` with at least ``n`` non-zero values."""
+    def _comparable(self, g: int) -> np.ndarray:
+        """Mask of the rows of group ``g`` that can be fingerprinted: zero modes zero, the rest positive and finite.
+
+        A row whose stored spectrum missed zero modes (a multi-component mesh solved
+        without them) or holds non-finite values is left out of every query, and
+        named by :meth:`uncomparable`.
+        """
+        from ..fingerprint.normalize import ZERO_TOLERANCE
+
+        key = ("comparable", g)
+        if key not in self._masks:
+            _, zeros, _, _, _, lam = self.groups[g]
+            k = lam.shape[1]
+            ok = np.zeros(len(zeros), dtype=bool)
+            with np.errstate(invalid="ignore", over="ignore"):
+                finite = np.isfinite(lam.sum(axis=1))
+                for z in np.unique(zeros):  # usually one value: slices, no gather
+                    if z >= k:
+                        continue
+                    rows = np.flatnonzero(zeros == z)
+                    part = lam[rows] if len(rows) < len(zeros) else lam
+                    first = part[:, z]
+                    good = finite[rows] & (first > 0) & (part[:, z:].min(axis=1) > 0)
+                    if z:
+                        good &= np.abs(part[:, :z]).max(axis=1) <= ZERO_TOLERANCE * first
+                    ok[rows] = good
+            self._masks[key] = ok
+        return self._masks[key]
+
+    def uncomparable(self, problem: tuple[int, bool] | None) -> np.ndarray:
+        """Ids of the stored spectra of kind ``problem`` that no query can use (see :meth:`_comparable`)."""
+        bad = [g[0][_of_problem(g[3], g[2], problem) & ~self._comparable(i)] for i, g in enumerate(self.groups)]
+        return np.sort(np.concatenate(bad)) if bad else np.zeros(0, dtype=np.int64)
+
+    def nonzero_counts(self, problem: tuple[int, bool] | None) -> np.ndarray:
+        """The distinct non-zero eigenvalue counts of the comparable spectra of kind ``problem``, ascending."""
+        counts = [
+            (lam.shape[1] - zeros)[_of_problem(dims, dirichlet, problem) & self._comparable(g)]
+            for g, (_, zeros, dirichlet, dims, _, lam) in enumerate(self.groups)
+        ]
+        return np.unique(np.concatenate(counts)) if counts else np.zeros(0, dtype=np.int64)
+
+    def _selected(
+        self, n: int, problem: tuple[int, bool] | None, count: int | None = None
+    ) -> list[tuple[int, np.ndarray]]:
+        """``(group index, row indices)`` of the comparable spectra of kind ``problem`` with at least ``n``
+        non-zero values (exactly ``count``, when given)."""
         out = []
         for g, (_, zeros, dirichlet, dims, _, lam) in enumerate(self.groups):
-            rows = np.flatnonzero(_of_problem(dims, dirichlet, problem) & (zeros + n <= lam.shape[1]))
+            has = lam.shape[1] - zeros
+            enough = (has == count) if count is not None else (has >= n)
+            rows = np.flatnonzero(_of_problem(dims, dirichlet, problem) & enough & self._comparable(g))
             if len(rows):
                 out.append((g, rows))
         return out
 
-    def _normalized(self, g: int, rows: np.ndarray, n: int, normalization: str, reweight: bool) -> np.ndarray:
-        """The float64 fingerprints of rows ``rows`` of group ``g`` (:func:`shapedna.fingerprint.normalized_rows`)."""
+    def _normalized(
+        self, g: int, rows: np.ndarray, n: int, normalization: str, reweight: bool, log: bool = False
+    ) -> np.ndarray:
+        """The float64 fingerprints of rows ``rows`` of group ``g`` (:func:`shapedna.fingerprint.normalized_rows`),
+        or their logarithms."""
         from ..fingerprint import normalized_rows
 
         _, zeros, _, dims, measures, lam = self.groups[g]
@@ -102,32 +153,47 @@ class SpectraMatrix:
             measure=measures[rows],
             dim=dims[rows],
         )
-        return values
+        return np.log(values) if log else values
 
     def fingerprints(
-        self, n: int, *, normalization: str, reweight: bool, problem: tuple[int, bool] | None
+        self,
+        n: int,
+        *,
+        normalization: str,
+        reweight: bool,
+        problem: tuple[int, bool] | None,
+        count: int | None = None,
+        log: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ids (ascending) and float64 fingerprints ``(m, n)`` of the spectra of kind ``problem`` with ≥ n values.
 
         Every normalization but ``"spectral-area"`` (which needs each whole spectrum: the store does it).
         """
         ids, mats = [], []
-        for g, rows in self._selected(n, problem):
+        for g, rows in self._selected(n, problem, count):
             ids.append(self.groups[g][0][rows])
-            mats.append(self._normalized(g, rows, n, normalization, reweight))
+            mats.append(self._normalized(g, rows, n, normalization, reweight, log))
         if not mats:
             return np.zeros(0, dtype=np.int64), np.zeros((0, n))
         ids_all, mat = np.concatenate(ids), np.vstack(mats)
         order = np.argsort(ids_all, kind="stable")
         return ids_all[order], mat[order]
 
-    def _prepare(self, n: int, normalization: str, reweight: bool, problem: tuple[int, bool] | None) -> _Prepared:
+    def _prepare(
+        self,
+        n: int,
+        normalization: str,
+        reweight: bool,
+        problem: tuple[int, bool] | None,
+        count: int | None = None,
+        log: bool = False,
+    ) -> _Prepared:
         """The scan structure of one setting, built once and kept (the least recently used are dropped)."""
-        key = (n, normalization, reweight, problem)
+        key = (n, normalization, reweight, problem, count, log)
         if key in self._prepared:
             self._prepared.move_to_end(key)
             return self._prepared[key]
-        selected = self._selected(n, problem)
+        selected = self._selected(n, problem, count)
         m = sum(len(rows) for _, rows in selected)
         group = np.concatenate(
             [np.full(len(rows), g, dtype=np.int32) for g, rows in selected] or [np.zeros(0, np.int32)]
@@ -141,7 +207,7 @@ class SpectraMatrix:
         # centred norms —; one near the data keeps those norms, and so the candidates, small)
         mean = np.zeros(n)
         sample = [(g, rows[:: max(1, m // 4096)]) for g, rows in selected]
-        values = [self._normalized(g, r, n, normalization, reweight) for g, r in sample if len(r)]
+        values = [self._normalized(g, r, n, normalization, reweight, log) for g, r in sample if len(r)]
         if values:
             tame = np.vstack(values)
             tame = tame[~_wild(np.einsum("ij,ij->i", tame, tame))]
@@ -151,7 +217,7 @@ class SpectraMatrix:
         for g, rows in selected:
             for lo in range(0, len(rows), 16384):
                 part = rows[lo : lo + 16384]
-                block = self._normalized(g, part, n, normalization, reweight)
+                block = self._normalized(g, part, n, normalization, reweight, log)
                 block -= mean
                 sq = np.einsum("ij,ij->i", block, block)
                 bad = _wild(sq)
@@ -177,8 +243,13 @@ class SpectraMatrix:
         normalization: str,
         reweight: bool,
         problem: tuple[int, bool] | None,
+        count: int | None = None,
+        log: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and Euclidean distances of the ``top`` spectra nearest to the fingerprint ``query``, nearest first.
+
+        With ``count``, only the spectra with exactly that many non-zero values; with
+        ``log``, the rows' fingerprints are the logarithms (``query`` must be too).
 
         Ties are broken by id.  The float32 scan only selects candidates: any row
         whose distance could, within the scan's rounding error, be among the ``top``
@@ -186,7 +257,7 @@ class SpectraMatrix:
         """
         q = np.asarray(query, dtype=np.float64)
         n = len(q)
-        p = self._prepare(n, normalization, reweight, problem)
+        p = self._prepare(n, normalization, reweight, problem, count, log)
         m = len(p.ids)
         if m == 0 or top < 1:
             return np.zeros(0, dtype=np.int64), np.zeros(0)
@@ -215,19 +286,26 @@ class SpectraMatrix:
                 candidates = np.flatnonzero(bound <= upper)
             else:
                 candidates = np.arange(m)
-        exact = self._exact(p, candidates, q, n, normalization, reweight)
+        exact = self._exact(p, candidates, q, n, normalization, reweight, log)
         order = np.lexsort((p.ids[candidates], exact))[:top]
         return p.ids[candidates[order]], exact[order]
 
     def _exact(
-        self, p: _Prepared, candidates: np.ndarray, q: np.ndarray, n: int, normalization: str, reweight: bool
+        self,
+        p: _Prepared,
+        candidates: np.ndarray,
+        q: np.ndarray,
+        n: int,
+        normalization: str,
+        reweight: bool,
+        log: bool = False,
     ) -> np.ndarray:
         """Float64 Euclidean distances of the rows ``candidates`` to ``q``, from the exact eigenvalues."""
         out = np.empty(len(candidates))
         groups = p.group[candidates]
         for g in np.unique(groups):
             at = np.flatnonzero(groups == g)
-            values = self._normalized(int(g), p.row[candidates[at]], n, normalization, reweight)
+            values = self._normalized(int(g), p.row[candidates[at]], n, normalization, reweight, log)
             with np.errstate(over="ignore", invalid="ignore"):  # a wild row's distance may be inf
                 out[at] = np.sqrt(((values - q) ** 2).sum(axis=1))
         return out

@@ -125,8 +125,10 @@ class QueryMixin:
         normalization: str = "slope",
         reweight: bool = False,
         problem: tuple[int, bool] | None = None,
+        count: int | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids and fingerprints ``(m, n)`` of every stored spectrum with at least ``n`` non-zero eigenvalues.
+        """Ids and fingerprints ``(m, n)`` of every comparable stored spectrum with at least ``n`` non-zero eigenvalues
+        (exactly ``count``, when given).
 
         Read straight from the eigenvalue blobs and normalized in one
         vectorized step (:func:`shapedna.fingerprint.normalized_rows`), the
@@ -139,8 +141,8 @@ class QueryMixin:
 
         matrix = self._matrix()
         if normalization != "spectral-area":
-            return matrix.fingerprints(n, normalization=normalization, reweight=reweight, problem=problem)
-        ids, _ = matrix.fingerprints(n, normalization="none", reweight=False, problem=problem)
+            return matrix.fingerprints(n, normalization=normalization, reweight=reweight, problem=problem, count=count)
+        ids, _ = matrix.fingerprints(n, normalization="none", reweight=False, problem=problem, count=count)
         spectra = (s.spectrum for s in self.get_many([int(i) for i in ids]))  # a heat-trace fit per spectrum
         vals = [fingerprint(x, normalization=normalization, n=n, reweight=reweight).values for x in spectra]
         return ids, np.array(vals).reshape(len(ids), n)
@@ -165,45 +167,134 @@ class QueryMixin:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
         return self._matrix().min_nonzero_count(problem)
 
+    def uncomparable(self, problem: tuple[int, bool] | None = None) -> list[int]:
+        """Ids of the stored spectra (of kind ``problem``) that queries skip: missed zero modes, non-finite values."""
+        return [int(i) for i in self._matrix().uncomparable(problem)]
+
+    def _warn_uncomparable(self, problem: tuple[int, bool] | None) -> None:
+        bad = self.uncomparable(problem)
+        if bad:
+            shown = ", ".join(f"#{i}" for i in bad[:10]) + (f" and {len(bad) - 10} more" if len(bad) > 10 else "")
+            logger.warning(
+                "store %s: skipped %d stored spectra that cannot be compared (%s): their zero modes are not zero "
+                "or their values not finite (recompute them, or `shapedna db remove` them)",
+                self.location,
+                len(bad),
+                shown,
+            )
+
     def query(
         self,
         spectrum: Spectrum,
         *,
         top: int = 5,
-        normalization: str = "slope",
+        normalization: str = "first",
         n: int | None = None,
-        method: str = "euclidean",
+        method: str = "log-rms",
         reweight: bool = False,
     ) -> list[tuple[float, StoredShape]]:
         """The ``top`` stored shapes nearest to ``spectrum``, nearest first (ties by id).
 
         Only spectra of the same problem are ranked (dimension; Dirichlet with
-        a boundary or not).  They and the query are fingerprinted alike (``n``
-        values; default: as many as the query and the shortest of them have).
-        Euclidean distances (every normalization but ``"spectral-area"``) take the
-        fast path of :meth:`SpectraMatrix.nearest`: fingerprints prepared once per
-        setting, one vectorized scan, the candidates recomputed in float64; other
-        distances are computed for every row.  Only the ``top`` hits are read back
-        as :class:`StoredShape`.
+        a boundary or not).  Each pair is compared on its own common length
+        (:func:`shapedna.fingerprint.compared_length`: ``n`` capped by what both
+        have), so a short stored spectrum shortens only its own comparison; the
+        default distance ``"log-rms"`` (RMS of the log-differences, comparable
+        across lengths) makes those comparisons rankable together.  Stored
+        spectra that cannot be compared (zero modes that are not zero,
+        non-finite values) are skipped with a warning naming them.
+
+        Euclidean and log-RMS distances (every normalization but
+        ``"spectral-area"``) take the fast path of :meth:`SpectraMatrix.nearest`:
+        fingerprints prepared once per setting, one vectorized scan, the
+        candidates recomputed in float64; other distances are computed for every
+        row.  Only the ``top`` hits are read back as :class:`StoredShape`.
         """
-        from ..fingerprint import distance_matrix, fingerprint
+        from ..fingerprint import compared_length, distance_matrix, fingerprint
 
         matrix = self._matrix()
-        if matrix.n_rows == 0:
+        if matrix.n_rows == 0 or spectrum.n_nonzero < 1:
             return []
-        n = n or min(spectrum.n_nonzero, matrix.min_nonzero_count(spectrum.problem))
-        if n < 1:  # nothing of the same problem stored
+        self._warn_uncomparable(spectrum.problem)
+        own = compared_length(spectrum.n_nonzero, n=n)
+        counts = matrix.nonzero_counts(spectrum.problem)
+        # one comparison length per class of stored rows: those with at least `own` values, and each shorter count
+        classes = [(own, None)] if np.any(counts >= own) else []
+        classes += [(int(c), int(c)) for c in counts if c < own]
+        log = method == "log-rms"
+        found_ids, found_d = [], []
+        for length, count in classes:
+            q = fingerprint(spectrum, normalization=normalization, n=length, reweight=reweight).values
+            fast = method in ("euclidean", "log-rms") and normalization != "spectral-area"
+            if fast:
+                ids, d = matrix.nearest(
+                    np.log(q) if log else q,
+                    top,
+                    normalization=normalization,
+                    reweight=reweight,
+                    problem=spectrum.problem,
+                    count=count,
+                    log=log,
+                )
+                if log:
+                    d = d / np.sqrt(length)
+            else:
+                ids, mat = self.fingerprint_matrix(
+                    length, normalization=normalization, reweight=reweight, problem=spectrum.problem, count=count
+                )
+                if len(ids) == 0:
+                    continue
+                d = distance_matrix(q[None], mat, method=method)[0]
+            found_ids.append(ids)
+            found_d.append(d)
+        if not found_ids:
             return []
-        q = fingerprint(spectrum, normalization=normalization, n=n, reweight=reweight).values
-        if method == "euclidean" and normalization != "spectral-area":
-            ids, d = matrix.nearest(q, top, normalization=normalization, reweight=reweight, problem=spectrum.problem)
-        else:
-            ids, mat = self.fingerprint_matrix(
-                n, normalization=normalization, reweight=reweight, problem=spectrum.problem
-            )
-            if len(ids) == 0:
-                return []
-            dist = distance_matrix(q[None], mat, method=method)[0]
-            best = np.lexsort((ids, dist))[:top]
-            ids, d = ids[best], dist[best]
+        ids, d = np.concatenate(found_ids), np.concatenate(found_d)
+        best = np.lexsort((ids, d))[:top]
+        ids, d = ids[best], d[best]
         return [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
+
+    def pairwise_distances(
+        self,
+        *,
+        problem: tuple[int, bool],
+        normalization: str = "first",
+        n: int | None = None,
+        method: str = "log-rms",
+        reweight: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Ids (ascending) and the distance matrix of every comparable stored spectrum of kind ``problem``.
+
+        Each pair is compared on its own common length
+        (:func:`shapedna.fingerprint.compared_length`), never on the store-wide
+        shortest: the rows are taken by classes of equal non-zero count, and each
+        pair of classes on the shorter one's length.
+        """
+        from ..fingerprint import compared_length, distance_matrix
+
+        matrix = self._matrix()
+        self._warn_uncomparable(problem)
+        counts = [int(c) for c in matrix.nonzero_counts(problem)]
+        members = {}
+        for c in counts:
+            ids, _ = self.fingerprint_matrix(1, normalization="none", problem=problem, count=c)
+            members[c] = ids
+        ids = np.sort(np.concatenate(list(members.values()))) if members else np.zeros(0, dtype=np.int64)
+        at = {int(i): j for j, i in enumerate(ids)}
+        d = np.zeros((len(ids), len(ids)))
+        for a, ca in enumerate(counts):
+            for cb in counts[a:]:
+                length = compared_length(ca, cb, n=n)
+                fa = self.fingerprint_matrix(
+                    length, normalization=normalization, reweight=reweight, problem=problem, count=ca
+                )[1]
+                fb = self.fingerprint_matrix(
+                    length, normalization=normalization, reweight=reweight, problem=problem, count=cb
+                )[1]
+                block = distance_matrix(fa, fb, method=method)
+                ia = [at[int(i)] for i in members[ca]]
+                ib = [at[int(i)] for i in members[cb]]
+                d[np.ix_(ia, ib)] = block
+                d[np.ix_(ib, ia)] = block.T
+        np.fill_diagonal(d, 0.0)
+        return ids, d

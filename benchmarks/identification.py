@@ -1,0 +1,291 @@
+"""Identification of copies on a real collection: the confusion table of ``identify`` at P1 and P2.
+
+A store is built from ``--store N`` meshes of FOLDER (fixed, seeded splits; all
+reported), every stored shape is disguised, and every disguised copy and every
+mesh left out of the store (a non-member) is identified against it::
+
+    python benchmarks/identification.py ../shared/data/meshes --store 6
+    python benchmarks/identification.py CGAL/data/meshes --store 12 --splits 3    # see cgal_sweep.py for CGAL
+
+Disguises (each also rotated, scaled by a random factor in [0.3, 3], moved and
+renumbered — vertices and triangles in a random order):
+
+``moved``
+    the mesh itself (rigid motion, uniform scale, renumbering only);
+``subdivided``
+    midpoint subdivision (each triangle into four; the same polyhedron), when
+    the subdivided mesh stays under the vertex cap;
+``noisy``
+    every vertex moved along its normal by N(0, σ²), σ = 10⁻³ × the mean edge length.
+
+The rule's constants (τ, κ, the minimum number of values) are the library's,
+fixed before this runs.  Expected: 0 false copies (a non-member called a copy,
+or a copy called a copy of the wrong shape), every disguised copy "copy of the
+right shape", few non-members undetermined at P2.  Each spectrum is computed
+once per degree (cached in ``--cache``) and reused across splits; files that
+cannot be read, have several components, or exceed ``--max-vertices`` are listed
+and left out.  ``--pairs`` decides given pairs of files directly (different
+meshes of one shape, e.g. ``bear.off:bear_bis.off``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import logging
+import pickle
+import sys
+import time
+import warnings
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+MESH_SUFFIXES = (".off", ".ply", ".stl", ".obj")
+DISGUISES = ("moved", "subdivided", "noisy")
+CLASSES = (*DISGUISES, "non-member")
+OUTCOMES = ("copy (right)", "copy (WRONG)", "no copy", "undetermined")
+
+
+def _quiet() -> None:
+    logging.disable(logging.CRITICAL)
+    warnings.simplefilter("ignore")
+
+
+def _rotation(rng: np.random.Generator) -> np.ndarray:
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def subdivide(points: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoint subdivision: every triangle into four, the new vertices at the edge midpoints (same polyhedron)."""
+    edges = np.sort(np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    mid = len(points) + inverse.reshape(3, -1).T  # midpoint of edges (01, 12, 20) of each face
+    pts = np.vstack([points, points[unique].mean(axis=1)])
+    a, b, c = faces.T
+    ab, bc, ca = mid.T
+    tri = np.vstack([np.c_[a, ab, ca], np.c_[ab, b, bc], np.c_[ca, bc, c], np.c_[ab, bc, ca]])
+    return pts, tri
+
+
+def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted vertex normals."""
+    n = np.cross(points[faces[:, 1]] - points[faces[:, 0]], points[faces[:, 2]] - points[faces[:, 0]])
+    out = np.zeros_like(points)
+    for j in range(3):
+        np.add.at(out, faces[:, j], n)
+    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-300)
+
+
+def disguise(points: np.ndarray, faces: np.ndarray, kind: str, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """One disguised copy (see the module docstring), reproducible from ``seed``."""
+    rng = np.random.default_rng(seed)
+    if kind == "subdivided":
+        points, faces = subdivide(points, faces)
+    elif kind == "noisy":
+        e = np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+        sigma = 1e-3 * np.linalg.norm(points[e[:, 0]] - points[e[:, 1]], axis=1).mean()
+        points = points + rng.normal(0.0, sigma, size=(len(points), 1)) * vertex_normals(points, faces)
+    scale = float(np.exp(rng.uniform(np.log(0.3), np.log(3.0))))
+    points = scale * points @ _rotation(rng).T + rng.normal(size=3) * 10.0
+    perm = rng.permutation(len(points))
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(len(perm))
+    return points[perm], inverse[faces][rng.permutation(len(faces))]
+
+
+def load(path: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """The welded, checked triangle mesh of a file, or the reason it is left out (empty arrays)."""
+    _quiet()
+    from shapedna.geometry import load_shape
+
+    try:
+        shape = load_shape(path)
+        mesh = shape.as_triangle_mesh()
+        if shape.n_components != 1:
+            return np.zeros((0, 3)), np.zeros((0, 3), int), f"{shape.n_components} components"
+        if shape.dim != 2:
+            return np.zeros((0, 3)), np.zeros((0, 3), int), "not a surface"
+        shape.validate()
+        return np.asarray(mesh.points), np.asarray(mesh.cells), ""
+    except Exception as err:  # the point: every file is either used or listed with its reason
+        return np.zeros((0, 3)), np.zeros((0, 3), int), f"{type(err).__name__}: {str(err)[:80]}"
+
+
+def compute(task: tuple) -> tuple[str, object]:
+    """``(key, Spectrum or error text)`` of one (file, disguise, degree) computation."""
+    _quiet()
+    from shapedna import compute_spectrum
+    from shapedna.geometry import TriangleMesh
+
+    key, path, kind, seed, degree, k = task
+    points, faces, why = load(path)
+    if why:
+        return key, why
+    if kind != "original":
+        points, faces = disguise(points, faces, kind, seed)
+    try:
+        mesh = TriangleMesh(points, faces, source=f"{Path(path).name} {kind}")
+        return key, compute_spectrum(mesh, k=k, degree=degree, estimate_errors=True)
+    except Exception as err:  # recorded and reported, never silent
+        return key, f"{type(err).__name__}: {str(err)[:120]}"
+
+
+def _cached(tasks: list[tuple], cache: Path, jobs: int) -> dict[str, object]:
+    cache.mkdir(parents=True, exist_ok=True)
+    out, todo = {}, []
+    for t in tasks:
+        f = cache / (hashlib.sha1(t[0].encode()).hexdigest() + ".pkl")
+        if f.exists():
+            out[t[0]] = pickle.loads(f.read_bytes())
+        else:
+            todo.append(t)
+    with ProcessPoolExecutor(jobs) as pool:
+        for done, (key, value) in enumerate(pool.map(compute, todo, chunksize=1), 1):
+            out[key] = value
+            f = cache / (hashlib.sha1(key.encode()).hexdigest() + ".pkl")
+            f.write_bytes(pickle.dumps(value))
+            if done % 10 == 0:
+                print(f"#   {done}/{len(todo)} spectra", file=sys.stderr, flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folder")
+    ap.add_argument("--store", type=int, required=True, help="meshes in the store per split")
+    ap.add_argument("--splits", type=int, default=3, help="seeded splits (default 3)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("-k", type=int, default=30, help="eigenvalues per spectrum (default 30)")
+    ap.add_argument("--degrees", default="1,2", help="element degrees (default 1,2)")
+    ap.add_argument("--max-vertices", type=int, default=30000, help="vertex cap of every computed mesh")
+    ap.add_argument("--min-vertices", type=int, default=200, help="leave out meshes with fewer vertices")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--cache", default=".identification-cache", help="folder of computed spectra")
+    ap.add_argument("--pairs", default="", help="comma-separated A:B file pairs decided directly")
+    ap.add_argument("--json", help="write every outcome to this file")
+    args = ap.parse_args(argv)
+    _quiet()
+    from shapedna.fingerprint import decide
+    from shapedna.store import Store, identify
+
+    t0 = time.perf_counter()
+    files = sorted(str(p) for p in Path(args.folder).iterdir() if p.suffix.lower() in MESH_SUFFIXES)
+    with ProcessPoolExecutor(args.jobs) as pool:
+        loaded = list(pool.map(load, files))
+    usable, left_out = [], []
+    for f, (pts, _, why) in zip(files, loaded, strict=True):
+        n = len(pts)
+        if why or n < args.min_vertices or n > args.max_vertices:
+            left_out.append((Path(f).name, why or f"{n} vertices"))
+        else:
+            usable.append((f, n))
+    print(f"# {args.folder}: {len(files)} mesh files, {len(usable)} used, {len(left_out)} left out")
+    for name, why in left_out:
+        print(f"#   left out {name}: {why}")
+    degrees = [int(x) for x in args.degrees.split(",")]
+    tasks = []
+    for f, n in usable:
+        for degree in degrees:
+            tasks.append((f"{f}|original|{degree}|{args.k}", f, "original", 0, degree, args.k))
+            for kind in DISGUISES:
+                if kind == "subdivided" and 4 * n > args.max_vertices:
+                    continue
+                seed = int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
+                tasks.append((f"{f}|{kind}|{degree}|{args.k}", f, kind, seed, degree, args.k))
+    spectra = _cached(tasks, Path(args.cache), args.jobs)
+    t_compute = time.perf_counter() - t0
+    failed = sorted({k: v for k, v in spectra.items() if isinstance(v, str)}.items())
+    for key, why in failed:
+        print(f"#   failed {key}: {why}")
+    records = []
+    tables = {}
+    for degree in degrees:
+        table = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
+        for split in range(args.splits):
+            rng = np.random.default_rng(args.seed + split)
+            ok = [f for f, _ in usable if not isinstance(spectra.get(f"{f}|original|{degree}|{args.k}"), str)]
+            order = [ok[i] for i in rng.permutation(len(ok))]
+            members, others = order[: args.store], order[args.store :]
+            with Store(":memory:") as db:
+                for f in members:
+                    db.add(spectra[f"{f}|original|{degree}|{args.k}"], name=Path(f).name)
+                suspects = [(f, kind, f) for f in members for kind in DISGUISES]
+                suspects += [(f, "non-member", None) for f in others]
+                for f, kind, truth in suspects:
+                    key = f"{f}|{'original' if kind == 'non-member' else kind}|{degree}|{args.k}"
+                    s = spectra.get(key)
+                    if s is None or isinstance(s, str):
+                        continue
+                    result = identify(s, db)
+                    if result.verdict == "copy":
+                        right = truth is not None and result.match.name == Path(truth).name
+                        outcome = "copy (right)" if right else "copy (WRONG)"
+                    else:
+                        outcome = result.verdict
+                    table[kind][outcome] += 1
+                    c = result.match or (result.candidates[0] if result.candidates else None)
+                    records.append(
+                        {
+                            "degree": degree,
+                            "split": split,
+                            "suspect": Path(f).name,
+                            "class": kind,
+                            "outcome": outcome,
+                            "nearest": c.name if c else None,
+                            "distance": c.distance if c else None,
+                            "bounds": [c.distance_low, c.distance_high] if c else None,
+                            "resolution": result.resolution,
+                        }
+                    )
+                    if outcome == "copy (WRONG)" or (kind != "non-member" and outcome != "copy (right)"):
+                        print(
+                            f"#   P{degree} split {split}: {Path(f).name} ({kind}) → {outcome}"
+                            + (f" {c.name} at {c.distance:.3g} [{c.distance_low:.3g}, {c.distance_high}]" if c else "")
+                        )
+        tables[degree] = table
+    elapsed = time.perf_counter() - t0
+    print(
+        f"\n# {len(usable)} meshes, store of {args.store}, {args.splits} splits (seeds {args.seed}–"
+        f"{args.seed + args.splits - 1}), k = {args.k}, vertex cap {args.max_vertices}; "
+        f"{elapsed:.0f} s ({t_compute:.0f} s computing, {args.jobs} processes)"
+    )
+    for degree, table in tables.items():
+        print(f"\n## P{degree}\n")
+        print("| class | " + " | ".join(OUTCOMES) + " |")
+        print("|---|" + "---|" * len(OUTCOMES))
+        for c in CLASSES:
+            print(f"| {c} | " + " | ".join(str(table[c][o]) for o in OUTCOMES) + " |")
+    if args.pairs:
+        print("\n## Pairs of files (decided directly)\n")
+        print("| pair | degree | verdict | distance | bounds | n |")
+        print("|---|---|---|---|---|---|")
+        for pair in args.pairs.split(","):
+            a, b = (str(Path(args.folder) / x) for x in pair.split(":"))
+            for degree in degrees:
+                got = _cached(
+                    [(f"{x}|original|{degree}|{args.k}", x, "original", 0, degree, args.k) for x in (a, b)],
+                    Path(args.cache),
+                    args.jobs,
+                )
+                sa, sb = (got[f"{x}|original|{degree}|{args.k}"] for x in (a, b))
+                if isinstance(sa, str) or isinstance(sb, str):
+                    print(f"| {pair} | P{degree} | not computed: {sa if isinstance(sa, str) else sb} | | | |")
+                    continue
+                if sa.problem != sb.problem:
+                    print(f"| {pair} | P{degree} | different problems {sa.problem} {sb.problem} | | | |")
+                    continue
+                d = decide(sa, sb)
+                print(f"| {pair} | P{degree} | {d.verdict} | {d.distance:.3g} | {d.low:.3g}–{d.high:.3g} | {d.n} |")
+                records.append({"pair": pair, "degree": degree, **d.to_dict()})
+    if args.json:
+        Path(args.json).write_text(json.dumps({"tables": tables, "records": records}, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,454 @@
+"""Same shape, different shapes, or undetermined: the one decision rule behind ``identify``, ``verify`` and ``compare``.
+
+What the error estimates bound
+------------------------------
+A spectrum computed with error estimates carries ``e_i = λ_i(P_p) − λ_i(P_{p+1})``
+from the same cells.  The spaces are nested and conforming, so by the min–max
+principle ``λ_i(P_p) ≥ λ_i(P_{p+1}) ≥ Λ_i``, the exact i-th eigenvalue of the
+discretized geometry: ``U_i = λ_i − e_i`` is an *upper* bound of ``Λ_i`` (up to
+the eigensolver's accuracy, :data:`ROUNDOFF`).  If the degree-(p+1) error is at
+most ``1 − 1/κ`` of the degree-p one (the saturation assumption, with ``κ =``
+:data:`SAFETY` taken from the measured reliability of the estimates,
+``benchmarks/results/estimate-reliability.md``), then ``λ_i − Λ_i ≤ κ e_i`` and
+``L_i = λ_i − κ e_i`` is a lower bound.  κ = 2.5 for P1, 5 for P2 and up on meshes
+(:data:`SAFETY_BY_DEGREE`; the largest ratios measured on real meshes were 1.63 and 3.67 —
+meshes with sharp vertices, whose singular eigenfunctions make raising the degree on fixed
+cells converge slowly), 2 and 1.75 on smooth exact geometry (:data:`SMOOTH_SAFETY_BY_DEGREE`,
+measured 1.34 and 1.15; :func:`smooth_geometry`).  So every exact eigenvalue lies in
+``[L_i, U_i]`` — a one-sided interval of width ``(κ − 1) e_i``.  A spectrum
+without a degree (exact eigenvalues) has ``L = U = λ``.
+
+How two spectra combine
+-----------------------
+A fingerprint value is ``F_i = Λ_i · s`` with the scale ``s`` of the
+normalization (``first``: ``1/Λ_1``; ``slope``: ``Σ j² / Σ j Λ_j``, decreasing in
+every ``Λ_j``; ``area``: the measure; ``none``: 1).  Interval arithmetic on
+``g_i = log F_i`` gives ``g_i ∈ [lo_i, hi_i]`` for each shape (for ``first``
+``g_1 = 0`` exactly).  For shapes ``a`` and ``b`` the true difference
+``δ_i = g_i^a − g_i^b`` lies in ``[lo^a − hi^b, hi^a − lo^b]``, so ``|δ_i|`` lies
+in ``[dmin_i, dmax_i]``.  The distance of the two shapes is the RMS of the
+log-differences over the pair's common values (comparable across pairs of
+different lengths; for small differences it is the RMS relative difference)::
+
+    T = sqrt(mean_i δ_i²),      T_low = rms(dmin) ≤ T ≤ rms(dmax) = T_high.
+
+When two shapes count as the same
+---------------------------------
+When ``T ≤ τ``: their normalized eigenvalues agree to ``τ`` (RMS relative).
+The verdict is
+
+* **same** when ``T_high ≤ τ`` (and at least ``min_values`` values are
+  compared): whatever the exact eigenvalues are within the bounds, the shapes
+  are the same to ``τ``;
+* **different** when ``T_low > τ``: whatever they are, the shapes differ by
+  more than ``τ``;
+* **undetermined** otherwise: the bounds are too wide to decide.  The
+  decision then says by which factor the budgets would have to shrink (the
+  centres of the intervals held fixed), and what mesh size or degree would
+  give that (errors fall like ``h^(2p)``; at degree ``q`` the relative error is
+  predicted as ``(e/λ)^(q/p)`` from the a-priori rate ``(λh²)^p``).
+
+A large error can therefore never make two shapes "the same": it widens
+``[T_low, T_high]`` and gives *undetermined*.  A spectrum without error
+estimates has unknown bounds: ``T_high = ∞`` (never "same"); for ``T_low`` it
+borrows the other spectrum's relative widths (what older stores relied on), so
+a large difference can still say "different".
+
+``τ`` is :data:`SAME_SHAPE_TOLERANCE` (1 %) for identification of copies — every
+disguise a copier applies without changing the surface (rigid motion, scale,
+renumbering, subdivision, vertex noise of 10⁻³ edge lengths: ``T`` < 10⁻⁴)
+is far inside it, while a 1 % stretch of a sphere gives ``T`` = 0.59 % and
+distinct real shapes are tens of percent apart — and
+:data:`PRESERVED_TOLERANCE` (0.1 %) for the quality check of a conversion
+(``verify``), which must see a 1 % stretch as a change.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..solve import Spectrum
+
+__all__ = [
+    "DECIDABLE_NORMALIZATIONS",
+    "DEFAULT_NORMALIZATION",
+    "PRESERVED_TOLERANCE",
+    "ROUNDOFF",
+    "SAFETY",
+    "SAFETY_BY_DEGREE",
+    "SAME_SHAPE_TOLERANCE",
+    "SMOOTH_SAFETY_BY_DEGREE",
+    "Decision",
+    "LogBounds",
+    "compared_length",
+    "decide",
+    "log_bounds",
+    "safety_factor",
+    "smooth_geometry",
+]
+
+#: κ by element degree for meshes and anything not known to be smooth: the exact eigenvalue is at least
+#: ``λ − κ e``.  About 1.4–1.5 × the largest ``E/e`` measured (``benchmarks/estimate_reliability.py``:
+#: P1 1.63, P2 3.67 — real meshes with sharp vertices, against λ(P8) references), rounded up.
+SAFETY_BY_DEGREE = {1: 2.5, 2: 5.0}
+#: κ by element degree for smooth exact geometry (built-in parametrized shapes, boxes, B-spline/NURBS
+#: patches): 1.5 × the largest ``E/e`` measured on exact spectra (P1 1.34, P2 1.15), rounded up.
+SMOOTH_SAFETY_BY_DEGREE = {1: 2.0, 2: 1.75}
+#: κ of a P1 mesh (the default degree and input), for messages.
+SAFETY = SAFETY_BY_DEGREE[1]
+#: Built-in shapes that are not parametrized but whose eigenfunctions are smooth (right-angled corners).
+_SMOOTH_POLYTOPES = ("square", "rectangle", "cube", "box")
+#: Relative accuracy of every computed eigenvalue (eigensolver and round-off).
+ROUNDOFF = 1e-9
+#: τ of identification: normalized spectra within 1 % (RMS relative) are the same shape.
+SAME_SHAPE_TOLERANCE = 1e-2
+#: τ of ``verify``: a conversion preserves the shape when its spectrum is within 0.1 % (RMS relative).
+PRESERVED_TOLERANCE = 1e-3
+#: The normalizations with interval bounds (``spectral-area`` goes through a fit and has none).
+DECIDABLE_NORMALIZATIONS = ("first", "slope", "area", "none")
+#: The one default normalization of ``db query``, ``identify``, ``compare`` and ``mds``.
+DEFAULT_NORMALIZATION = "first"
+
+
+def smooth_geometry(spectrum: Spectrum) -> bool:
+    """Whether ``spectrum`` is of a geometry whose eigenfunctions are smooth, told by its source.
+
+    Built-in parametrized (and implicit) shapes, the boxes, B-spline and NURBS
+    patches are; meshes, in-memory arrays, CAD models (their edges and corners
+    can make eigenfunctions singular) and anything unknown are not, and get
+    the larger κ.
+    """
+    from ..geometry.catalog import SHAPES
+
+    src = spectrum.source
+    info = SHAPES.get(src.split(":", 1)[0])
+    if info is not None and "/" not in src:
+        return info.target.startswith((".parametric.", ".implicit.")) or info.name in _SMOOTH_POLYTOPES
+    return src.startswith("random-bspline") or src.lower().endswith((".json", ".3dm"))
+
+
+def safety_factor(degree: int | None, smooth: bool = False) -> float:
+    """κ for spectra of element degree ``degree`` (degrees above 2 take the P2 value; exact spectra need none)."""
+    if degree is None:
+        return 1.0
+    table = SMOOTH_SAFETY_BY_DEGREE if smooth else SAFETY_BY_DEGREE
+    return table.get(int(degree), table[2])
+
+
+def compared_length(*counts: int, n: int | None = None) -> int:
+    """How many fingerprint values two (or more) spectra are compared on: the one length rule.
+
+    Parameters
+    ----------
+    *counts : int
+        The non-zero eigenvalue counts of the spectra (:attr:`Spectrum.n_nonzero`).
+    n : int, optional
+        The user's choice; it is capped at what every spectrum has.
+
+    Returns
+    -------
+    int
+        ``min(n, *counts)`` — all values the pair has in common when ``n`` is
+        not given, never a store-wide minimum.
+    """
+    common = min(counts) if counts else 0
+    return common if n is None else min(int(n), common)
+
+
+@dataclass(frozen=True)
+class LogBounds:
+    """``log`` of the fingerprint values of one spectrum, with their bounds (see the module docstring).
+
+    Attributes
+    ----------
+    value : (n,) array
+        From the computed eigenvalues.
+    lo, hi : (n,) arrays
+        Bounds of the exact values; ``None`` when the spectrum has no error estimates.
+    eigenvalues, errors : (n,) arrays
+        The non-zero eigenvalues compared and their estimates (zeros if none).
+    """
+
+    value: np.ndarray
+    lo: np.ndarray | None
+    hi: np.ndarray | None
+    eigenvalues: np.ndarray
+    errors: np.ndarray
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the spectrum has bounds (error estimates, or exact eigenvalues)."""
+        return self.lo is not None
+
+
+def _exact(spectrum: Spectrum) -> bool:
+    """A spectrum of exact eigenvalues (no FEM degree)."""
+    return spectrum.degree is None
+
+
+def _log_scale(lam: np.ndarray, normalization: str, spectrum: Spectrum) -> float:
+    """``log s`` of the normalization's scale for eigenvalues ``lam`` (first/slope depend on them)."""
+    if normalization == "first":
+        return -math.log(lam[0])
+    if normalization == "slope":
+        i = np.arange(1, len(lam) + 1, dtype=np.float64)
+        return math.log(i @ i) - math.log(lam @ i)
+    if normalization == "area":
+        return (2.0 / spectrum.dim) * math.log(spectrum.measure)
+    return 0.0
+
+
+def log_bounds(
+    spectrum: Spectrum, n: int, *, normalization: str = DEFAULT_NORMALIZATION, safety: float | None = None
+) -> LogBounds:
+    """The log-fingerprint of ``spectrum`` (``n`` values after the zero modes) and the bounds of its exact values.
+
+    Raises
+    ------
+    ValueError
+        A normalization without bounds, fewer than ``n`` non-zero eigenvalues, or
+        an ``area`` normalization without the measure.
+    """
+    if normalization not in DECIDABLE_NORMALIZATIONS:
+        raise ValueError(
+            f"the same-shape rule needs a normalization with error bounds ({', '.join(DECIDABLE_NORMALIZATIONS)}), "
+            f"not {normalization!r}"
+        )
+    z = spectrum.n_zero_modes
+    lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)[z : z + n]
+    if len(lam) < n or n < 1:
+        raise ValueError(f"cannot compare {n} values: the spectrum has {spectrum.n_nonzero} non-zero eigenvalues")
+    if not np.all(lam > 0) or not np.all(np.isfinite(lam)):
+        raise ValueError("the spectrum's non-zero eigenvalues are not all positive and finite")
+    if normalization == "area" and not (np.isfinite(spectrum.measure) and spectrum.measure > 0):
+        raise ValueError("area normalization needs the spectrum's measure (area or volume)")
+    value = np.log(lam) + _log_scale(lam, normalization, spectrum)
+    if spectrum.errors is None and not _exact(spectrum):
+        return LogBounds(value, None, None, lam, np.zeros(n))
+    e = np.zeros(n) if spectrum.errors is None else np.maximum(np.asarray(spectrum.errors, float)[z : z + n], 0.0)
+    if safety is None:
+        safety = safety_factor(spectrum.degree, smooth_geometry(spectrum))
+    upper = (lam - e) * (1 + ROUNDOFF)
+    lower = np.maximum(lam - safety * e, lam * 1e-300) * (1 - ROUNDOFF)
+    # the scale is monotone (decreasing) in every eigenvalue: its extremes are at the interval's ends
+    lo = np.log(lower) + _log_scale(upper, normalization, spectrum)
+    hi = np.log(upper) + _log_scale(lower, normalization, spectrum)
+    if normalization == "first":  # g_1 = log(Λ_1/Λ_1) = 0 exactly
+        lo[0] = hi[0] = value[0] = 0.0
+    return LogBounds(value, lo, hi, lam, e)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """Result of :func:`decide` for one pair of spectra.
+
+    Attributes
+    ----------
+    verdict : {"same", "different", "undetermined"}
+    n : int
+        Fingerprint values compared.
+    normalization : str
+    tolerance : float
+        τ: the distance up to which the shapes count as the same.
+    distance : float
+        RMS log-difference of the computed fingerprints.
+    low, high : float
+        ``T_low`` and ``T_high``: bounds of the distance of the exact spectra
+        (``high`` is ``inf`` when a spectrum has no error estimates).
+    worst : dict
+        The value that decided (largest ``dmax`` for "same", largest ``dmin`` for
+        "different", widest for "undetermined"): its 1-based index among the
+        non-zero eigenvalues, both eigenvalues and both error estimates.
+    reason : str
+        Which part of the rule gave the verdict.
+    resolution : dict or None
+        For "undetermined": what would decide (see :func:`decide`).
+    bounded : tuple of bool
+        Whether each spectrum had error bounds.
+    """
+
+    verdict: str
+    n: int
+    normalization: str
+    tolerance: float
+    distance: float
+    low: float
+    high: float
+    worst: dict
+    reason: str
+    resolution: dict | None = None
+    bounded: tuple[bool, bool] = (True, True)
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    def to_dict(self) -> dict:
+        """JSON-ready data."""
+        return {
+            "verdict": self.verdict,
+            "n": self.n,
+            "normalization": self.normalization,
+            "tolerance": self.tolerance,
+            "distance": self.distance,
+            "distance_low": self.low,
+            "distance_high": None if math.isinf(self.high) else self.high,
+            "worst": dict(self.worst),
+            "reason": self.reason,
+            "resolution": self.resolution,
+            "error_bounds": list(self.bounded),
+        }
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
+
+
+def _spread(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """``dmin``, ``dmax`` per value; the intervals' half-widths scaled by ``scale`` about their centres."""
+    ca, wa = (a.lo + a.hi) / 2, (a.hi - a.lo) / 2 * scale
+    cb, wb = (b.lo + b.hi) / 2, (b.hi - b.lo) / 2 * scale
+    low, high = (ca - wa) - (cb + wb), (ca + wa) - (cb - wb)
+    return np.maximum(0.0, np.maximum(low, -high)), np.maximum(np.abs(low), np.abs(high))
+
+
+def _borrowed(known: LogBounds, unknown: LogBounds) -> LogBounds:
+    """``unknown`` given the relative widths of ``known`` about its own values (for ``T_low`` only)."""
+    return LogBounds(
+        unknown.value,
+        unknown.value - (known.value - known.lo),
+        unknown.value + (known.hi - known.value),
+        unknown.eigenvalues,
+        unknown.errors,
+    )
+
+
+def decide(
+    a: Spectrum,
+    b: Spectrum,
+    *,
+    normalization: str = DEFAULT_NORMALIZATION,
+    n: int | None = None,
+    tolerance: float = SAME_SHAPE_TOLERANCE,
+    min_values: int = 1,
+    safety: float | None = None,
+) -> Decision:
+    """Same shape, different shapes, or undetermined (see the module docstring for the rule and its claims).
+
+    Parameters
+    ----------
+    a, b : Spectrum
+        Of the same problem kind (:attr:`Spectrum.problem`).
+    normalization : str
+        One of :data:`DECIDABLE_NORMALIZATIONS`.
+    n : int, optional
+        Values compared (:func:`compared_length`: default all the pair has in common).
+    tolerance : float
+        τ.
+    min_values : int
+        Fewest informative values for "same" (with fewer, at most "undetermined").
+    safety : float, optional
+        κ (default :func:`safety_factor` of each spectrum's degree).
+
+    Returns
+    -------
+    Decision
+        ``resolution`` (undetermined only, when both spectra have bounds) holds
+        ``budget_factor`` (by which both bounds must shrink), ``mesh_size_factor``
+        and ``dof_factor`` (at the same degree, errors ∝ h^(2p)) and ``degree``
+        (the lowest degree predicted to decide on the same cells, or None beyond 8).
+    """
+    if a.problem != b.problem:
+        raise ValueError(f"cannot compare spectra of different problems ({a.problem} and {b.problem})")
+    if tolerance < 0:
+        raise ValueError(f"tolerance must be ≥ 0, got {tolerance}")
+    n = compared_length(a.n_nonzero, b.n_nonzero, n=n)
+    if n < 1:
+        raise ValueError("no non-zero eigenvalues in common to compare")
+    ga = log_bounds(a, n, normalization=normalization, safety=safety)
+    gb = log_bounds(b, n, normalization=normalization, safety=safety)
+    informative = n - 1 if normalization == "first" else n
+    distance = _rms(ga.value - gb.value)
+    bounded = (ga.bounded, gb.bounded)
+    if all(bounded):
+        dmin, dmax = _spread(ga, gb)
+        high = _rms(dmax)
+    else:
+        known = ga if ga.bounded else gb if gb.bounded else None
+        if known is None:  # neither has bounds: nothing is proven
+            dmin, dmax = np.zeros(n), np.full(n, np.inf)
+        else:
+            pa = ga if ga.bounded else _borrowed(known, ga)
+            pb = gb if gb.bounded else _borrowed(known, gb)
+            dmin, dmax = _spread(pa, pb)
+            dmax = np.full(n, np.inf)
+        high = math.inf
+    low = _rms(dmin)
+    if low > tolerance:
+        verdict, pick = "different", int(np.argmax(dmin))
+        reason = f"even at the ends of the error bounds the distance is {low:.3g} > τ = {tolerance:g}"
+    elif high <= tolerance and informative >= min_values:
+        verdict, pick = "same", int(np.argmax(dmax))
+        reason = f"even at the ends of the error bounds the distance is {high:.3g} ≤ τ = {tolerance:g}"
+    else:
+        verdict = "undetermined"
+        pick = int(np.argmax(np.where(np.isfinite(dmax), dmax - dmin, np.inf)))
+        if informative < min_values and high <= tolerance:
+            reason = f"only {informative} informative values (a copy needs at least {min_values}): compute more"
+        elif not all(bounded):
+            which = " and ".join(x for x, ok in (("the first", bounded[0]), ("the second", bounded[1])) if not ok)
+            reason = (
+                f"{which} spectrum has no error estimates: the distance {distance:.3g} cannot be bounded above, "
+                "so it is never 'same' (compute it with error estimates)"
+            )
+        else:
+            reason = (
+                f"the error bounds are too wide: the distance is between {low:.3g} and {high:.3g}, "
+                f"on both sides of τ = {tolerance:g}"
+            )
+    resolution = _resolution(a, b, ga, gb, tolerance) if verdict == "undetermined" and all(bounded) else None
+    worst = {
+        "index": pick + 1,
+        "eigenvalues": [float(ga.eigenvalues[pick]), float(gb.eigenvalues[pick])],
+        "errors": [float(ga.errors[pick]), float(gb.errors[pick])],
+        "log_difference": float(ga.value[pick] - gb.value[pick]),
+    }
+    return Decision(
+        verdict, n, normalization, float(tolerance), distance, low, high, worst, reason, resolution, bounded
+    )
+
+
+def _resolution(a: Spectrum, b: Spectrum, ga: LogBounds, gb: LogBounds, tolerance: float) -> dict | None:
+    """What would decide an undetermined pair: the budget factor, and the mesh size or degree that gives it."""
+    centre = _spread(ga, gb, 0.0)[0]
+    gap = _rms(centre)
+    if abs(gap - tolerance) <= 1e-3 * tolerance:
+        return None  # the best estimate sits on τ itself: no resolution decides
+    target_same = gap < tolerance
+
+    def decided(rho: float) -> bool:
+        dmin, dmax = _spread(ga, gb, rho)
+        return _rms(dmax) <= tolerance if target_same else _rms(dmin) > tolerance
+
+    lo, hi = 0.0, 1.0  # decided(lo) holds (the centres), decided(hi) does not
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if decided(mid) else (lo, mid)
+    rho = max(lo, 1e-12)
+    out: dict = {"budget_factor": rho, "toward": "same" if target_same else "different"}
+    degrees = [s.degree for s in (a, b) if s.degree is not None]
+    if not degrees:
+        return out
+    p = max(degrees)
+    dim = a.dim
+    out["mesh_size_factor"] = rho ** (1.0 / (2 * p))
+    out["dof_factor"] = rho ** (-dim / (2.0 * p))
+    rel = max(float(np.max(g.errors / g.eigenvalues)) for g in (ga, gb))
+    degree = None
+    if 0 < rel < 1:
+        for q in range(p + 1, 9):  # predicted relative error at degree q: rel^(q/p) against rel·rho
+            if rel ** (q / p) <= rel * rho:
+                degree = q
+                break
+    out["degree"] = degree
+    return out

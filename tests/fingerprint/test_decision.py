@@ -1,0 +1,172 @@
+"""The same-shape rule on constructed cases of known error: exact spectra plus perturbations of known size.
+
+Every case is built from the exact sphere spectrum ``l(l+1)`` so that the true
+distance of the two exact spectra, the error estimates and the true errors are
+all known; the rule must say "same" inside its bound, "different" beyond it and
+"undetermined" when the bounds straddle it — at 0.99 and 1.01 of each edge.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from shapedna.fingerprint import SAME_SHAPE_TOLERANCE, compare_spectra, decide, verify
+from shapedna.fingerprint.decision import SAFETY, log_bounds
+from shapedna.geometry.known_spectra import sphere_eigenvalues
+from shapedna.solve import Spectrum
+from shapedna.store import Store, identify
+
+TAU = SAME_SHAPE_TOLERANCE
+K = 21  # 0, then 20 non-zero eigenvalues of the unit sphere
+EXACT = sphere_eigenvalues(K)
+# a fixed pattern of signs for the perturbations (its RMS over the 19 free values of "first" is 1)
+SIGNS = np.r_[0.0, 0.0, np.where(np.arange(K - 2) % 3 == 0, 1.0, -1.0)]
+
+
+def _spectrum(lam, errors=None, *, degree=1, source="s", source_hash=""):
+    return Spectrum(
+        eigenvalues=np.asarray(lam, float),
+        degree=degree,
+        n_dofs=1000,
+        boundary="neumann",
+        measure=4 * np.pi,
+        errors=None if errors is None else np.asarray(errors, float),
+        source=source,
+        source_hash=source_hash or source,
+    )
+
+
+def _moved(distance: float) -> np.ndarray:
+    """The exact spectrum with its "first"-normalized log-values moved to log-RMS distance ``distance``."""
+    shift = SIGNS * distance / np.sqrt(np.mean(SIGNS[1:] ** 2))  # RMS over the 20 values (the first is 0)
+    return EXACT * np.exp(shift)
+
+
+def _exact(lam):
+    return _spectrum(lam, degree=None)
+
+
+@pytest.mark.parametrize(("factor", "verdict"), [(0.99, "same"), (1.01, "different"), (1.99, "different")])
+def test_exact_spectra_decide_at_the_tolerance_itself(factor, verdict):
+    d = decide(_exact(EXACT), _exact(_moved(factor * TAU)))
+    assert d.distance == pytest.approx(factor * TAU, rel=1e-9)
+    assert d.low == pytest.approx(d.high, rel=1e-6) and d.verdict == verdict
+
+
+def _with_errors(exact: np.ndarray, estimate: np.ndarray, true_factor: float) -> Spectrum:
+    """A computed spectrum above ``exact`` by ``true_factor`` × its estimates (conforming FEM: λ_h ≥ Λ)."""
+    return _spectrum(exact + true_factor * estimate, estimate)
+
+
+@pytest.mark.parametrize("true_factor", [1.0, 1.5, 0.995 * SAFETY])
+def test_the_verdicts_hold_whenever_the_true_error_is_within_the_safety_factor(true_factor):
+    """Estimates of relative size w; the claim: E ≤ κe ⇒ the exact eigenvalue is in [λ − κe, λ − e]."""
+    w = 1e-3  # relative size of every estimate: bounds of width (κ − 1)w on each eigenvalue
+    estimate = w * EXACT
+    bounds = log_bounds(_with_errors(EXACT, estimate, true_factor), K - 1)
+    truth = np.log(EXACT[1:] / EXACT[1])
+    assert np.all(bounds.lo <= truth + 1e-15) and np.all(truth <= bounds.hi + 1e-15)
+    stored = _with_errors(EXACT, estimate, 1.0)
+    # a copy: the same exact spectrum, whatever its true error within the factor
+    assert decide(_with_errors(EXACT, estimate, true_factor), stored).verdict == "same"
+    # another shape at twice the tolerance: different, whatever its true error within the factor
+    other = _moved(2 * TAU)
+    assert decide(_with_errors(other, w * other, true_factor), stored).verdict == "different"
+
+
+def test_a_budget_wider_than_the_tolerance_is_undetermined_and_says_what_would_decide():
+    wide = 0.02  # relative estimates of 2 %: bounds far wider than τ
+    suspect = _with_errors(EXACT, wide * EXACT, 1.0)
+    d = decide(suspect, _exact(EXACT))
+    assert d.verdict == "undetermined" and d.low < TAU < d.high
+    factor = d.resolution["budget_factor"]
+    assert 0 < factor < 1 and d.resolution["toward"] == "same"
+    # with the estimates shrunk by that factor the same pair is decided (the prediction holds the centres fixed)
+    assert decide(_with_errors(EXACT, 0.99 * factor * wide * EXACT, 1.0), _exact(EXACT)).verdict == "same"
+    assert decide(_with_errors(EXACT, 3 * factor * wide * EXACT, 1.0), _exact(EXACT)).verdict == "undetermined"
+    assert d.resolution["degree"] == 2  # P1 at 2 %: P2 predicted at 0.04 %
+    assert d.resolution["mesh_size_factor"] == pytest.approx(factor**0.5)
+
+
+def test_a_large_error_never_makes_a_copy():
+    """The false-copy mode of the old threshold: a coarse suspect near, but not at, a stored shape."""
+    near = _moved(3 * TAU)
+    for wide in (0.05, 0.2, 0.9):
+        d = decide(_with_errors(near, wide * near, 1.0), _exact(EXACT))
+        assert d.verdict != "same" and d.high > TAU
+
+
+def test_a_row_without_estimates_is_never_the_same_but_can_be_different():
+    stored = _spectrum(EXACT)  # a FEM spectrum (degree 1) without estimates
+    suspect = _with_errors(EXACT, 1e-6 * EXACT, 1.0)
+    same = decide(suspect, stored)
+    assert same.verdict == "undetermined" and same.high == np.inf and "no error estimates" in same.reason
+    assert decide(_with_errors(_moved(5 * TAU), 1e-6 * EXACT, 1.0), stored).verdict == "different"
+
+
+def test_store_identification_one_shape_one_vote_and_its_exit_codes(tmp_path, capsys):
+    from shapedna.cli.main import main
+
+    others = [_moved(f * TAU) for f in (4, 9, 15)]
+    path = tmp_path / "s.sqlite"
+    with Store(path) as db:
+        db.add(_spectrum(EXACT, 1e-5 * EXACT, source="x"), name="x")
+        # the same shape again at fewer eigenvalues: one shape, one vote (not "ambiguous" between its rows)
+        db.add(_spectrum(EXACT[:12], 1e-5 * EXACT[:12], source="x"), name="x-short")
+        for i, lam in enumerate(others):
+            db.add(_spectrum(lam, 1e-5 * lam, source=f"o{i}"), name=f"o{i}")
+        copy = identify(_spectrum(EXACT * 2.5, 1e-5 * EXACT * 2.5, source="suspect"), db)
+        assert copy.verdict == "copy" and copy.match.name in ("x", "x-short")
+        assert set(copy.match.same_shape_rows) == {1, 2} and copy.runner_up.name == "o0"
+        assert copy.runner_up.decision == "different"
+        far = identify(_spectrum(_moved(30 * TAU), 1e-5 * EXACT, source="far"), db)
+        assert far.verdict == "no copy" and all(c.decision == "different" for c in far.candidates)
+        unsure = identify(_spectrum(EXACT, 0.03 * EXACT, source="coarse"), db)
+        assert unsure.verdict == "undetermined" and unsure.match is None and unsure.resolution["degree"] >= 2
+    for lam, errors, status, word in (
+        (EXACT * 2.5, 1e-5, 0, "verdict: copy of #"),
+        (_moved(30 * TAU), 1e-5, 3, "verdict: no copy"),
+        (EXACT, 0.03, 4, "verdict: undetermined"),
+    ):
+        spec = tmp_path / "q.json"
+        spec.write_text(json.dumps(_spectrum(lam, errors * np.asarray(lam), source="q").to_dict()))
+        assert main(["identify", str(spec), "--db", str(path)]) == status
+        out = capsys.readouterr().out
+        assert word in out and "worst λ" in out
+        assert main(["identify", str(spec), "--db", str(path), "--json"]) == status
+        data = json.loads(capsys.readouterr().out)
+        assert {"verdict", "match", "runner_up", "candidates", "n", "notes", "decision", "tolerance"} <= set(data)
+        worst = data["decision"]["worst"]
+        assert len(worst["eigenvalues"]) == 2 and len(worst["errors"]) == 2 and worst["index"] >= 1
+
+
+def test_a_row_that_cannot_be_compared_is_skipped_with_a_warning_and_the_rest_answer(tmp_path, caplog):
+    with Store(tmp_path / "s.sqlite") as db:
+        db.add(_spectrum(EXACT, 1e-5 * EXACT, source="x"), name="x")
+        db.add(_spectrum(_moved(9 * TAU), 1e-5 * EXACT, source="o"), name="o")
+        # two components, but only one zero computed: its "zero modes" are 0 and 2
+        bad = _spectrum(EXACT, 1e-5 * EXACT, source="bones")
+        db.add(Spectrum(**{**bad.__dict__, "n_components": 2}), name="bones")
+        with caplog.at_level("WARNING"):
+            result = identify(_spectrum(EXACT, 1e-5 * EXACT, source="q"), db)
+        assert result.verdict == "copy" and result.match.name == "x"
+        assert "#3" in caplog.text and "cannot be compared" in caplog.text
+        assert [row.name for _, row in db.query(_spectrum(EXACT, source="q"))] == ["x", "o"]
+
+
+def test_verify_says_when_the_difference_is_one_uniform_scale():
+    a = _spectrum(EXACT, 1e-6 * EXACT)
+    bigger = _spectrum(EXACT / 2.5**2, 1e-6 * EXACT / 2.5**2)  # ×2.5 in length
+    result = verify(a, bigger)
+    assert result.verdict == "changed" and result.uniform_scale == pytest.approx(2.5, rel=1e-9)
+    assert "uniform scale ×2.5" in " ".join(result.notes)
+    assert verify(a, bigger, normalization="first").verdict == "preserved"
+
+
+def test_compare_reports_the_rule_beside_its_threshold_when_estimates_exist():
+    a = _spectrum(EXACT, 1e-6 * EXACT)
+    b = _spectrum(_moved(0.5 * TAU), 1e-6 * EXACT)
+    c = compare_spectra(a, b)
+    assert c.rule is not None and c.rule.verdict == "same" and c.to_dict()["rule"]["verdict"] == "same"
+    assert compare_spectra(_spectrum(EXACT), b).rule is None
