@@ -16,12 +16,22 @@ renumbered — vertices and triangles in a random order):
     midpoint subdivision (each triangle into four; the same polyhedron), when
     the subdivided mesh stays under the vertex cap;
 ``noisy``
-    every vertex moved along its normal by N(0, σ²), σ = 10⁻³ × the mean edge length.
+    every vertex moved along its normal by N(0, σ²), σ = 10⁻³ × the mean edge length;
+``decimated``
+    half the triangles removed by quadric edge collapse (``fast_simplification``, extra ``bench``):
+    another polyhedron, reported as its own class (a copy, no copy or undetermined may each be right).
+
+``--same A=B;C=D`` names files that are one surface (renumbered or re-meshed copies in the
+collection itself): a suspect matched to any file of its group is right, and a non-member whose
+group has a stored file is a "stored alias" that should be found.  Where P1 and P2 both run, the P1
+table has a second version "after --refine": each undetermined suspect decided again with the P2
+spectra of itself and of its undecided candidates, as ``identify --refine`` does.  ``db query``'s
+first hit is scored too (the original, or a file of its group, first).
 
 The rule's constants (τ, κ, the minimum number of values) are the library's,
 fixed before this runs.  Expected: 0 false copies (a non-member called a copy,
 or a copy called a copy of the wrong shape), every disguised copy "copy of the
-right shape", few non-members undetermined at P2.  Each spectrum is computed
+right shape", few non-members undetermined at P2.  The time printed is the whole run's.  Each spectrum is computed
 once per degree (cached in ``--cache``) and reused across splits; files that
 cannot be read, have several components, or exceed ``--max-vertices`` are listed
 and left out.  ``--pairs`` decides given pairs of files directly (different
@@ -32,6 +42,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import importlib.util
 import json
 import logging
 import pickle
@@ -44,8 +55,10 @@ from pathlib import Path
 import numpy as np
 
 MESH_SUFFIXES = (".off", ".ply", ".stl", ".obj")
-DISGUISES = ("moved", "subdivided", "noisy")
-CLASSES = (*DISGUISES, "non-member")
+DISGUISES = ("moved", "subdivided", "noisy", "decimated")
+#: Copies that are the stored surface itself: "copy of the right shape" is the one right answer.
+SAME_SURFACE = ("moved", "subdivided", "noisy")
+CLASSES = (*DISGUISES, "non-member", "stored alias")
 OUTCOMES = ("copy (right)", "copy (WRONG)", "no copy", "undetermined")
 
 
@@ -86,6 +99,10 @@ def disguise(points: np.ndarray, faces: np.ndarray, kind: str, seed: int) -> tup
     rng = np.random.default_rng(seed)
     if kind == "subdivided":
         points, faces = subdivide(points, faces)
+    elif kind == "decimated":
+        import fast_simplification  # extra "bench"
+
+        points, faces = fast_simplification.simplify(points, faces.astype(np.int64), target_reduction=0.5)
     elif kind == "noisy":
         e = np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
         sigma = 1e-3 * np.linalg.norm(points[e[:, 0]] - points[e[:, 1]], axis=1).mean()
@@ -154,6 +171,13 @@ def _cached(tasks: list[tuple], cache: Path, jobs: int) -> dict[str, object]:
     return out
 
 
+def _outcome(result, truth: set[str]) -> str:
+    """The confusion-table column of one identification against the names that are the suspect's surface."""
+    if result.verdict != "copy":
+        return result.verdict
+    return "copy (right)" if result.match.name in truth else "copy (WRONG)"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("folder")
@@ -167,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cache", default=".identification-cache", help="folder of computed spectra")
     ap.add_argument("--pairs", default="", help="comma-separated A:B file pairs decided directly")
+    ap.add_argument("--same", default="", help="files that are one surface: A=B;C=D=E (see the docstring)")
     ap.add_argument("--json", help="write every outcome to this file")
     args = ap.parse_args(argv)
     _quiet()
@@ -195,6 +220,8 @@ def main(argv: list[str] | None = None) -> int:
             for kind in DISGUISES:
                 if kind == "subdivided" and 4 * n > args.max_vertices:
                     continue
+                if kind == "decimated" and importlib.util.find_spec("fast_simplification") is None:
+                    continue
                 seed = int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
                 tasks.append((f"{f}|{kind}|{degree}|{args.k}", f, kind, seed, degree, args.k))
     spectra = _cached(tasks, Path(args.cache), args.jobs)
@@ -202,52 +229,83 @@ def main(argv: list[str] | None = None) -> int:
     failed = sorted({k: v for k, v in spectra.items() if isinstance(v, str)}.items())
     for key, why in failed:
         print(f"#   failed {key}: {why}")
+    groups = {}
+    for group in filter(None, args.same.split(";")):
+        names = [x.strip() for x in group.split("=")]
+        for x in names:
+            groups[x] = set(names)
     records = []
-    tables = {}
+    tables, refined_tables, ranked = {}, {}, {}
+
+    def spectrum_of(f: str, kind: str, degree: int):
+        s = spectra.get(f"{f}|{kind}|{degree}|{args.k}")
+        return None if s is None or isinstance(s, str) else s
+
     for degree in degrees:
         table = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
+        refined = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
+        first_right = [0, 0]
         for split in range(args.splits):
             rng = np.random.default_rng(args.seed + split)
-            ok = [f for f, _ in usable if not isinstance(spectra.get(f"{f}|original|{degree}|{args.k}"), str)]
+            ok = [f for f, _ in usable if spectrum_of(f, "original", degree) is not None]
             order = [ok[i] for i in rng.permutation(len(ok))]
             members, others = order[: args.store], order[args.store :]
+            stored_names = {Path(f).name for f in members}
             with Store(":memory:") as db:
+                by_name = {}
                 for f in members:
-                    db.add(spectra[f"{f}|original|{degree}|{args.k}"], name=Path(f).name)
-                suspects = [(f, kind, f) for f in members for kind in DISGUISES]
-                suspects += [(f, "non-member", None) for f in others]
-                for f, kind, truth in suspects:
-                    key = f"{f}|{'original' if kind == 'non-member' else kind}|{degree}|{args.k}"
-                    s = spectra.get(key)
-                    if s is None or isinstance(s, str):
+                    by_name[Path(f).name] = db.add(spectrum_of(f, "original", degree), name=Path(f).name)
+                suspects = [(f, kind) for f in members for kind in DISGUISES]
+                suspects += [(f, "original") for f in others]
+                for f, kind in suspects:
+                    s = spectrum_of(f, kind, degree)
+                    if s is None:
                         continue
+                    name = Path(f).name
+                    truth = groups.get(name, {name})
+                    cls = kind
+                    if kind == "original":
+                        cls = "stored alias" if truth & stored_names else "non-member"
                     result = identify(s, db)
-                    if result.verdict == "copy":
-                        right = truth is not None and result.match.name == Path(truth).name
-                        outcome = "copy (right)" if right else "copy (WRONG)"
-                    else:
-                        outcome = result.verdict
-                    table[kind][outcome] += 1
+                    outcome = _outcome(result, truth)
+                    table[cls][outcome] += 1
+                    if cls in SAME_SURFACE:
+                        hits = db.query(s, top=1)
+                        first_right[0] += bool(hits) and hits[0][1].name in truth
+                        first_right[1] += 1
+                    after = outcome
+                    finer = spectrum_of(f, kind, degree + 1)
+                    if outcome == "undetermined" and degree + 1 in degrees and finer is not None:
+                        swap = {
+                            c.id: spectrum_of(str(Path(args.folder) / c.name), "original", degree + 1)
+                            for c in result.undecided
+                        }
+                        swap = {i: x for i, x in swap.items() if x is not None}
+                        after = _outcome(identify(finer, db, replacements=swap), truth)
+                    refined[cls][after] += 1
                     c = result.match or (result.candidates[0] if result.candidates else None)
                     records.append(
                         {
                             "degree": degree,
                             "split": split,
-                            "suspect": Path(f).name,
-                            "class": kind,
+                            "suspect": name,
+                            "class": cls,
                             "outcome": outcome,
+                            "after_refine": after,
                             "nearest": c.name if c else None,
                             "distance": c.distance if c else None,
                             "bounds": [c.distance_low, c.distance_high] if c else None,
                             "resolution": result.resolution,
                         }
                     )
-                    if outcome == "copy (WRONG)" or (kind != "non-member" and outcome != "copy (right)"):
+                    if outcome == "copy (WRONG)" or (cls in SAME_SURFACE and outcome != "copy (right)"):
+                        bounds = f" [{c.distance_low:.3g}, {c.distance_high}]" if c else ""
                         print(
-                            f"#   P{degree} split {split}: {Path(f).name} ({kind}) → {outcome}"
-                            + (f" {c.name} at {c.distance:.3g} [{c.distance_low:.3g}, {c.distance_high}]" if c else "")
+                            f"#   P{degree} split {split}: {name} ({cls}) → {outcome}"
+                            + (f" {c.name} at {c.distance:.3g}{bounds}" if c else "")
+                            + (f"; after --refine: {after}" if after != outcome else "")
                         )
-        tables[degree] = table
+        tables[degree], refined_tables[degree], ranked[degree] = table, refined, first_right
     elapsed = time.perf_counter() - t0
     print(
         f"\n# {len(usable)} meshes, store of {args.store}, {args.splits} splits (seeds {args.seed}–"
@@ -255,11 +313,18 @@ def main(argv: list[str] | None = None) -> int:
         f"{elapsed:.0f} s ({t_compute:.0f} s computing, {args.jobs} processes)"
     )
     for degree, table in tables.items():
-        print(f"\n## P{degree}\n")
-        print("| class | " + " | ".join(OUTCOMES) + " |")
-        print("|---|" + "---|" * len(OUTCOMES))
-        for c in CLASSES:
-            print(f"| {c} | " + " | ".join(str(table[c][o]) for o in OUTCOMES) + " |")
+        versions = [("", table)]
+        if degree + 1 in tables:
+            versions.append((f" after --refine (undetermined decided again at P{degree + 1})", refined_tables[degree]))
+        for title, t in versions:
+            print(f"\n## P{degree}{title}\n")
+            print("| class | " + " | ".join(OUTCOMES) + " |")
+            print("|---|" + "---|" * len(OUTCOMES))
+            for c in CLASSES:
+                if sum(t[c].values()):
+                    print(f"| {c} | " + " | ".join(str(t[c][o]) for o in OUTCOMES) + " |")
+        right, total = ranked[degree]
+        print(f"\n`db query` at P{degree}: the original first for {right} of {total} same-surface copies")
     if args.pairs:
         print("\n## Pairs of files (decided directly)\n")
         print("| pair | degree | verdict | distance | bounds | n |")

@@ -134,7 +134,7 @@ def main() -> None:
                 from shapedna.fingerprint import fingerprint
 
                 q = fingerprint(query, normalization=norm, n=args.k).values
-                d = np.sqrt(((mat - q) ** 2).sum(axis=1))
+                d = np.sqrt(((np.log(mat) - np.log(q)) ** 2).mean(axis=1))  # the default distance, log-rms
                 brute = ids[np.lexsort((ids, d))[:10]].tolist()
                 del mat
                 found = hits[0][1].spectrum.source == query.source

@@ -94,13 +94,14 @@ class SpectraMatrix:
             ok = np.zeros(len(zeros), dtype=bool)
             with np.errstate(invalid="ignore", over="ignore"):
                 finite = np.isfinite(lam.sum(axis=1))
-                for z in np.unique(zeros):  # usually one value: slices, no gather
+                present = np.flatnonzero(np.bincount(zeros, minlength=1))
+                for z in present:  # usually one value: slices, no gather
                     if z >= k:
                         continue
-                    rows = np.flatnonzero(zeros == z)
-                    part = lam[rows] if len(rows) < len(zeros) else lam
-                    first = part[:, z]
-                    good = finite[rows] & (first > 0) & (part[:, z:].min(axis=1) > 0)
+                    rows = slice(None) if len(present) == 1 else np.flatnonzero(zeros == z)
+                    part = lam[rows]
+                    first = part[:, z]  # ascending rows: the first kept value positive means all are
+                    good = finite[rows] & (first > 0)
                     if z:
                         good &= np.abs(part[:, :z]).max(axis=1) <= ZERO_TOLERANCE * first
                     ok[rows] = good
@@ -109,16 +110,23 @@ class SpectraMatrix:
 
     def uncomparable(self, problem: tuple[int, bool] | None) -> np.ndarray:
         """Ids of the stored spectra of kind ``problem`` that no query can use (see :meth:`_comparable`)."""
-        bad = [g[0][_of_problem(g[3], g[2], problem) & ~self._comparable(i)] for i, g in enumerate(self.groups)]
-        return np.sort(np.concatenate(bad)) if bad else np.zeros(0, dtype=np.int64)
+        key = ("uncomparable", problem)
+        if key not in self._masks:
+            bad = [g[0][_of_problem(g[3], g[2], problem) & ~self._comparable(i)] for i, g in enumerate(self.groups)]
+            self._masks[key] = np.sort(np.concatenate(bad)) if bad else np.zeros(0, dtype=np.int64)
+        return self._masks[key]
 
     def nonzero_counts(self, problem: tuple[int, bool] | None) -> np.ndarray:
         """The distinct non-zero eigenvalue counts of the comparable spectra of kind ``problem``, ascending."""
-        counts = [
-            (lam.shape[1] - zeros)[_of_problem(dims, dirichlet, problem) & self._comparable(g)]
-            for g, (_, zeros, dirichlet, dims, _, lam) in enumerate(self.groups)
-        ]
-        return np.unique(np.concatenate(counts)) if counts else np.zeros(0, dtype=np.int64)
+        key = ("counts", problem)
+        if key not in self._masks:
+            counts = [
+                lam.shape[1]
+                - np.flatnonzero(np.bincount(zeros[_of_problem(dims, dirichlet, problem) & self._comparable(g)]))
+                for g, (_, zeros, dirichlet, dims, _, lam) in enumerate(self.groups)
+            ]
+            self._masks[key] = np.unique(np.concatenate(counts)) if counts else np.zeros(0, dtype=np.int64)
+        return self._masks[key]
 
     def _selected(
         self, n: int, problem: tuple[int, bool] | None, count: int | None = None
