@@ -102,7 +102,11 @@ def disguise(points: np.ndarray, faces: np.ndarray, kind: str, seed: int) -> tup
     elif kind == "decimated":
         import fast_simplification  # extra "bench"
 
-        points, faces = fast_simplification.simplify(points, faces.astype(np.int64), target_reduction=0.5)
+        points, faces = fast_simplification.simplify(  # writable C-ordered copies (it refuses read-only arrays)
+            np.array(points, dtype=np.float64, order="C"),
+            np.array(faces, dtype=np.int64, order="C"),
+            target_reduction=0.5,
+        )
     elif kind == "noisy":
         e = np.vstack([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
         sigma = 1e-3 * np.linalg.norm(points[e[:, 0]] - points[e[:, 1]], axis=1).mean()
@@ -143,9 +147,9 @@ def compute(task: tuple) -> tuple[str, object]:
     points, faces, why = load(path)
     if why:
         return key, why
-    if kind != "original":
-        points, faces = disguise(points, faces, kind, seed)
     try:
+        if kind != "original":
+            points, faces = disguise(points, faces, kind, seed)
         mesh = TriangleMesh(points, faces, source=f"{Path(path).name} {kind}")
         return key, compute_spectrum(mesh, k=k, degree=degree, estimate_errors=True)
     except Exception as err:  # recorded and reported, never silent

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from ._version import __version__
 from .fem.discretize import discretize
@@ -22,9 +23,10 @@ from .geometry.io import read_recipe
 from .geometry.meshing.tetrahedralize import enclosed_solid
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
+from .solve.components import smallest_eigenpairs_by_component
 from .solve.eigen import check_solver_options
 from .solve.memory import check_memory, parse_memory_limit
-from .solve.spectrum import BOUNDARY_CONDITIONS
+from .solve.spectrum import BOUNDARY_CONDITIONS, EigenResult
 
 __all__ = ["compute_spectrum"]
 
@@ -50,7 +52,7 @@ def compute_spectrum(
     height_scale: float = 0.1,
     estimate_errors: bool = False,
     solid: bool = False,
-    weld: bool = True,
+    weld: bool | str = True,
     memory_limit: float | str | None = None,
     unit: str | None = None,
     heal: float | None = None,
@@ -97,9 +99,11 @@ def compute_spectrum(
         Fingerprint the solid enclosed by the (closed) surface instead of the
         surface: it is tetrahedralized by TetGen with target edge length ``h``
         (see :func:`shapedna.geometry.meshing.tetrahedralize.enclosed_solid`; extra ``solid``).
-    weld : bool
-        Weld the coincident vertices of a mesh read from a file or memory (default; reported
-        in ``Spectrum.notes``); ``False`` keeps the cut they make.  ``Spectrum.recipe`` records
+    weld : bool or {"manifold", "all", "none"}
+        Weld the coincident vertices of a mesh read from a file or memory where the weld closes a
+        crack (default, ``True``/``"manifold"``; welds that would make the surface non-manifold are
+        not made; both reported in ``Spectrum.notes``), every one (``"all"``), or none (``False``:
+        the cut they make is kept; see :mod:`shapedna.geometry.mesh.weld`).  ``Spectrum.recipe`` records
         it, with the repair (see :func:`shapedna.geometry.io.read_recipe`).
     memory_limit : float or str, optional
         Bytes the computation may use (``8e9``, ``"8G"``; ``"inf"``: no check).  Default: the cgroup
@@ -152,15 +156,16 @@ def compute_spectrum(
     if free is not None:
         a, b = a[free][:, free], b[free][:, free]
     solver_options = {"method": method, "backend": backend, "check": check, "seed": seed}
-    result = smallest_eigenpairs(
-        a,
-        b,
-        k,
-        vectors=vectors,
-        factor_bytes=estimate_factor_bytes(a.shape[0], shape.dim),
-        dim=shape.dim,
-        **solver_options,
-    )
+
+    def solve(a: sp.sparray, b: sp.sparray, k: int, *, vectors: bool) -> EigenResult:
+        factor_bytes = estimate_factor_bytes(a.shape[0], shape.dim)
+        return smallest_eigenpairs(a, b, k, vectors=vectors, factor_bytes=factor_bytes, dim=shape.dim, **solver_options)
+
+    if shape.n_components > 1:  # one solve per component: no multiplicity beyond one component's
+        result = smallest_eigenpairs_by_component(a, b, k, solve, vectors=vectors)
+        notes.append(f"{shape.n_components} components: their eigenproblems solved one by one and merged")
+    else:
+        result = solve(a, b, k, vectors=vectors)
     vecs = result.eigenvectors
     if vecs is not None and free is not None:
         vecs = _with_dirichlet_zeros(vecs, free, dofmap.n_dofs)

@@ -47,7 +47,7 @@ def test_duplicated_seam_is_welded_to_the_square(tmp_path):
     np.testing.assert_allclose(s.eigenvalues, exact, rtol=1e-3, atol=1e-8)
     assert s.n_components == 1 and s.n_zero_modes == 1
     assert any(n.startswith("welded 7 coincident vertices") for n in s.notes)
-    assert s.recipe == "read-v2;weld"
+    assert s.recipe == "read-v3;weld=manifold"
 
 
 def test_no_weld_keeps_the_cut_two_rectangles(tmp_path, capsys):
@@ -56,33 +56,38 @@ def test_no_weld_keeps_the_cut_two_rectangles(tmp_path, capsys):
     s = compute_spectrum(path, k=4, degree=3, weld=False)
     # two ½ × 1 rectangles: each has 0 and π², 4π², ...
     np.testing.assert_allclose(s.eigenvalues, np.pi**2 * np.array([0, 0, 1, 1]), rtol=1e-3, atol=1e-8)
-    assert s.n_components == 2 and s.recipe == "read-v2;no-weld"
+    assert s.n_components == 2 and s.recipe == "read-v3;no-weld"
     assert not any("welded" in n for n in s.notes)
     out = tmp_path / "s.json"
     assert main(["spectrum", str(path), "-k", "3", "--no-weld", "-o", str(out)]) == 0
-    assert '"recipe": "read-v2;no-weld"' in out.read_text()
+    assert '"recipe": "read-v3;no-weld"' in out.read_text()
 
 
 def test_weld_that_collapses_a_triangle_is_degenerate_and_drop_degenerate_repairs_it(tmp_path):
-    # vertex 4 is a copy of vertex 2, so triangle (1, 2, 4) collapses when welded
+    # vertex 4 is a copy of vertex 2, so triangle (1, 2, 4) collapses when welded: not welded, it has zero area
     text = "OFF\n5 3 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n1 1 0\n3 0 1 2\n3 0 2 3\n3 1 2 4\n"
     path = tmp_path / "collapse.off"
     path.write_text(text)
-    with pytest.raises(DegenerateMeshError, match="1 repeats a vertex") as info:
+    with pytest.raises(DegenerateMeshError, match="zero area"):
         load_shape(path)
+    with pytest.raises(DegenerateMeshError, match="1 repeats a vertex") as info:
+        load_shape(path, weld="all")
     assert str(path) in str(info.value) and "--repair drop-degenerate" in str(info.value)
     assert "repair='drop-degenerate'" in str(info.value)
-    mesh = load_shape(path, repair="drop-degenerate")
-    assert mesh.n_cells == 2 and mesh.area == pytest.approx(1.0)
+    for weld in (True, "all"):
+        mesh = load_shape(path, repair="drop-degenerate", weld=weld)
+        assert mesh.n_cells == 2 and mesh.area == pytest.approx(1.0)
 
 
-def test_weld_that_makes_an_edge_nonmanifold_says_so(tmp_path):
+def test_weld_that_would_make_an_edge_nonmanifold_is_not_made(tmp_path):
     # a fin: the third triangle's vertices 4, 5 are copies of the square's diagonal 0–2
     text = SQUARE.replace("4 2 0", "7 3 0").replace("3 0 1 2", "0 0 0\n1 1 0\n0.5 0.5 1\n3 0 1 2") + "3 4 5 6\n"
     path = tmp_path / "fin.off"
     path.write_text(text)
-    with pytest.raises(NonManifoldError, match="--no-weld") as info:
-        compute_spectrum(path, k=3)
+    s = compute_spectrum(path, k=3)  # the fin stays a piece of its own: two components
+    assert s.n_components == 2 and any("kept 2 coincident vertices apart" in n for n in s.notes)
+    with pytest.raises(NonManifoldError, match="--weld all") as info:
+        compute_spectrum(path, k=3, weld="all")
     assert str(path) in str(info.value)
 
 
@@ -183,4 +188,4 @@ def test_stl_with_a_collapsed_facet_is_repaired_on_request(tmp_path):
     with pytest.raises(DegenerateMeshError, match="--repair drop-degenerate"):
         load_shape(path)
     s = compute_spectrum(path, k=3, repair="drop-degenerate")
-    assert s.measure == pytest.approx(1.0) and s.recipe == "read-v2;weld;repair=drop-degenerate"
+    assert s.measure == pytest.approx(1.0) and s.recipe == "read-v3;weld=manifold;repair=drop-degenerate"

@@ -66,8 +66,8 @@ def test_triangle_repeating_a_vertex_is_degenerate_and_can_be_dropped():
 def test_weld_maps_copies_to_the_earliest_vertex_and_keeps_the_points():
     pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 1e-14], [1, 1, 0]], float)
     cells = np.array([[0, 1, 2], [3, 4, 2]])
-    welded, n = weld_cells(pts, cells)
-    assert n == 1 and welded.tolist() == [[0, 1, 2], [1, 4, 2]]
+    welded, n, kept = weld_cells(pts, cells)
+    assert n == 1 and kept == 0 and welded.tolist() == [[0, 1, 2], [1, 4, 2]]
     far = pts.copy()
     far[3, 2] = 1e-9  # 1e-9 of the diagonal apart: not coincident
-    assert weld_cells(far, cells) == (cells, 0)
+    assert weld_cells(far, cells) == (cells, 0, 0)

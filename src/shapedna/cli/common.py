@@ -16,6 +16,7 @@ from ..compute import compute_spectrum
 from ..errors import ShapeDNAError, StoreError
 from ..fingerprint import DEFAULT_NORMALIZATION, NORMALIZATIONS
 from ..geometry import Shape, load_shape
+from ..geometry.mesh.weld import WELD_MODES
 from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
 from ..solve.backends import BACKENDS
@@ -78,10 +79,13 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         help="repair on request: drop zero-area triangles (changes the mesh; reported)",
     )
     sp.add_argument(
-        "--no-weld",
-        action="store_true",
-        help="keep coincident vertices of a mesh apart (default: weld them, reported; apart, they cut the surface)",
+        "--weld",
+        choices=WELD_MODES,
+        default="manifold",
+        help="coincident vertices of a mesh: manifold (default) welds those whose weld closes a crack and keeps "
+        "apart those where the surface touches itself; all welds every one; none keeps them apart (reported)",
     )
+    sp.add_argument("--no-weld", dest="weld", action="store_const", const="none", help="the same as --weld none")
     sp.add_argument("--allow-nonmanifold", action="store_true", help="accept edges shared by >2 triangles")
     sp.add_argument(
         "--unit",
@@ -151,7 +155,7 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         height_scale=args.height_scale,
         estimate_errors=getattr(args, "estimate_errors", False),
         solid=getattr(args, "solid", False),
-        weld=not getattr(args, "no_weld", False),
+        weld=getattr(args, "weld", "manifold"),
         memory_limit=getattr(args, "memory_limit", None),
         unit=getattr(args, "unit", None),
         heal=getattr(args, "heal", None),
@@ -238,7 +242,7 @@ def shape_of(source: str, args: argparse.Namespace) -> Shape:
         resolution=args.resolution,
         repair=args.repair,
         height_scale=args.height_scale,
-        weld=not getattr(args, "no_weld", False),
+        weld=getattr(args, "weld", "manifold"),
         unit=getattr(args, "unit", None),
         heal=getattr(args, "heal", None),
     )

@@ -353,7 +353,9 @@ def compute_stored(row, degree: int, k: int):
     from ..compute import compute_spectrum
 
     s = row.spectrum
-    weld = "weld" in s.recipe.split(";") if s.recipe else True
+    from ..geometry.io import recipe_weld
+
+    weld = recipe_weld(s.recipe)
     return compute_spectrum(s.source, k=k, degree=degree, bc=s.boundary, estimate_errors=True, weld=weld)
 
 

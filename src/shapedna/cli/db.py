@@ -204,7 +204,7 @@ def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[
     spectrum replaces them.
     """
     todo, stale = [], {}
-    recipe_now = read_recipe(weld=not getattr(args, "no_weld", False), repair=args.repair)
+    recipe_now = read_recipe(weld=getattr(args, "weld", "manifold"), repair=args.repair)
     for source in sources:
         rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
         if any(recipe == recipe_now for _, _, recipe in rows):
@@ -225,7 +225,7 @@ def _reading_hash(source: str, args: argparse.Namespace) -> str | None:
         if spectrum is not None:
             return spectrum.source_hash or spectrum.source
         kw = {"h": args.h, "resolution": args.resolution, "repair": args.repair, "height_scale": args.height_scale}
-        kw["weld"] = not getattr(args, "no_weld", False)
+        kw["weld"] = getattr(args, "weld", "manifold")
         return load_shape(source, **kw).content_hash()
     except (Exception, SystemExit):  # whatever it is, computing it will record it
         return None

@@ -33,6 +33,7 @@ from .._optional import available
 from ..errors import ShapeSpecError, UnsupportedFormatError, UnsupportedShapeError
 from .catalog import SHAPES, shape_from_spec
 from .mesh.triangle import REPAIRS
+from .mesh.weld import weld_mode
 from .mesh_files import (
     POINT_CLOUD_REMEDY,
     check_input_file,
@@ -54,6 +55,7 @@ __all__ = [
     "load_shape",
     "read_recipe",
     "read_shape",
+    "recipe_weld",
     "register_coercion",
     "register_reader",
 ]
@@ -66,15 +68,30 @@ SHAPE_FILE_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", "
 
 #: How files and in-memory meshes are read (welding, checks, quad splits); a change of reading
 #: that changes the meshes it gives bumps it, so that spectra read the old way are not mixed in.
-READ_RECIPE_VERSION = "read-v2"
+READ_RECIPE_VERSION = "read-v3"
 
 #: Point clouds (no surface): refused with what to do.
 POINT_CLOUD_SUFFIXES = (".xyz", ".pts", ".las", ".laz", ".pcd", ".pwn", ".e57")
 
 
-def read_recipe(*, weld: bool = True, repair: str | None = None) -> str:
-    """The canonical description of how the input was read, e.g. ``"read-v2;weld;repair=drop-degenerate"``."""
-    return ";".join([READ_RECIPE_VERSION, "weld" if weld else "no-weld", *([f"repair={repair}"] if repair else [])])
+def read_recipe(*, weld: bool | str = True, repair: str | None = None) -> str:
+    """The canonical description of how the input was read, e.g. ``"read-v3;weld=manifold;repair=drop-degenerate"``.
+
+    ``read-v2`` recipes said ``weld`` for what is now ``weld=all``.
+    """
+    mode = weld_mode(weld)
+    welding = "no-weld" if mode == "none" else f"weld={mode}"
+    return ";".join([READ_RECIPE_VERSION, welding, *([f"repair={repair}"] if repair else [])])
+
+
+def recipe_weld(recipe: str) -> bool | str:
+    """The ``weld`` argument a stored recipe was read with (``True`` for recipes before recipes were kept)."""
+    parts = recipe.split(";") if recipe else []
+    if "no-weld" in parts:
+        return False
+    if "weld" in parts:  # read-v2: every coincident group was welded
+        return "all"
+    return next((p.split("=", 1)[1] for p in parts if p.startswith("weld=")), True)
 
 
 @dataclass(frozen=True)
@@ -89,7 +106,7 @@ class ReadOptions:
         Repair asked for (see :data:`~shapedna.geometry.mesh.triangle.REPAIRS`).
     height_scale : float
         Height of an image's brightest pixel.
-    weld : bool
+    weld : bool or {"manifold", "all", "none"}
         Weld coincident vertices of meshes (see :mod:`~shapedna.geometry.mesh.weld`).
     unit : str or None
         CAD models: convert STEP/IGES coordinates to this length unit, or state a BREP file's.
@@ -101,7 +118,7 @@ class ReadOptions:
     resolution: int | None = None
     repair: str | None = None
     height_scale: float = 0.1
-    weld: bool = True
+    weld: bool | str = True
     unit: str | None = None
     heal: float | None = None
 
@@ -303,7 +320,7 @@ def load_shape(
     resolution: int | None = None,
     repair: str | None = None,
     height_scale: float = 0.1,
-    weld: bool = True,
+    weld: bool | str = True,
     unit: str | None = None,
     heal: float | None = None,
 ) -> Shape:

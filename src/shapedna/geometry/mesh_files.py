@@ -28,7 +28,7 @@ from ..errors import EmptyMeshError, MeshError, MeshFormatError, ShapeFileNotFou
 from .mesh import quality
 from .mesh.tet import TetMesh
 from .mesh.triangle import DEGENERACY_TOLERANCE, TriangleMesh
-from .mesh.weld import welded_cells
+from .mesh.weld import weld_mode, welded_cells
 from .off_format import POINT_CLOUD_REMEDY, read_off
 
 __all__ = [
@@ -50,7 +50,7 @@ logger = logging.getLogger(__name__)
 MESHIO_SURFACE_TYPES = ("triangle", "quad", "polygon")
 
 
-def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool = True) -> TriangleMesh | TetMesh:
+def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool | str = True) -> TriangleMesh | TetMesh:
     """Read a mesh file: a :class:`TriangleMesh` for surfaces, a :class:`TetMesh` for volume meshes.
 
     Parameters
@@ -59,8 +59,9 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool = 
         ``.off`` is read natively; other extensions via meshio.
     allow_degenerate : bool
         Passed to :class:`TriangleMesh`.
-    weld : bool
-        Weld coincident vertices (see :mod:`~shapedna.geometry.mesh.weld`); ``False`` keeps the cut.
+    weld : bool or {"manifold", "all", "none"}
+        Weld coincident vertices where that closes a crack (``True``/``"manifold"``), all of them
+        (``"all"``), or none (``False``; see :mod:`~shapedna.geometry.mesh.weld`).
 
     Raises
     ------
@@ -86,7 +87,7 @@ def mesh_from_faces(
     tets: np.ndarray | None = None,
     *,
     source: str = "",
-    weld: bool = True,
+    weld: bool | str = True,
     allow_degenerate: bool = False,
 ) -> TriangleMesh | TetMesh:
     """The :class:`TetMesh` of ``tets`` if given, else the :class:`TriangleMesh` of ``faces`` (grouped by size)."""
@@ -122,7 +123,7 @@ def mesh_from_cells(
     *,
     source: str = "",
     notes: tuple[str, ...] = (),
-    weld: bool = True,
+    weld: bool | str = True,
     allow_degenerate: bool = False,
 ) -> TriangleMesh | TetMesh:
     """A :class:`TriangleMesh` (cells of 3 vertices) or :class:`TetMesh` (4) with coincident vertices welded.
@@ -142,15 +143,16 @@ def mesh_from_cells(
     if len(pts) == 0 or len(cells) == 0:
         kind = "triangles" if cells.shape[1] == 3 else "tetrahedra"
         raise EmptyMeshError(f"{source or 'the mesh'} is empty ({len(pts)} points, {len(cells)} {kind})")
+    mode = weld_mode(weld)
     if (
-        weld
+        mode != "none"
         and np.issubdtype(cells.dtype, np.integer)
         and pts.ndim == 2
         and np.isfinite(pts).all()
         and cells.min() >= 0
         and cells.max() < len(pts)
     ):
-        cells, weld_notes = welded_cells(pts, cells, source=source)
+        cells, weld_notes = welded_cells(pts, cells, source=source, mode=mode)
         notes = (*notes, *weld_notes)
     if cells.shape[1] == 4:
         return TetMesh(pts, cells, source=source, notes=notes)

@@ -256,7 +256,8 @@ def identify(
         rows = examined[key]
         d, row, decision = min(rows, key=lambda x: (_RANK[x[2].verdict], x[2].high, x[0], x[1].id))
         ids = tuple(r.id for _, r, _ in rows)
-        candidates.append((decision, _candidate(row, min(x[0] for x in rows), decision, ids)))
+        # the rule's own distance: the ranking's for stored rows, that of the recomputed spectrum for a replacement
+        candidates.append((decision, _candidate(row, decision.distance, decision, ids)))
     candidates.sort(key=lambda x: (x[1].distance, x[1].id))
     same = [(dec, c) for dec, c in candidates if dec.verdict == "same"]
     undecided = [(dec, c) for dec, c in candidates if dec.verdict == "undetermined"]

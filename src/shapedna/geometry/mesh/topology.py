@@ -156,6 +156,7 @@ def close_pairs(points: np.ndarray, tol: float) -> np.ndarray:
 __all__ = [
     "close_pairs",
     "coincident_labels",
+    "corner_fans",
     "count_vertex_fans",
     "edge_face_incidence",
     "entity_ids",
@@ -355,8 +356,21 @@ def count_vertex_fans(
     A vertex of a manifold surface has exactly one fan; a vertex where two
     sheets touch ("bow-tie") has more.  Unused vertices get 0.
     """
+    n_labels, labels = corner_fans(triangles, edge_data)
+    # every fan (label) lies at one vertex: count the labels per vertex, no sorting needed
+    vertex_of_fan = np.empty(n_labels, dtype=np.intp)
+    vertex_of_fan[labels] = triangles.ravel()
+    return np.bincount(vertex_of_fan, minlength=n_points)
+
+
+def corner_fans(
+    triangles: np.ndarray, edge_data: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+) -> tuple[int, np.ndarray]:
+    """The fan of every corner: corners ``3f + j`` at one vertex linked through edges of exactly two triangles.
+
+    Returns the number of fans and the fan label of each corner (``(3m,)``).
+    """
     m = len(triangles)
-    corners = triangles.ravel()  # corner c = 3*f + j sits at vertex corners[c]
     f, g, a, b = _manifold_edge_pairs(triangles, edge_data)
     tf, tg = triangles[f], triangles[g]
     jfa = (tf == a[:, None]).argmax(axis=1)
@@ -369,7 +383,4 @@ def count_vertex_fans(
     # fans have a few corners each: the own search converges in ~3 rounds (bunny00, 37.7k vertices, 226k corners:
     # 0.09 s against 0.19 s for importing scipy.sparse.csgraph; at 983k corners 0.40 s against 0.29 s + import)
     n_labels, labels = connected_components(graph, directed=False, own_upto=FAN_COMPONENTS_UPTO)
-    # every fan (label) lies at one vertex: count the labels per vertex, no sorting needed
-    vertex_of_fan = np.empty(n_labels, dtype=np.intp)
-    vertex_of_fan[labels] = corners
-    return np.bincount(vertex_of_fan, minlength=n_points)
+    return n_labels, labels

@@ -267,7 +267,10 @@ class TriangleMesh(Shape):
         if len(bad):
             where = f" in {self.source}" if self.source else ""
             welded = any(note.startswith(WELD_NOTE_PREFIX) for note in self.notes)
-            weld = " (after welding coincident vertices; --no-weld, Python: weld=False, keeps them apart)"
+            weld = (
+                " (after welding every coincident vertex, --weld all; the default --weld manifold, Python "
+                "weld=True, makes no weld that leaves an edge like this)"
+            )
             raise NonManifoldError(
                 f"{len(bad)} edges{where} are shared by more than two triangles{weld if welded else ''} (first: "
                 f"vertices {bad[0].tolist()}); the Laplace–Beltrami operator needs a manifold surface: split the "
