@@ -156,11 +156,19 @@ def compute(task: tuple) -> tuple[str, object]:
         return key, f"{type(err).__name__}: {str(err)[:120]}"
 
 
+def _cache_file(cache: Path, key: str) -> Path:
+    """Where a computation's result is kept: keyed by the task and by how this shapedna reads and solves."""
+    from shapedna import __version__
+    from shapedna.geometry.io import READ_RECIPE_VERSION
+
+    return cache / (hashlib.sha1(f"{key}|{READ_RECIPE_VERSION}|{__version__}".encode()).hexdigest() + ".pkl")
+
+
 def _cached(tasks: list[tuple], cache: Path, jobs: int) -> dict[str, object]:
     cache.mkdir(parents=True, exist_ok=True)
     out, todo = {}, []
     for t in tasks:
-        f = cache / (hashlib.sha1(t[0].encode()).hexdigest() + ".pkl")
+        f = _cache_file(cache, t[0])
         if f.exists():
             out[t[0]] = pickle.loads(f.read_bytes())
         else:
@@ -168,7 +176,7 @@ def _cached(tasks: list[tuple], cache: Path, jobs: int) -> dict[str, object]:
     with ProcessPoolExecutor(jobs) as pool:
         for done, (key, value) in enumerate(pool.map(compute, todo, chunksize=1), 1):
             out[key] = value
-            f = cache / (hashlib.sha1(key.encode()).hexdigest() + ".pkl")
+            f = _cache_file(cache, key)
             f.write_bytes(pickle.dumps(value))
             if done % 10 == 0:
                 print(f"#   {done}/{len(todo)} spectra", file=sys.stderr, flush=True)

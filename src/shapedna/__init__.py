@@ -7,23 +7,31 @@ eigenproblem) → fingerprints and the command line at the edge.
 
 from __future__ import annotations
 
-import logging
+import importlib as _importlib
+import logging as _logging
 
 from ._version import __version__
-from .compute import compute_spectrum
-from .errors import (
-    DegenerateMeshError,
-    EigenNoConvergence,
-    MeshError,
-    MeshFormatError,
-    MissingDependencyError,
-    NonManifoldError,
-    ShapeDNAError,
-)
-from .geometry import TriangleMesh, load_shape, read_mesh, shape_from_spec
-from .solve import Spectrum, smallest_eigenpairs
 
-logging.getLogger(__name__).addHandler(logging.NullHandler())
+_logging.getLogger(__name__).addHandler(_logging.NullHandler())
+
+#: Public names and the module each comes from, imported on first use (``import shapedna`` stays cheap:
+#: ``shapedna --version`` loads no NumPy).
+_LAZY = {
+    "compute_spectrum": ".compute",
+    "DegenerateMeshError": ".errors",
+    "EigenNoConvergence": ".errors",
+    "MeshError": ".errors",
+    "MeshFormatError": ".errors",
+    "MissingDependencyError": ".errors",
+    "NonManifoldError": ".errors",
+    "ShapeDNAError": ".errors",
+    "TriangleMesh": ".geometry",
+    "load_shape": ".geometry",
+    "read_mesh": ".geometry",
+    "shape_from_spec": ".geometry",
+    "Spectrum": ".solve",
+    "smallest_eigenpairs": ".solve",
+}
 
 __all__ = [
     "DegenerateMeshError",
@@ -42,3 +50,15 @@ __all__ = [
     "shape_from_spec",
     "smallest_eigenpairs",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name in _LAZY:
+        value = getattr(_importlib.import_module(_LAZY[name], __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})

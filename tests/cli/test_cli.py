@@ -167,3 +167,17 @@ def test_compare_keeps_every_dirichlet_eigenvalue(capsys):
     assert json.loads(capsys.readouterr().out)["n"] == 10
     assert main(argv) == 3
     assert json.loads(capsys.readouterr().out)["n"] == 9
+
+
+def test_version_answers_without_importing_numpy():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.argv = ['shapedna', '--version']; from shapedna.cli.entry import main; "
+        "assert main() == 0; print('numpy' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    from shapedna import __version__
+
+    assert out == ["shapedna", __version__, "False"]

@@ -119,3 +119,16 @@ def test_identify_computes_the_suspect_like_the_stored_spectra(tmp_path, capsys)
     assert main(["identify", "torus", "--resolution", "6", "--db", db]) == 0  # no --degree, no -k: the store's P2, k 12
     out = capsys.readouterr().out
     assert "# torus: P2" in out and "P2 and k = 12 as 3 of the 3 stored spectra" in out and "copy of #2 torus" in out
+
+
+def test_solids_say_volume_and_db_list_says_which_kind(tmp_path, capsys):
+    db = str(tmp_path / "kinds.sqlite")
+    assert main(["spectrum", "ball", "--resolution", "2", "-k", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "volume 4.1" in out and "area" not in out.splitlines()[0]
+    add = ["db", "add", "ball", "sphere", "--db", db, "-k", "4", "--resolution", "2", "--no-estimate-errors"]
+    assert main(add) == 0
+    capsys.readouterr()
+    assert main(["db", "list", "--db", db]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert " solid " in lines[0] and " surface " in lines[1]

@@ -113,3 +113,11 @@ def test_ragged_arrays_are_one_clear_error():
 
     with pytest.raises(UnsupportedShapeError, match="rows of different lengths"):
         compute_spectrum(([[0, 0, 0], [1, 0]], [[0, 1]]), k=2)
+
+
+def test_a_trimesh_loaded_from_a_file_keeps_its_name(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    path = tmp_path / "tetra.off"
+    path.write_text("OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n")
+    assert compute_spectrum(trimesh.load(path), k=3).source == f"trimesh.Trimesh of {path}"
+    assert compute_spectrum(trimesh.creation.box(), k=3).source == "trimesh.Trimesh"

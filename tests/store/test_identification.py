@@ -177,3 +177,21 @@ def test_polyhedral_sources_are_told_by_their_name(source, polyhedral):
     from shapedna.fingerprint.budget import is_polyhedral_source
 
     assert is_polyhedral_source(source) is polyhedral
+
+
+def test_identify_refine_recomputes_both_at_the_degree_that_decides(tmp_path, capsys):
+    """A P1 store too coarse to prove a copy: undetermined (exit 4); --refine recomputes at P2 and decides."""
+    from shapedna.cli.main import main
+
+    db = str(tmp_path / "p1.sqlite")
+    shapes = ["torus:R=2,r=1", "torus:R=2,r=0.7", "sphere"]
+    assert main(["db", "add", *shapes, "--db", db, "-p", "1", "-k", "12", "--resolution", "12"]) == 0
+    capsys.readouterr()
+    argv = ["identify", "torus:R=2,r=1", "--resolution", "12", "--db", db]
+    assert main(argv) == 4
+    out = capsys.readouterr().out
+    degree = int(out.split("# to decide:")[1].split("degree ")[1].split()[0])
+    assert "verdict: undetermined" in out and degree >= 2
+    assert main([*argv, "--refine"]) == 0
+    out = capsys.readouterr().out
+    assert f"--refine: the suspect and 1 stored shape(s) recomputed at P{degree}" in out and "copy of #1" in out

@@ -182,3 +182,32 @@ def test_the_recipe_is_stored_required_by_resume_and_exported(tmp_path):
         db.export(tmp_path / "all.long.csv")
     assert [r["recipe"] for r in json.loads((tmp_path / "all.json").read_text())] == ["read-v2;weld"] * 2
     assert "read-v2;weld" in (tmp_path / "all.long.csv").read_text()
+
+
+def test_a_foreign_spectra_table_of_the_right_schema_is_refused_naming_its_missing_columns(tmp_path, capsys):
+    import sqlite3
+
+    from shapedna.cli.main import main
+
+    path = tmp_path / "foreign-table.sqlite"
+    _store(path, n=2)
+    with sqlite3.connect(path) as con:
+        con.execute("ALTER TABLE spectra DROP COLUMN source")
+    spec = tmp_path / "q.json"
+    spec.write_text(json.dumps(_spectrum(1, errors=True).to_dict()))
+    for argv in (["db", "list"], ["db", "query", str(spec)], ["db", "add", str(spec)], ["identify", str(spec)]):
+        assert main([*argv, "--db", str(path)]) == 1
+        _one_line_error(capsys, str(path), "no column source")
+
+
+def test_db_export_writes_with_o_as_every_command_does(tmp_path, capsys):
+    from shapedna.cli.main import main
+
+    path = tmp_path / "s.sqlite"
+    _store(path, n=2)
+    assert main(["db", "export", "-o", str(tmp_path / "a.csv"), "--db", str(path)]) == 0
+    assert main(["db", "export", str(tmp_path / "b.csv"), "--db", str(path)]) == 0
+    assert (tmp_path / "a.csv").read_text() == (tmp_path / "b.csv").read_text()
+    capsys.readouterr()
+    assert main(["db", "export", "--db", str(path)]) == 1
+    _one_line_error(capsys, "FILE or -o FILE")

@@ -88,7 +88,8 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "wide (.csv: one row per spectrum, one column per eigenvalue lambda_0, lambda_1, ...) or long (.long.csv or "
         "--long: one row per eigenvalue). FILE '-' writes to standard output (--format, default json).",
     )
-    dex.add_argument("file", metavar="FILE")
+    dex.add_argument("file", metavar="FILE", nargs="?", help="the file to write ('-': standard output)")
+    dex.add_argument("-o", "--output", help="the file to write, as FILE (as every other command writes)")
     dex.add_argument("--db", default="shapedna.sqlite")
     dex.add_argument("--long", action="store_true", help="CSV with one row per eigenvalue (as FILE.long.csv does)")
     dex.add_argument("--format", choices=("json", "csv"), help="format of FILE '-' (default json)")
@@ -265,6 +266,9 @@ def cmd_db_export(args: argparse.Namespace) -> int:
     """``shapedna db export``: JSON or tidy CSV (wide or long), to a file or standard output."""
     from ..store.export import export_format, write_export
 
+    if (args.file is None) == (args.output is None):
+        raise ValueError("db export needs one file: FILE or -o FILE (not both)")
+    args.file = args.file or args.output
     with open_store(args.db, readonly=True) as db:
         if args.file == "-":
             fmt = args.format or "json"
@@ -280,7 +284,8 @@ def cmd_db_list(args: argparse.Namespace) -> int:
     with open_store(args.db, readonly=True) as db:
         for row in db.all():
             s = row.spectrum
-            print(f"#{row.id:<5} {row.name:<40} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
+            kind = "solid  " if s.dim == 3 else "surface"
+            print(f"#{row.id:<5} {row.name:<40} {kind} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
     return 0
 
 

@@ -17,7 +17,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ShapeDNAError
 from .arguments import EXIT_STATUS, check_arguments, leaf_parser, prepare, tighten
 from .common import error_text

@@ -158,7 +158,7 @@ def cmd_spectrum(args: argparse.Namespace) -> int:
     info = spectrum.solver
     print(
         f"# {spectrum.source}: P{spectrum.degree}, {spectrum.n_dofs} DOFs, {spectrum.boundary}, "
-        f"area {spectrum.measure:.10g}, {_components(spectrum.n_components)}",
+        f"{'volume' if spectrum.dim == 3 else 'area'} {spectrum.measure:.10g}, {_components(spectrum.n_components)}",
         file=out,
     )
     for note in spectrum.notes:

@@ -299,9 +299,21 @@ def padded_faces(flat: np.ndarray) -> list[np.ndarray]:
 
 
 register_coercion(_is_array_pair, _from_arrays, describe="(vertices, faces) arrays (triangles or tetrahedra)")
+
+
+def _trimesh_source(mesh: Any) -> str:
+    """A trimesh's file when it was loaded from one (``source.file_path``; older trimesh: ``metadata``), else
+    ``"trimesh.Trimesh"``."""
+    name = getattr(getattr(mesh, "source", None), "file_path", None)
+    if not name:
+        meta = getattr(mesh, "metadata", None) or {}
+        name = meta.get("file_path") or meta.get("file_name")
+    return f"trimesh.Trimesh of {name}" if isinstance(name, str) and name else "trimesh.Trimesh"
+
+
 register_coercion(
     instance_of("trimesh", "Trimesh"),
-    lambda m, o: _from_cells(np.asarray(m.vertices), np.asarray(m.faces), "trimesh.Trimesh", o),
+    lambda m, o: _from_cells(np.asarray(m.vertices), np.asarray(m.faces), _trimesh_source(m), o),
     describe="trimesh.Trimesh",
 )
 register_coercion(

@@ -83,7 +83,7 @@ class BaseStore(QueryMixin):
         self._has_packed = "packed" in self._tables()  # schema 5 (an older store opened read-only lacks it)
         self._damaged_snapshot = False  # a query found the snapshot damaged: the next pack rebuilds it
         columns = self._columns()
-        self._select = select_list(columns)
+        self._select = select_list(columns, self.location)
         self._recipe = "recipe" if "recipe" in columns else "''"
         self._cache: tuple[Any, SpectraMatrix] | None = None  # (generation, matrices) for queries
 

@@ -67,8 +67,20 @@ class StoredShape:
     spectrum: Spectrum
 
 
-def select_list(available: set[str]) -> str:
-    """The SELECT list of :data:`COLUMNS` for a ``spectra`` table with the columns ``available``."""
+def select_list(available: set[str], location: object = "the store") -> str:
+    """The SELECT list of :data:`COLUMNS` for a ``spectra`` table with the columns ``available``.
+
+    Raises
+    ------
+    StoreError
+        The table lacks a column that no older schema lacked (a foreign table of the right name).
+    """
+    missing = [c for c in COLUMNS if c not in available and c not in MISSING]
+    if missing:
+        raise StoreError(
+            f"{location} is not a shapedna store: its spectra table has no column {', '.join(missing)} "
+            "(another program's table of the same name?); use another --db"
+        )
     return ", ".join(c if c in available else f"{MISSING[c]} AS {c}" for c in COLUMNS)
 
 
