@@ -203,6 +203,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cache", default=".identification-cache", help="folder of computed spectra")
     ap.add_argument("--pairs", default="", help="comma-separated A:B file pairs decided directly")
+    ap.add_argument(
+        "--refine-last",
+        action="store_true",
+        help="decide the last degree's undetermined again one degree up (as identify --refine does)",
+    )
     ap.add_argument("--same", default="", help="files that are one surface: A=B;C=D=E (see the docstring)")
     ap.add_argument("--json", help="write every outcome to this file")
     args = ap.parse_args(argv)
@@ -253,7 +258,9 @@ def main(argv: list[str] | None = None) -> int:
         s = spectra.get(f"{f}|{kind}|{degree}|{args.k}")
         return None if s is None or isinstance(s, str) else s
 
-    for degree in degrees:
+    def score(degree: int) -> list[tuple[str, str, list[str]]]:
+        """The tables of one degree; returns the undetermined (file, kind, undecided stored names)."""
+        pending = []
         table = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
         refined = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
         first_right = [0, 0]
@@ -287,7 +294,9 @@ def main(argv: list[str] | None = None) -> int:
                         first_right[1] += 1
                     after = outcome
                     finer = spectrum_of(f, kind, degree + 1)
-                    if outcome == "undetermined" and degree + 1 in degrees and finer is not None:
+                    if outcome == "undetermined":
+                        pending.append((f, kind, [c.name for c in result.undecided]))
+                    if outcome == "undetermined" and finer is not None:
                         swap = {
                             c.id: spectrum_of(str(Path(args.folder) / c.name), "original", degree + 1)
                             for c in result.undecided
@@ -318,6 +327,23 @@ def main(argv: list[str] | None = None) -> int:
                             + (f"; after --refine: {after}" if after != outcome else "")
                         )
         tables[degree], refined_tables[degree], ranked[degree] = table, refined, first_right
+        return pending
+
+    for degree in degrees:
+        pending = score(degree)
+    if args.refine_last and pending:  # the last degree's undetermined, decided again one degree up
+        up = degrees[-1] + 1
+        need = {(f, kind) for f, kind, _ in pending} | {
+            (str(Path(args.folder) / n), "original") for _, _, names in pending for n in names
+        }
+        more = []
+        for f, kind in sorted(need):
+            seed = int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
+            more.append((f"{f}|{kind}|{up}|{args.k}", f, kind, seed, up, args.k))
+        print(f"#   --refine-last: {len(more)} spectra at P{up}", file=sys.stderr)
+        spectra.update(_cached(more, Path(args.cache), args.jobs))
+        records[:] = [r for r in records if r.get("degree") != degrees[-1]]
+        score(degrees[-1])
     elapsed = time.perf_counter() - t0
     print(
         f"\n# {len(usable)} meshes, store of {args.store}, {args.splits} splits (seeds {args.seed}–"
@@ -326,7 +352,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     for degree, table in tables.items():
         versions = [("", table)]
-        if degree + 1 in tables:
+        if degree + 1 in tables or (args.refine_last and degree == degrees[-1]):
             versions.append((f" after --refine (undetermined decided again at P{degree + 1})", refined_tables[degree]))
         for title, t in versions:
             print(f"\n## P{degree}{title}\n")

@@ -75,3 +75,18 @@ def test_third_party_exits_and_unexpected_errors_are_one_line_naming_the_input(e
     err = capsys.readouterr().err.strip()
     assert err.startswith("shapedna: error: bad.ply: ") and words in err
     assert "\n" not in err and "Traceback" not in err
+
+
+def test_an_output_that_cannot_be_written_is_one_line_before_any_work(tmp_path, capsys, monkeypatch):
+    import shapedna.cli.spectrum as spectrum_cli
+
+    def never(*args, **kwargs):
+        raise AssertionError("the spectrum was computed before the output was checked")
+
+    monkeypatch.setattr(spectrum_cli, "spectrum_of", never)
+    a_file = tmp_path / "a-file"
+    a_file.write_text("")
+    for target, why in ((a_file / "x.json", "a part of its folder is a file"), ("/proc/x.json", "cannot write")):
+        assert main(["spectrum", "sphere", "-k", "3", "-o", str(target)]) == 1
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("shapedna: error: cannot write") and why in err and "\n" not in err, err

@@ -170,7 +170,7 @@ def _outputs(command: str) -> dict[str, tuple[tuple[str, ...], bool]]:
         "invariants": {"output": ((".json",), True)},
         "mds": {"output": (figures, False), "matrix": matrix},
         "db mds": {"output": (figures, False), "matrix": matrix},
-        "db export": {"file": (EXPORT_FORMATS, True)},
+        "db export": {"file": (EXPORT_FORMATS, True), "output": (EXPORT_FORMATS, True)},
         "db add": {"db": ((), False)},
         "demo": {"db": ((), False), "plot": (figures, False)},
         "plot spectrum": {"output": (figures, False)},
@@ -217,9 +217,34 @@ def prepare(args: argparse.Namespace, command: str) -> None:
     for dest in _outputs(command):
         value = getattr(args, dest, None)
         if value and value != "-" and not is_postgres_url(value):
-            Path(value).parent.mkdir(parents=True, exist_ok=True)
+            _check_writable(Path(value))
     if isinstance(getattr(args, "inputs", None), list):
         args.inputs = expand_inputs(args.inputs)
+
+
+def _check_writable(path: Path) -> None:
+    """Create the missing folders of an output file and make sure it can be written, before any work.
+
+    Raises
+    ------
+    OSError
+        One line naming the file and why: a parent that is a file, a folder that cannot be written.
+    """
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.exists():
+            with path.open("ab"):
+                pass
+        else:
+            with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".shapedna-write-test-"):
+                pass
+    except OSError as err:
+        why = err.strerror or type(err).__name__
+        if isinstance(err, NotADirectoryError | FileExistsError):
+            why = "a part of its folder is a file"
+        raise OSError(f"cannot write {path}: {why.lower()}; choose another output path") from None
 
 
 def expand_inputs(items: Sequence[str]) -> list[str]:
