@@ -121,3 +121,21 @@ def test_rows_computed_before_recipes_are_recomputed_only_when_the_input_reads_a
     with Store(db) as store:
         (again,) = store.all()
     assert (again.spectrum.source_hash, again.spectrum.recipe) == (right, read_recipe())
+
+
+def test_a_shape_stored_meanwhile_by_another_run_is_already_there_not_stored_twice(tmp_path, capsys, monkeypatch):
+    import shapedna.cli.db as db_cli
+    from shapedna.store import Store
+
+    db = str(tmp_path / "race.sqlite")
+    argv = ["db", "add", "sphere", "torus", "--db", db, "-k", "4", "--resolution", "3", "--no-estimate-errors"]
+    assert main(argv) == 0
+    first = capsys.readouterr().out
+    assert first.count("stored  ") == 2
+    # the second run planned before the first stored (as two concurrent runs do): its plan is everything
+    monkeypatch.setattr(db_cli, "_resume_plan", lambda db, sources, args: (list(sources), {}))
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.count("already there  ") == 2 and "stored  " not in out and "# 0 stored" in out
+    with Store(db) as store:
+        assert len(store) == 2

@@ -150,7 +150,7 @@ def cmd_db_add(args: argparse.Namespace) -> int:
     """``shapedna db add``: compute what is missing (in parallel with --jobs or --scheduler), record failures, go on."""
     tags = tuple(t for t in args.tags.split(",") if t)
     options = {k: v for k, v in vars(args).items() if k not in _NOT_SENT}
-    stored = failed = replaced = 0
+    stored = failed = replaced = raced = 0
     with open_store(args.db, readonly=False) as db, contextlib.ExitStack() as stack:
         sources = args.inputs  # folders and globs expanded before (cli.arguments.prepare)
         todo, stale = _resume_plan(db, sources, args)
@@ -170,14 +170,18 @@ def cmd_db_add(args: argparse.Namespace) -> int:
                 failed += 1
                 continue
             old = stale.get(source, [])
-            sid = db.add(spectrum, name=source, tags=tags, replaces=old)  # each result is committed as it arrives
+            sid, created = db.store(spectrum, name=source, tags=tags, replaces=old)  # committed as it arrives
+            if not created:  # another writer stored the same computation since this run planned it
+                progress.step(f"[{i}/{len(todo)}] already there  {source} as #{sid} (stored meanwhile by another run)")
+                raced += 1
+                continue
             note = f" (replacing a stale row: {' '.join(f'#{j}' for j in old)})" if old else ""
             progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}{note}")
             stored += 1
             replaced += bool(old)
         progress.close()
         db.pack()  # the new rows into the query snapshot (when there are enough of them)
-        skipped = len(sources) - len(todo)
+        skipped = len(sources) - len(todo) + raced
         also = f" ({replaced} replacing stale rows)" if replaced else ""
         print(f"# {stored} stored{also}, {failed} failed, {skipped} already there; {len(db)} shapes in {db.location}")
     return 0 if failed == 0 else 1

@@ -147,6 +147,18 @@ class BaseStore(QueryMixin):
         the first is overwritten in place — it keeps its id and tags —, the others
         are deleted.
         """
+        return self.store(spectrum, name=name, tags=tags, replaces=replaces)[0]
+
+    def store(
+        self,
+        spectrum: Spectrum,
+        *,
+        name: str | None = None,
+        tags: tuple[str, ...] = (),
+        replaces: Sequence[int] = (),
+    ) -> tuple[int, bool]:
+        """:meth:`add`, and whether this call wrote the row (``False``: the same computation was there, perhaps
+        stored by another writer a moment ago)."""
         with self._transaction():
             return self._insert(spectrum, name, tags, replaces)
 
@@ -156,14 +168,14 @@ class BaseStore(QueryMixin):
         The new rows are folded into the query snapshot (:meth:`pack`) when there are enough of them.
         """
         with self._transaction():
-            ids = [self._insert(s, None, tags, (), bump=False) for s in spectra]
+            ids = [self._insert(s, None, tags, (), bump=False)[0] for s in spectra]
             self._bump_generation()  # once for the whole transaction
         self.pack()
         return ids
 
     def _insert(
         self, spectrum: Spectrum, name: str | None, tags: tuple[str, ...], replaces: Sequence[int], *, bump: bool = True
-    ) -> int:
+    ) -> tuple[int, bool]:
         values = _values(spectrum, name, tags)
         key = (values["content_hash"], spectrum.degree, spectrum.boundary, len(spectrum))
         stale: list[int] = []
@@ -194,7 +206,7 @@ class BaseStore(QueryMixin):
             self._unpack()
         if bump and (changed or stale):
             self._bump_generation()
-        return existing
+        return existing, changed
 
     def _insert_values(self, values: dict) -> int | None:
         """Insert one row of :data:`WRITTEN` columns; its id, or ``None`` if its key is already stored."""
