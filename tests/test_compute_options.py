@@ -40,3 +40,15 @@ def test_bad_arguments_are_refused_before_loading(options, error, message):
 def test_numpy_integers_are_integers():
     spec = compute_spectrum("square", resolution=3, k=np.int64(3), degree=np.int32(1), seed=np.uint8(2))
     assert len(spec.eigenvalues) == 3
+
+
+def test_too_few_dofs_per_eigenvalue_is_said_with_the_mesh_size_that_would_do():
+    from shapedna import compute_spectrum
+
+    assert any("8 degrees of freedom for k = 5" in n for n in compute_spectrum("cube", resolution=1, k=5).notes)
+    coarse = compute_spectrum("sphere", resolution=3, k=20)  # 92 DOFs for 20 eigenvalues
+    note = next(n for n in coarse.notes if "92 degrees of freedom for k = 20" in n)
+    finer = float(note.split("mesh size of about ")[1].split()[0])
+    fine = compute_spectrum("sphere", h=finer, k=20)  # the estimate from the mean cell size: 200 DOFs, to ~30 %
+    assert 0.7 * 200 <= fine.n_dofs <= 1.5 * 200, fine.n_dofs
+    assert not any("degrees of freedom for k" in n for n in compute_spectrum("sphere", k=5).notes)

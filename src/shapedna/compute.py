@@ -152,6 +152,7 @@ def compute_spectrum(
     a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
     measure = float(b.sum())
     t2 = time.perf_counter()
+    notes += _resolution_note(shape, dofmap, measure, degree, k)
     free = _free_dofs(shape, dofmap, bc.lower(), notes)
     if free is not None:
         a, b = a[free][:, free], b[free][:, free]
@@ -242,6 +243,31 @@ def _check_integer(name: str, value: object, *, low: int, high: int | None = Non
     if value < low or (high is not None and value > high):
         bounds = f"from {low} to {high}" if high is not None else f"at least {low}"
         raise ValueError(f"{name} must be {bounds}, got {value}")
+
+
+#: Fewer degrees of freedom per wanted eigenvalue than this, and the higher eigenvalues are poor: said so.
+DOFS_PER_EIGENVALUE = 10
+
+
+def _resolution_note(shape: Shape, dofmap: DofMap, measure: float, degree: int, k: int) -> list[str]:
+    """A note (and a logged warning) when the discretization has fewer than ~10 DOFs per wanted eigenvalue.
+
+    The mesh size that would give that many is estimated from the mean cell size (equilateral triangles or
+    regular tetrahedra of the same total measure): DOFs grow like ``h^-dim``.
+    """
+    n_dofs, wanted = dofmap.n_dofs, DOFS_PER_EIGENVALUE * k
+    if n_dofs >= wanted or len(dofmap.cells) == 0 or not measure > 0:
+        return []
+    cell = measure / len(dofmap.cells)
+    h = np.sqrt(4.0 * cell / np.sqrt(3.0)) if shape.dim == 2 else np.cbrt(6.0 * np.sqrt(2.0) * cell)
+    finer = h * (n_dofs / wanted) ** (1.0 / shape.dim)
+    note = (
+        f"{n_dofs} degrees of freedom for k = {k} (fewer than {DOFS_PER_EIGENVALUE} per eigenvalue): the higher "
+        f"eigenvalues are poor; a mesh size of about {finer:.3g} (now {h:.3g}; --h for built-in shapes, CAD models "
+        f"and --solid) or a higher degree than P{degree} would give {DOFS_PER_EIGENVALUE} per eigenvalue"
+    )
+    logger.warning("%s: %s", shape.source or "shape", note)
+    return [note]
 
 
 def _free_dofs(shape: Shape, dofmap: DofMap, bc: str, notes: list[str]) -> np.ndarray | None:

@@ -466,6 +466,21 @@ def test_a_reader_killed_by_a_signal_is_reported(tmp_path, monkeypatch, sig, wor
         session.probe_readable(tmp_path / "any.step")
     monkeypatch.setattr(session, "_PROBE", "raise SystemExit(3)\n")  # an error exit is left to the real import
     session.probe_readable(tmp_path / "any.step")
+    # a crash after the import, where OpenCASCADE builds the model or gmsh meshes it, is named as such
+    crash = "import os, signal, sys\nprint('reading'); print('{}', flush=True)\nos.kill(os.getpid(), signal.SIGSEGV)\n"
+    for phase in ("synchronizing", "meshing"):
+        monkeypatch.setattr(session, "_PROBE", crash.format(phase))
+        with pytest.raises(CadFileError, match=f"crashed {phase} it"):
+            session.probe_readable(tmp_path / "any.step")
+
+
+def test_a_probe_that_never_ends_is_stopped_with_one_line(tmp_path, monkeypatch):
+    from shapedna.geometry.cad import session
+
+    monkeypatch.setattr(session, "_PROBE", "import sys, time\nprint('meshing', flush=True)\ntime.sleep(60)\n")
+    monkeypatch.setattr(session, "PROBE_TIME_LIMIT", 1.0)
+    with pytest.raises(CadFileError, match="took longer than 1 s meshing it"):
+        session.probe_readable(tmp_path / "any.step")
 
 
 def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts, monkeypatch):

@@ -125,19 +125,35 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
     return notes
 
 
-#: The child of :func:`probe_readable`: import the file with gmsh and leave (errors are the parent's to report).
+#: The child of :func:`probe_readable`: every step that can crash on a damaged file — import, synchronize, a
+#: coarse mesh of the faces — each announced on stdout first; errors are the parent's to report.
 _PROBE = """
 import os, sys
 import gmsh
+def step(name):
+    sys.stdout.write(name + "\\n")
+    sys.stdout.flush()
 gmsh.initialize(readConfigFiles=False, interruptible=False)
 gmsh.option.setNumber("General.Terminal", 0)
 try:
+    step("reading")
     gmsh.model.occ.importShapes(sys.argv[1], highestDimOnly=False)
+    step("synchronizing")
+    gmsh.model.occ.synchronize()
+    if gmsh.model.getEntities(2):
+        x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(-1, -1)
+        diagonal = ((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2) ** 0.5
+        gmsh.option.setNumber("Mesh.MeshSizeMax", max(diagonal / 8, 1e-300))
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        step("meshing")
+        gmsh.model.mesh.generate(2)
 except Exception:
     pass
-sys.stdout.flush()
+step("done")
 os._exit(0)
 """
+#: Seconds the probe may take before the file counts as one OpenCASCADE cannot read.
+PROBE_TIME_LIMIT = 300.0
 
 
 #: Files whose probe ended normally, by (path, size, modification time): not probed again.
@@ -160,9 +176,20 @@ def probe_readable(path: Path) -> None:
         key = None
     if key is not None and key in _PROBED:
         return
-    child = subprocess.run(
-        [sys.executable, "-c", _PROBE, str(path)], stdin=subprocess.DEVNULL, capture_output=True, check=False
-    )
+    try:
+        child = subprocess.run(
+            [sys.executable, "-c", _PROBE, str(path)],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            check=False,
+            timeout=PROBE_TIME_LIMIT,
+        )
+    except subprocess.TimeoutExpired as err:
+        phase = _last_phase(err.stdout)
+        raise CadFileError(
+            f"{path}: OpenCASCADE took longer than {PROBE_TIME_LIMIT:g} s {phase or 'reading'} it (a coarse trial "
+            "mesh): the model is too large or damaged; export it again, or simplify it"
+        ) from None
     if child.returncode >= 0:
         with _LOCK:
             if key is not None:
@@ -173,10 +200,20 @@ def probe_readable(path: Path) -> None:
     except ValueError:
         name = f"signal {-child.returncode}"
     why = "possibly out of memory" if name == "SIGKILL" else "the file is damaged or truncated"
+    phase = _last_phase(child.stdout)
+    doing = "reading it" if phase in ("", "reading") else f"{phase} it"
     raise CadFileError(
-        f"{path}: OpenCASCADE crashed reading it ({name}; {why}): export the model again from the CAD system, "
+        f"{path}: OpenCASCADE crashed {doing} ({name}; {why}): export the model again from the CAD system, "
         "or check that the file was copied whole"
     )
+
+
+def _last_phase(out: bytes | str | None) -> str:
+    """The last step the probe announced (``reading``, ``synchronizing``, ``meshing``), or ``""``."""
+    if isinstance(out, bytes):
+        out = out.decode(errors="replace")
+    steps = [s for s in (out or "").split() if s in ("reading", "synchronizing", "meshing", "done")]
+    return steps[-1] if steps else ""
 
 
 @contextmanager
