@@ -55,7 +55,7 @@ def compute_spectrum(
     weld: bool | str = True,
     memory_limit: float | str | None = None,
     unit: str | None = None,
-    heal: float | None = None,
+    heal: float | bool | None = None,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
 
@@ -205,7 +205,7 @@ def compute_spectrum(
         timings=timings,
         version=__version__,
         errors=errors,
-        recipe=read_recipe(weld=weld, repair=repair),
+        recipe=read_recipe(weld=weld, repair=repair, heal=heal),
     )
 
 

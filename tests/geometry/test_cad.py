@@ -238,10 +238,14 @@ def test_verify_remeshed_part_preserved_and_fillet_change_detected(tmp_path):
     assert not verify(orig, changed).preserved
 
 
-def test_faces_meeting_without_shared_edges_are_an_error(tmp_path):
+def test_faces_meeting_without_shared_edges_are_sewn_or_with_no_heal_an_error(tmp_path):
     path = write_part(tmp_path / "loose", lambda o: (o.addRectangle(0, 0, 0, 1, 1), o.addRectangle(1, 0, 0, 1, 1)))
     with pytest.raises(CadTopologyError, match="without sharing"):
-        load_shape(path)
+        load_shape(path, heal=False)
+    sewn = load_shape(path)  # one 2 × 1 rectangle: its Neumann λ1 = (π/2)² (P2 on exact faces, h = 0.2)
+    assert sewn.n_components == 1 and abs(sewn.area - 2.0) < 1e-12
+    lam = compute_spectrum(sewn, k=2, degree=2).eigenvalues[1]
+    assert lam == pytest.approx((np.pi / 2) ** 2, rel=1e-4)
 
 
 def test_touching_bodies_stay_separate(tmp_path):
@@ -328,11 +332,14 @@ def test_heal_is_only_on_request_and_reported(parts):
     assert abs(healed.area - plain.area) < 1e-12
 
 
-def test_iges_faces_are_refused_until_sewn_on_request(tmp_path):
-    """IGES carries faces without shared edges: an error naming --heal; healed, a closed box with a solid."""
+def test_iges_faces_are_sewn_by_default_and_refused_with_no_heal(tmp_path):
+    """IGES carries faces without shared edges: sewn at the file's tolerance; --no-heal refuses, naming --heal."""
     path = write_part(tmp_path / "box", lambda o: o.addBox(0, 0, 0, 1, 2, 3), ".iges")
     with pytest.raises(CadTopologyError, match="--heal"):
-        load_shape(path)
+        load_shape(path, heal=False)
+    sewn = load_shape(path)
+    assert any("were not sewn: sewn with tolerance 1e-07 (the tolerance the file states" in n for n in sewn.notes)
+    assert not sewn.has_boundary and abs(sewn.area - 22.0) < 1e-9
     healed = load_shape(path, heal=1e-6)
     assert unit_of_notes(healed.notes) == "mm" and any("sewing with tolerance 1e-06" in n for n in healed.notes)
     assert not healed.has_boundary and healed.n_components == 1 and abs(healed.area - 22.0) < 1e-9
@@ -354,8 +361,10 @@ def test_volume_with_free_edges_is_an_error_and_heals_on_request(tmp_path):
 
     path = write_part(tmp_path / "loose", loose, ".brep")
     with pytest.raises(CadTopologyError, match="24 free B-Rep edges") as info:
-        load_shape(path)
+        load_shape(path, heal=False)
     assert "--heal" in str(info.value) and "\n" not in str(info.value)
+    sewn = load_shape(path)  # a BREP states no tolerance: 1e-6 of the diagonal, said so
+    assert any("10⁻⁶ of the bounding-box diagonal" in n for n in sewn.notes) and not sewn.has_boundary
     healed = load_shape(path, heal=1e-7)
     assert not healed.has_boundary and abs(healed.area - 6.0) < 1e-12
 
@@ -501,3 +510,18 @@ def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts
     os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # the file changed: probed again
     session.probe_readable(path)
     assert len(calls) == 2
+
+
+def test_an_unsewn_iges_box_is_sewn_at_the_files_tolerance_and_equals_the_step_box(tmp_path):
+    """IGES carries no topology: the box's six faces come back unsewn; they are sewn at the file's 1e-7 mm."""
+    from shapedna.geometry.cad.units import file_tolerance
+
+    step, iges = write_part(tmp_path / "box", lambda o: o.addBox(0, 0, 0, 1, 0.8, 0.6), ".step", ".iges")
+    assert file_tolerance(iges) == pytest.approx(1e-7)
+    with pytest.raises(CadTopologyError, match="faces meet without sharing"):
+        load_shape(iges, heal=False)
+    sewn = compute_spectrum(iges, k=12, degree=2, estimate_errors=True, h=0.1)
+    assert any("were not sewn: sewn with tolerance 1e-07" in n for n in sewn.notes)
+    native = compute_spectrum(step, k=12, degree=2, estimate_errors=True, h=0.1)
+    assert verify(native, sewn).preserved  # the same box to 0.1 %, within the error bounds of both
+    assert compute_spectrum(step, k=3, heal=False).recipe.endswith(";no-heal")

@@ -92,11 +92,21 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         help="CAD INPUT: length unit (mm, cm, m, inch, ...): converts a STEP/IGES file's coordinates to it, "
         "states a BREP file's (recorded in the spectrum's notes)",
     )
-    sp.add_argument(
+    healing = sp.add_mutually_exclusive_group()
+    healing.add_argument(
         "--heal",
         type=float,
         metavar="TOLERANCE",
-        help="CAD INPUT: heal and sew the B-Rep with this tolerance first (changes the geometry; reported)",
+        help="CAD INPUT: heal and sew the B-Rep with this tolerance first (changes the geometry; reported). "
+        "Default: faces that are not sewn (IGES has no topology) are sewn at the tolerance the file states, "
+        "or 1e-6 of the bounding-box diagonal, and the output says so",
+    )
+    healing.add_argument(
+        "--no-heal",
+        dest="heal",
+        action="store_const",
+        const=False,
+        help="CAD INPUT: never sew; refuse a model whose faces are not sewn",
     )
     sp.add_argument(
         "--backend",

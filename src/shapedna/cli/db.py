@@ -209,7 +209,9 @@ def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[
     spectrum replaces them.
     """
     todo, stale = [], {}
-    recipe_now = read_recipe(weld=getattr(args, "weld", "manifold"), repair=args.repair)
+    recipe_now = read_recipe(
+        weld=getattr(args, "weld", "manifold"), repair=args.repair, heal=getattr(args, "heal", None)
+    )
     for source in sources:
         rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
         if any(recipe == recipe_now for _, _, recipe in rows):

@@ -74,14 +74,15 @@ READ_RECIPE_VERSION = "read-v3"
 POINT_CLOUD_SUFFIXES = (".xyz", ".pts", ".las", ".laz", ".pcd", ".pwn", ".e57")
 
 
-def read_recipe(*, weld: bool | str = True, repair: str | None = None) -> str:
+def read_recipe(*, weld: bool | str = True, repair: str | None = None, heal: float | bool | None = None) -> str:
     """The canonical description of how the input was read, e.g. ``"read-v3;weld=manifold;repair=drop-degenerate"``.
 
     ``read-v2`` recipes said ``weld`` for what is now ``weld=all``.
     """
     mode = weld_mode(weld)
     welding = "no-weld" if mode == "none" else f"weld={mode}"
-    return ";".join([READ_RECIPE_VERSION, welding, *([f"repair={repair}"] if repair else [])])
+    healing = [] if heal is None else ["no-heal"] if heal is False else [f"heal={float(heal)!r}"]
+    return ";".join([READ_RECIPE_VERSION, welding, *([f"repair={repair}"] if repair else []), *healing])
 
 
 def recipe_weld(recipe: str) -> bool | str:
@@ -110,8 +111,9 @@ class ReadOptions:
         Weld coincident vertices of meshes (see :mod:`~shapedna.geometry.mesh.weld`).
     unit : str or None
         CAD models: convert STEP/IGES coordinates to this length unit, or state a BREP file's.
-    heal : float or None
-        CAD models: heal and sew with this tolerance (changes the geometry; noted).
+    heal : float, False or None
+        CAD models: heal and sew with this tolerance (changes the geometry; noted); ``None``: sew only
+        faces that are not sewn, at the file's tolerance; ``False``: never.
     """
 
     h: float | None = None
@@ -120,7 +122,7 @@ class ReadOptions:
     height_scale: float = 0.1
     weld: bool | str = True
     unit: str | None = None
-    heal: float | None = None
+    heal: float | bool | None = None
 
 
 Reader = Callable[[Path, ReadOptions], Shape]
@@ -334,7 +336,7 @@ def load_shape(
     height_scale: float = 0.1,
     weld: bool | str = True,
     unit: str | None = None,
-    heal: float | None = None,
+    heal: float | bool | None = None,
 ) -> Shape:
     """A shape from a shape object, a file path, a built-in shape spec (``"torus:R=2,r=1"``) or an in-memory mesh.
 

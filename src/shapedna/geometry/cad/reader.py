@@ -87,13 +87,15 @@ def _size(gmsh: ModuleType) -> float:
     return float(np.linalg.norm([x1 - x0, y1 - y0, z1 - z0]))
 
 
-def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, gmsh: ModuleType):
+def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, gmsh: ModuleType, why: str = ""):
     if heal is not None and not heal > 0:
         raise ValueError(f"the healing tolerance (--heal) must be positive, got {heal}")
     if h is not None and not h > 0:
         raise ValueError(f"mesh size h must be positive, got {h}")
     target, unit_note = _units(path, unit)
     notes = import_model(gmsh, path, target_unit=target, heal=heal)
+    if why:
+        notes.append(why)
     scale = _size(gmsh)
     area = sum(gmsh.model.occ.getMass(2, f) for _, f in gmsh.model.getEntities(2))
     # invariant under moves, like the part's spectrum; 3 digits, so that round-off does not change the mesh
@@ -102,14 +104,14 @@ def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, 
     h = float(h) if h is not None else float(f"{math.sqrt(area) / 10:.3g}")
     if not h > 0:
         raise ValueError(f"mesh size h must be positive, got {h}")
-    _check_sewn(gmsh, path)
+    _check_sewn(gmsh, path, scale)
     source = CadSource(
         path, file_digest(path), target_unit=target, heal=heal, h=h, unit=unit, readers=(read_cad, read_cad_solid)
     )
     return source, [unit_note, *notes], scale
 
 
-def _check_sewn(gmsh: ModuleType, path: Path) -> None:
+def _check_sewn(gmsh: ModuleType, path: Path, scale: float) -> None:
     """Volumes whose boundary has free B-Rep edges (faces not sewn into a closed shell) are an error."""
     for _, vol in gmsh.model.getEntities(3):
         faces = [abs(t) for _, t in gmsh.model.getBoundary([(3, vol)], combined=False, oriented=False)]
@@ -117,14 +119,15 @@ def _check_sewn(gmsh: ModuleType, path: Path) -> None:
         for f in faces:
             for _, c in gmsh.model.getBoundary([(2, f)], combined=False, oriented=False):
                 uses[abs(c)] = uses.get(abs(c), 0) + 1
-        scale = _size(gmsh)
         free = [c for c, n in uses.items() if n == 1 and not _degenerate(gmsh, c, scale)]
         if free:
-            raise CadTopologyError(
+            err = CadTopologyError(
                 f"{path}: volume {vol} is not closed: {len(free)} free B-Rep edges (faces not sewn, first: edge "
                 f"{free[0]}); sew it with --heal TOLERANCE",
                 entities=[(1, c) for c in free],
             )
+            err.unsewn_scale = scale
+            raise err
 
 
 def _degenerate(gmsh: ModuleType, curve: int, scale: float) -> bool:
@@ -144,7 +147,7 @@ def _node_table(gmsh: ModuleType) -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_cad(
-    path: str | Path, *, h: float | None = None, unit: str | None = None, heal: float | None = None
+    path: str | Path, *, h: float | None = None, unit: str | None = None, heal: float | bool | None = None
 ) -> CadSurface:
     """The faces of the CAD model in ``path`` (STEP, IGES, BREP) as one exact surface.
 
@@ -155,19 +158,53 @@ def read_cad(
         Largest mesh size (default: a tenth of the square root of the faces' area).
     unit : str, optional
         Convert STEP/IGES coordinates to this unit, or state a BREP file's unit (``mm``, ``m``, ``inch``, …).
-    heal : float, optional
-        Heal and sew the shape with this tolerance first (changes the geometry; noted).
+    heal : float, False or None
+        A tolerance: heal and sew the shape with it first (changes the geometry; noted).  ``None``
+        (default): read as it is, and if its faces are not sewn (volumes with free edges, faces that
+        meet without sharing their edges — IGES files carry no topology) sew them at the tolerance
+        the file states (:func:`~.units.file_tolerance`), or 10⁻⁶ of the bounding-box diagonal where
+        it states none, and say so.  ``False``: never sew, refuse such a file.
 
     Raises
     ------
     CadFileError
         The file cannot be read or holds no faces.
     CadTopologyError
-        A volume with free edges, or faces that meet without sharing their edges.
+        A volume with free edges, or faces that meet without sharing their edges (``heal=False``, or still
+        after sewing).
     """
-    path = Path(path)
+    return _sewn_if_needed(_read_surface, Path(path), h, unit, heal)
+
+
+def _sewn_if_needed(read, path: Path, h: float | None, unit: str | None, heal: float | bool | None):
+    """``read`` as the file is; if its faces are not sewn and ``heal`` is None, again sewn at the file's tolerance."""
+    if heal is False or heal is not None:
+        return read(path, h, unit, None if heal is False else heal, "")
+    try:
+        return read(path, h, unit, None, "")
+    except CadTopologyError as err:
+        scale = getattr(err, "unsewn_scale", None)
+        if scale is None:
+            raise
+    from .units import file_tolerance, file_unit, in_unit
+
+    stated = file_tolerance(path)
+    target, _ = _units(path, unit)
+    declared = file_unit(path)
+    if stated is not None and declared is not None:
+        tol = in_unit(stated, declared, target)
+        why = f"the tolerance the file states, {stated:g} {declared}"
+    elif stated is not None:
+        tol, why = stated, f"the tolerance the file states ({stated:g}, in its own unit)"
+    else:
+        tol, why = 1e-6 * scale, "10⁻⁶ of the bounding-box diagonal: the file states no tolerance"
+    logger.warning("%s: its faces are not sewn; sewing them with tolerance %g (%s)", path, tol, why)
+    return read(path, h, unit, tol, f"its faces were not sewn: sewn with tolerance {tol:g} ({why}); --no-heal refuses")
+
+
+def _read_surface(path: Path, h: float | None, unit: str | None, heal: float | None, why: str) -> CadSurface:
     with gmsh_session() as gmsh:
-        source, notes, scale = _prepare(path, unit, heal, h, gmsh)
+        source, notes, scale = _prepare(path, unit, heal, h, gmsh, why)
         _mesh_options(gmsh, source.h)
         _generate(gmsh, 2, path)
         table, _ = _node_table(gmsh)
@@ -209,27 +246,33 @@ def _check_conforming(shape: CadSurface, scale: float, path: Path) -> None:
     pairs = cKDTree(points[ids]).query_pairs(1e-7 * scale, output_type="ndarray")
     if len(pairs):
         where = points[ids[pairs[0, 0]]]
-        raise CadTopologyError(
+        err = CadTopologyError(
             f"{path}: faces meet without sharing their B-Rep edges ({len(pairs)} coincident boundary nodes, first "
-            f"at {np.array2string(where, precision=4)}); sew the faces with --heal TOLERANCE",
+            f"at {np.array2string(where, precision=4)}); sew the faces with --heal TOLERANCE (without --no-heal, "
+            "they are sewn at the tolerance the file states)",
         )
+        err.unsewn_scale = scale
+        raise err
 
 
 def read_cad_solid(
-    path: str | Path, *, h: float | None = None, unit: str | None = None, heal: float | None = None
+    path: str | Path, *, h: float | None = None, unit: str | None = None, heal: float | bool | None = None
 ) -> CadSolid:
     """The volumes of the CAD model in ``path`` as quadratic tetrahedra with boundary nodes on the faces.
 
-    Same parameters as :func:`read_cad`.
+    Same parameters as :func:`read_cad` (unsewn faces are sewn alike).
 
     Raises
     ------
     SurfaceNotClosedError
         The model has no volume (only faces or shells).
     """
-    path = Path(path)
+    return _sewn_if_needed(_read_solid, Path(path), h, unit, heal)
+
+
+def _read_solid(path: Path, h: float | None, unit: str | None, heal: float | None, why: str) -> CadSolid:
     with gmsh_session() as gmsh:
-        source, notes, _ = _prepare(path, unit, heal, h, gmsh)
+        source, notes, _ = _prepare(path, unit, heal, h, gmsh, why)
         if not gmsh.model.getEntities(3):
             raise SurfaceNotClosedError(f"{path} holds no solid (only faces or open shells): --solid needs a volume")
         _mesh_options(gmsh, source.h, order=2)

@@ -11,7 +11,19 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["UNITS", "UNIT_NOTE", "canonical_unit", "file_unit", "occ_unit", "unit_of_notes"]
+__all__ = [
+    "UNITS",
+    "UNIT_NOTE",
+    "canonical_unit",
+    "file_tolerance",
+    "file_unit",
+    "in_unit",
+    "occ_unit",
+    "unit_of_notes",
+]
+
+#: Millimetres per unit.
+_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "um": 1e-3, "km": 1e6, "inch": 25.4, "ft": 304.8, "mil": 0.0254}
 
 #: Notes that record the length unit start with this (``"length unit: mm (declared in the file)"``).
 UNIT_NOTE = "length unit: "
@@ -80,13 +92,51 @@ def _step_unit(text: str) -> str | None:
     return None
 
 
+def in_unit(value: float, unit: str, target: str) -> float:
+    """``value`` in ``unit`` expressed in ``target`` (either name: shapedna's or OpenCASCADE's)."""
+    return value * _MM[canonical_unit(unit)] / _MM[canonical_unit(target)]
+
+
+def file_tolerance(path: Path) -> float | None:
+    """The geometric tolerance a CAD file states, in the file's own length unit (None: none stated).
+
+    IGES: the global section's "minimum user-intended resolution" (field 19); STEP: the
+    ``UNCERTAINTY_MEASURE_WITH_UNIT`` of its length (``distance_accuracy_value``).  BREP files state none.
+    """
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".step", ".stp"):
+            m = re.search(
+                r"UNCERTAINTY_MEASURE_WITH_UNIT\s*\(\s*LENGTH_MEASURE\s*\(\s*([-+0-9.Ee]+)\s*\)",
+                path.read_text(errors="replace"),
+            )
+            value = float(m.group(1)) if m else None
+        elif suffix in (".iges", ".igs"):
+            fields = _iges_global(path.read_text(errors="replace"), 19)
+            value = float(fields[18].replace("D", "E")) if len(fields) > 18 and fields[18] else None
+        else:
+            value = None
+    except (OSError, ValueError):
+        return None
+    return value if value is not None and value > 0 and value < float("inf") else None
+
+
 def _iges_unit(text: str) -> str | None:
+    fields = _iges_global(text, 14)
+    try:
+        return _IGES_FLAGS.get(int(float(fields[13])))
+    except (IndexError, ValueError):
+        return None
+
+
+def _iges_global(text: str, count: int) -> list[str]:
+    """The first ``count`` fields of an IGES file's global section (Hollerith strings decoded)."""
     glob = "".join(line[:72] for line in text.splitlines() if len(line) >= 73 and line[72] == "G")
     if not glob:
-        return None
+        return []
     delim = glob[2] if glob.startswith("1H") else ","
     fields, i, cur = [], 0, ""
-    while i < len(glob) and len(fields) < 14:
+    while i < len(glob) and len(fields) < count:
         m = re.match(r"\s*(\d+)H", glob[i:])
         if m and not cur.strip():  # a Hollerith string: n characters after the H
             n, start = int(m.group(1)), i + m.end()
@@ -99,7 +149,4 @@ def _iges_unit(text: str) -> str | None:
         else:
             cur += ch
         i += 1
-    try:
-        return _IGES_FLAGS.get(int(float(fields[13])))
-    except (IndexError, ValueError):
-        return None
+    return fields
