@@ -30,10 +30,11 @@ def _fake_compute(source, **kwargs):
     return Spectrum(np.arange(kwargs["k"]) * (1.0 + i / 10), 1, 10, "neumann", 1.0, source=source, source_hash=source)
 
 
-@pytest.mark.skipif(multiprocessing.get_start_method() != "fork", reason="the workers inherit the patch by fork")
+@pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="the workers inherit the patch")
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_every_failure_is_recorded_and_the_batch_goes_on(jobs, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("shapedna.cli.common.compute_spectrum", _fake_compute)
+    monkeypatch.setattr("shapedna.cli.batch.WORKER_START_METHOD", "fork")  # forked workers inherit the fake
     db = str(tmp_path / "b.sqlite")
     sources = ["good", "exits", "eats-memory", "also-good"] + (["kills-its-worker", "last"] if jobs == "2" else [])
     assert main(["db", "add", *sources, "--db", db, "-k", "5", "--jobs", jobs]) == 1

@@ -35,14 +35,23 @@ def computed(sources: Sequence[str], options: dict, *, jobs: int) -> Iterator[tu
     yield from _in_workers(sources, options, jobs)
 
 
+#: How the --jobs workers start: fresh interpreters, not forks.  A fork inherits this process's BLAS thread
+#: pools (a supernodal CHOLMOD solve done earlier in the process leaves OpenBLAS's threads running) in a state
+#: whose locks may never be released: the forked workers hung on their first solve.
+WORKER_START_METHOD = "spawn"
+
+
 def _in_workers(sources: Sequence[str], options: dict, jobs: int) -> Iterator[tuple[str, Spectrum | None, str | None]]:
     """Compute in ``jobs`` worker processes; a worker that dies fails only its own input.
 
     After a worker died, the inputs left are computed one process each, so that
     the input that kills its worker is known (and recorded as failed).
     """
+    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
+
+    context = multiprocessing.get_context(WORKER_START_METHOD)
 
     # largest files first: a big input started last would leave the other workers idle at the end
     left, alone = sorted(enumerate(sources), key=lambda item: -_file_size(item[1])), False
@@ -50,7 +59,10 @@ def _in_workers(sources: Sequence[str], options: dict, jobs: int) -> Iterator[tu
         batch, done = (left[:1] if alone else left), set()
         try:
             with ProcessPoolExecutor(
-                max_workers=1 if alone else jobs, initializer=_init_worker, initargs=(os.getpid(),)
+                max_workers=1 if alone else jobs,
+                mp_context=context,
+                initializer=_init_worker,
+                initargs=(os.getpid(),),
             ) as pool:
                 futures = {pool.submit(_compute_for_store, (source, options)): i for i, source in batch}
                 for future in as_completed(futures):
