@@ -109,7 +109,6 @@ CLOUD_PLY += "end_header\n0 0 0\n1 0 0\n0 1 0\n"
     [
         ("garbage.off", "hello world\n", MeshFormatError, "OFF header"),
         ("garbage.vtu", b"\x00\x01garbage" * 20, MeshFormatError, "convert it"),
-        ("edges.ply", ply_with_edges(), MeshFormatError, "element edge"),
         ("truncated.off", SQUARE[:-12], MeshFormatError, "truncated"),
         ("overflow.off", SQUARE.replace("3 0 2 3", "3 0 2 " + "1" + "0" * 30), MeshFormatError, "beyond"),
         ("negative.off", "OFF\n-4 2 0\n", MeshFormatError, "negative counts"),
@@ -189,3 +188,32 @@ def test_stl_with_a_collapsed_facet_is_repaired_on_request(tmp_path):
         load_shape(path)
     s = compute_spectrum(path, k=3, repair="drop-degenerate")
     assert s.measure == pytest.approx(1.0) and s.recipe == "read-v3;weld=manifold;repair=drop-degenerate"
+
+
+def _binary_ply_with_edges(order: str) -> bytes:
+    """The tetrahedron of ply_with_edges() as binary PLY (``<`` little, ``>`` big endian), edges included."""
+    fmt = "binary_little_endian" if order == "<" else "binary_big_endian"
+    head = ply_with_edges().split("end_header")[0].replace("format ascii", f"format {fmt}") + "end_header\n"
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=order + "f4")
+    faces = np.zeros(4, dtype=[("n", "u1"), ("v", order + "i4", (3,))])
+    faces["n"], faces["v"] = 3, [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+    edges = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=order + "i4")
+    return head.encode() + points.tobytes() + faces.tobytes() + edges.tobytes()
+
+
+def test_a_valid_ply_with_an_edge_element_is_read_like_its_off_twin(tmp_path):
+    """meshio stops at the edge element (CGAL's colored_tetra.ply): shapedna's own PLY reader reads it."""
+    off = tmp_path / "tetra.off"
+    off.write_text("OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n")
+    want = compute_spectrum(off, k=4, degree=2).eigenvalues
+    ascii_ply = tmp_path / "edges.ply"
+    ascii_ply.write_text(ply_with_edges())
+    np.testing.assert_array_equal(compute_spectrum(ascii_ply, k=4, degree=2).eigenvalues, want)
+    for order in "<>":
+        path = tmp_path / f"edges{'le' if order == '<' else 'be'}.ply"
+        path.write_bytes(_binary_ply_with_edges(order))
+        np.testing.assert_array_equal(compute_spectrum(path, k=4, degree=2).eigenvalues, want)
+    truncated = tmp_path / "cut.ply"
+    truncated.write_bytes(_binary_ply_with_edges("<")[:-60])  # into the faces: meshio's error stands
+    with pytest.raises(MeshFormatError, match="cannot read"):
+        load_shape(truncated)

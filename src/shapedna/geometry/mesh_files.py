@@ -77,7 +77,12 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool | 
         points, faces = read_off(path)
         tets = None
     else:
-        points, faces, tets = meshio_cells(_meshio_read(path), str(path))
+        try:
+            points, faces, tets = meshio_cells(_meshio_read(path), str(path))
+        except MeshFormatError as err:
+            if path.suffix.lower() != ".ply":
+                raise
+            (points, faces), tets = _own_ply(path, err), None
     return mesh_from_faces(points, faces, tets, source=str(path), weld=weld, allow_degenerate=allow_degenerate)
 
 
@@ -175,6 +180,21 @@ def meshio_knows(path: Path) -> bool:
     table = meshio.extension_to_filetypes
     suffixes = [s.lower() for s in path.suffixes]
     return any("".join(suffixes[i:]) in table for i in range(len(suffixes)))
+
+
+def _own_ply(path: Path, meshio_error: MeshFormatError) -> tuple[np.ndarray, list[np.ndarray]]:
+    """A PLY file meshio refused (an ``edge`` element, say), read by :func:`~.ply_format.read_ply`; if that fails
+    too, meshio's error stands."""
+    from .ply_format import read_ply
+
+    try:
+        points, faces = read_ply(path)
+    except MeshFormatError:
+        raise meshio_error from None
+    if not faces:
+        raise meshio_error
+    logger.info("%s: read by shapedna's PLY reader (meshio refused it: %s)", path, meshio_error)
+    return points, faces
 
 
 def _meshio_read(path: Path) -> object:
