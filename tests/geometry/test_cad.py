@@ -17,7 +17,7 @@ pytest.importorskip("gmsh")
 from shapedna import compute_spectrum, load_shape
 from shapedna.errors import CadFileError, CadLibraryError, CadTopologyError, MissingDependencyError
 from shapedna.fingerprint.budget import verify
-from shapedna.geometry.cad import CadSolid, CadSurface, gmsh_session, read_cad, unit_of_notes
+from shapedna.geometry.cad import CadSolid, CadSurface, gmsh_session, read_cad, read_cad_solid, unit_of_notes
 from shapedna.geometry.known_spectra import (
     annulus_eigenvalues,
     box_eigenvalues,
@@ -525,3 +525,18 @@ def test_an_unsewn_iges_box_is_sewn_at_the_files_tolerance_and_equals_the_step_b
     native = compute_spectrum(step, k=12, degree=2, estimate_errors=True, h=0.1)
     assert verify(native, sewn).preserved  # the same box to 0.1 %, within the error bounds of both
     assert compute_spectrum(step, k=3, heal=False).recipe.endswith(";no-heal")
+
+
+def test_a_solid_that_gmsh_cannot_mesh_at_the_default_size_is_meshed_at_another(tmp_path):
+    """Ball.brep (../shared/data): "a segment and a facet intersect" at the default h; h/2 meshes it."""
+    from tests.conftest import SHARED_DATA
+
+    path = SHARED_DATA / "cad" / "Ball.brep"
+    if not path.is_file():
+        pytest.skip(f"shared CAD data not found at {path}")
+    solid = load_shape(path).own_solid()
+    note = next(n for n in solid.notes if "could not mesh the volumes at the default size" in n)
+    default = float(note.split("default size h = ")[1].split()[0])
+    assert "meshed at h = " in note and solid.volume > 0
+    with pytest.raises(CadTopologyError, match="try another mesh size"):  # the user's own size is kept
+        read_cad_solid(path, h=default)

@@ -101,12 +101,20 @@ def _prepare(path: Path, unit: str | None, heal: float | None, h: float | None, 
     # invariant under moves, like the part's spectrum; 3 digits, so that round-off does not change the mesh
     if not area > 0:
         raise CadTopologyError(f"{path}: its faces have no area{' after healing' if heal is not None else ''}")
+    h_given = h is not None
     h = float(h) if h is not None else float(f"{math.sqrt(area) / 10:.3g}")
     if not h > 0:
         raise ValueError(f"mesh size h must be positive, got {h}")
     _check_sewn(gmsh, path, scale)
     source = CadSource(
-        path, file_digest(path), target_unit=target, heal=heal, h=h, unit=unit, readers=(read_cad, read_cad_solid)
+        path,
+        file_digest(path),
+        target_unit=target,
+        heal=heal,
+        h=h,
+        unit=unit,
+        h_given=h_given,
+        readers=(read_cad, read_cad_solid),
     )
     return source, [unit_note, *notes], scale
 
@@ -267,7 +275,7 @@ def read_cad_solid(
     SurfaceNotClosedError
         The model has no volume (only faces or shells).
     """
-    return _sewn_if_needed(_read_solid, Path(path), h, unit, heal)
+    return _sewn_if_needed(_read_solid_sized, Path(path), h, unit, heal)
 
 
 def _read_solid(path: Path, h: float | None, unit: str | None, heal: float | None, why: str) -> CadSolid:
@@ -276,7 +284,15 @@ def _read_solid(path: Path, h: float | None, unit: str | None, heal: float | Non
         if not gmsh.model.getEntities(3):
             raise SurfaceNotClosedError(f"{path} holds no solid (only faces or open shells): --solid needs a volume")
         _mesh_options(gmsh, source.h, order=2)
-        _generate(gmsh, 3, path)
+        try:
+            _generate(gmsh, 3, path)
+        except CadTopologyError as err:
+            err.meshing = True
+            if not source.h_given:
+                err.default_h = source.h
+            else:
+                err.args = (f"{err}; try another mesh size (--h) or heal the model (--heal TOLERANCE)",)
+            raise
         table, _ = _node_table(gmsh)
         blocks = []
         for _, vol in gmsh.model.getEntities(3):
@@ -309,6 +325,40 @@ def _read_solid(path: Path, h: float | None, unit: str | None, heal: float | Non
     )
     logger.info("read %s as a solid: %d tetrahedra", path, len(cells))
     return shape
+
+
+#: Mesh sizes tried, as factors of the default, when gmsh cannot mesh the volumes at the default size.
+SOLID_SIZE_RETRIES = (0.5, 2.0, 0.25)
+
+
+def _read_solid_sized(path: Path, h: float | None, unit: str | None, heal: float | None, why: str) -> CadSolid:
+    """:func:`_read_solid`; at the default size gmsh's boundary recovery fails on some models ("a segment and
+    a facet intersect"), so then finer and coarser sizes are tried, each in a fresh session, and the size that
+    worked is noted.  A size the user chose is not changed: the error names the remedy."""
+    try:
+        return _read_solid(path, h, unit, heal, why)
+    except CadTopologyError as err:
+        default = getattr(err, "default_h", None)
+        if default is None:
+            raise
+        first = err
+    tried = [default]
+    for factor in SOLID_SIZE_RETRIES:
+        size = float(f"{default * factor:.3g}")
+        tried.append(size)
+        logger.warning("%s: gmsh cannot mesh the volumes at h = %.3g; trying h = %.3g", path, tried[-2], size)
+        note = (
+            f"gmsh could not mesh the volumes at the default size h = {default:.3g} ({first}); meshed at h = {size:g}"
+        )
+        try:
+            return _read_solid(path, size, unit, heal, "; ".join(x for x in (why, note) if x))
+        except CadTopologyError as err:
+            if getattr(err, "meshing", False) is False:
+                raise
+    raise CadTopologyError(
+        f"{first} — tried h = {', '.join(f'{x:.3g}' for x in tried)}; give another mesh size with --h, or heal "
+        "the model (--heal TOLERANCE)"
+    ) from None
 
 
 def _tet10_edge_nodes(local: np.ndarray) -> np.ndarray:

@@ -58,6 +58,8 @@ class CadSource:
         Target mesh size (largest element size given to gmsh).
     unit : str or None
         The unit asked for (``--unit``), None: the file's own.
+    h_given : bool
+        Whether ``h`` was asked for (False: the default size, which a solid's meshing may change).
     """
 
     path: Path
@@ -66,10 +68,11 @@ class CadSource:
     heal: float | None = None
     h: float = 0.0
     unit: str | None = None
+    h_given: bool = True
     #: the readers that made this source (``read_cad``, ``read_cad_solid``), to mesh the file again
     readers: tuple[Callable[..., Shape], Callable[..., Shape]] | None = field(default=None, compare=False, repr=False)
 
-    def reread(self, h: float, *, solid: bool = False) -> Shape:
+    def reread(self, h: float | None, *, solid: bool = False) -> Shape:
         """The same file read again with mesh size ``h``: its faces, or its volumes (``solid``)."""
         if self.readers is None:
             raise CadFileError(f"{self.path}: this model was not read from its file, so it cannot be meshed again")
@@ -203,7 +206,7 @@ class CadSurface(Shape):
 
     def own_solid(self, h: float | None = None) -> CadSolid:
         """The model's volumes meshed by gmsh, boundary nodes on the exact faces (instead of TetGen)."""
-        return self.cad.reread(h or self.cad.h, solid=True)
+        return self.cad.reread(h or (self.cad.h if self.cad.h_given else None), solid=True)
 
 
 # -- solids ----------------------------------------------------------------------------------------------------
