@@ -140,3 +140,11 @@ def test_a_shape_stored_meanwhile_by_another_run_is_already_there_not_stored_twi
     assert out.count("already there  ") == 2 and "stored  " not in out and "# 0 stored" in out
     with Store(db) as store:
         assert len(store) == 2
+
+
+def test_a_failure_line_names_the_input_once(tmp_path, capsys):
+    bad = tmp_path / "broken.off"
+    bad.write_text("OFF\n3 1 0\n0 0 0\n1 0 0\n")  # truncated
+    assert main(["db", "add", str(bad), "--db", str(tmp_path / "s.sqlite"), "-k", "3"]) == 1
+    line = next(x for x in capsys.readouterr().out.splitlines() if "failed  " in x)
+    assert line.count(str(bad)) == 1, line

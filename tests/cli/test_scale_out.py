@@ -171,3 +171,18 @@ def test_the_database_restarted_mid_batch_is_one_line_and_a_rerun_completes():
             assert all(np.isfinite(r.spectrum.eigenvalues).all() for r in db.all())
     finally:
         server.close()
+
+
+def test_a_local_cluster_keeps_dasks_start_up_chatter_to_itself(caplog):
+    """`--scheduler local` printed 33 INFO lines of the in-process scheduler; now only -vv shows them."""
+    import logging
+
+    pytest.importorskip("distributed")
+    from shapedna.store.distributed import cluster_client
+
+    before = logging.getLogger("distributed").level
+    with caplog.at_level(logging.INFO), cluster_client("local", n_workers=1) as client:
+        assert client.submit(lambda x: x + 1, 1).result() == 2
+    chatter = [r for r in caplog.records if r.name.startswith("distributed") and r.levelno < logging.WARNING]
+    assert not chatter, [r.getMessage() for r in chatter[:3]]
+    assert logging.getLogger("distributed").level == before  # the levels are given back

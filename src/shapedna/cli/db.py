@@ -166,7 +166,8 @@ def cmd_db_add(args: argparse.Namespace) -> int:
         for i, (source, spectrum, error) in enumerate(results, 1):
             if error is not None:
                 db.record_failure(source, error)
-                progress.step(f"[{i}/{len(todo)}] failed  {source}: {error}")
+                said = error if source in error else f"{source}: {error}"  # the path once, not twice
+                progress.step(f"[{i}/{len(todo)}] failed  {said}")
                 failed += 1
                 continue
             old = stale.get(source, [])

@@ -67,21 +67,33 @@ def cluster_client(scheduler: str, *, n_workers: int | None = None, security: An
 
         workers = n_workers or os.cpu_count() or 1
         env = dict.fromkeys(_BLAS_VARIABLES, "1")
-        with dask.config.set({"distributed.scheduler.allowed-failures": 2}):
-            cluster = distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                env=env,
-                scheduler_kwargs={"dashboard": False},
-                dashboard_address=":0",
-                silence_logs=logging.WARNING if logger.getEffectiveLevel() > logging.DEBUG else False,
-            )
+        # the scheduler of a local cluster runs in this process, and Dask's loggers have their own INFO level:
+        # their start-up chatter (33 lines) only with -vv
+        quiet = logger.getEffectiveLevel() > logging.DEBUG
+        dask_loggers = [logging.getLogger(name) for name in ("distributed", "bokeh", "tornado")]
+        levels = [lg.level for lg in dask_loggers]
+        if quiet:
+            for lg in dask_loggers:
+                lg.setLevel(logging.WARNING)
         try:
-            with distributed.Client(cluster) as client:
-                yield client
+            with dask.config.set({"distributed.scheduler.allowed-failures": 2}):
+                cluster = distributed.LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    env=env,
+                    scheduler_kwargs={"dashboard": False},
+                    dashboard_address=":0",
+                    silence_logs=logging.WARNING if quiet else False,
+                )
+            try:
+                with distributed.Client(cluster) as client:
+                    yield client
+            finally:
+                cluster.close()
         finally:
-            cluster.close()
+            for lg, level in zip(dask_loggers, levels, strict=True):
+                lg.setLevel(level)
         return
     try:
         client = distributed.Client(scheduler, timeout=30, security=security)
