@@ -540,3 +540,16 @@ def test_a_solid_that_gmsh_cannot_mesh_at_the_default_size_is_meshed_at_another(
     assert "meshed at h = " in note and solid.volume > 0
     with pytest.raises(CadTopologyError, match="try another mesh size"):  # the user's own size is kept
         read_cad_solid(path, h=default)
+
+
+def test_a_bare_gmsh_exception_anywhere_in_a_read_is_one_typed_line(parts, monkeypatch):
+    """A damaged IGES made gmsh raise "Could not fix wire in surface 9" out of a mesh call (a bare Exception)."""
+    from shapedna.geometry.cad import reader
+
+    def broken(gmsh, dim, path):
+        raise Exception("Could not fix wire in surface 9")  # gmsh's own type and words
+
+    monkeypatch.setattr(reader, "_generate", broken)
+    with pytest.raises(CadFileError, match=r"gmsh failed on this model \(Could not fix wire in surface 9\)") as info:
+        read_cad(parts["disk"])
+    assert str(parts["disk"]) in str(info.value) and "\n" not in str(info.value)

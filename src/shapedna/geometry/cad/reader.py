@@ -26,7 +26,7 @@ from types import ModuleType
 
 import numpy as np
 
-from ...errors import CadTopologyError, SurfaceNotClosedError
+from ...errors import CadFileError, CadTopologyError, SurfaceNotClosedError
 from .faces import face_patch
 from .session import gmsh_session, import_model
 from .shape import CadSolid, CadSource, CadSurface, file_digest
@@ -185,7 +185,24 @@ def read_cad(
 
 
 def _sewn_if_needed(read, path: Path, h: float | None, unit: str | None, heal: float | bool | None):
-    """``read`` as the file is; if its faces are not sewn and ``heal`` is None, again sewn at the file's tolerance."""
+    """``read`` as the file is; if its faces are not sewn and ``heal`` is None, again sewn at the file's tolerance.
+
+    gmsh's own failures (a bare ``Exception`` with its last message, from any call) become a
+    :class:`CadFileError` with gmsh's words and what to do.
+    """
+    try:
+        return _sewn(read, path, h, unit, heal)
+    except Exception as err:
+        if type(err) is not Exception:  # ours, typed, or a Python error: as it is
+            raise
+        words = " ".join(str(err).split()) or "no message"
+        raise CadFileError(
+            f"{path}: gmsh failed on this model ({words}): it may be damaged or use a construct OpenCASCADE cannot "
+            "handle; export it again from the CAD system, or try --heal TOLERANCE"
+        ) from None
+
+
+def _sewn(read, path: Path, h: float | None, unit: str | None, heal: float | bool | None):
     if heal is False or heal is not None:
         return read(path, h, unit, None if heal is False else heal, "")
     try:
