@@ -494,13 +494,12 @@ def test_a_probe_that_never_ends_is_stopped_with_one_line(tmp_path, monkeypatch)
 
 def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts, monkeypatch):
     import os
-    import subprocess
 
     from shapedna.geometry.cad import session
 
     calls = []
-    real = subprocess.run
-    monkeypatch.setattr(session.subprocess, "run", lambda *a, **kw: calls.append(a) or real(*a, **kw))
+    real = session._run_probe
+    monkeypatch.setattr(session, "_run_probe", lambda *a, **kw: calls.append(a) or real(*a, **kw))
     monkeypatch.setattr(session, "_PROBED", set())
     path = parts["disk"]
     session.probe_readable(path)
@@ -510,6 +509,8 @@ def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts
     os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))  # the file changed: probed again
     session.probe_readable(path)
     assert len(calls) == 2
+    session.probe_readable(path, heal=1e-6)  # healing is part of the probe: another key
+    assert len(calls) == 3
 
 
 def test_an_unsewn_iges_box_is_sewn_at_the_files_tolerance_and_equals_the_step_box(tmp_path):
@@ -553,3 +554,18 @@ def test_a_bare_gmsh_exception_anywhere_in_a_read_is_one_typed_line(parts, monke
     with pytest.raises(CadFileError, match=r"gmsh failed on this model \(Could not fix wire in surface 9\)") as info:
         read_cad(parts["disk"])
     assert str(parts["disk"]) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_probe_reports_its_steps_and_a_long_one(tmp_path, monkeypatch, caplog):
+    """Healing bottle.brep with 0.001 ran past 600 s silently: each step is logged, a long one again."""
+    import logging
+
+    from shapedna.geometry.cad import session
+
+    script = "import sys, time\nfor s in ('reading', 'healing'):\n    print(s, flush=True)\ntime.sleep(1.5)\n"
+    monkeypatch.setattr(session, "_PROBE", script)
+    monkeypatch.setattr(session, "PROBE_PROGRESS_AFTER", 0.5)
+    with caplog.at_level(logging.INFO, logger="shapedna.geometry.cad.session"):
+        session.probe_readable(tmp_path / "slow.brep", heal=1e-3)
+    said = caplog.text
+    assert "reading (OpenCASCADE" in said and "healing (OpenCASCADE" in said and "still healing after" in said

@@ -101,6 +101,14 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
         "Default: faces that are not sewn (IGES has no topology) are sewn at the tolerance the file states, "
         "or 1e-6 of the bounding-box diagonal, and the output says so",
     )
+    sp.add_argument(
+        "--cad-time-limit",
+        type=float,
+        metavar="SECONDS",
+        default=None,
+        help="CAD INPUT: seconds OpenCASCADE may take to read, heal and trial-mesh a model in its child process "
+        "(default 300); longer is one line, not a hang",
+    )
     healing.add_argument(
         "--no-heal",
         dest="heal",
@@ -144,8 +152,20 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
 
 
+def _cad_time_limit(args: argparse.Namespace) -> None:
+    """``--cad-time-limit``: the CAD probe's time limit for this process."""
+    limit = getattr(args, "cad_time_limit", None)
+    if limit is not None:
+        if not limit > 0:
+            raise ValueError(f"--cad-time-limit must be positive, got {limit}")
+        from ..geometry.cad import session
+
+        session.PROBE_TIME_LIMIT = float(limit)
+
+
 def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool = False) -> Spectrum:
     """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed with ``args``."""
+    _cad_time_limit(args)
     spectrum = read_if_spectrum(source)
     if spectrum is not None:
         return spectrum

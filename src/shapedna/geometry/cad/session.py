@@ -92,7 +92,7 @@ def import_model(gmsh: ModuleType, path: Path, *, target_unit: str = "", heal: f
     (OpenCASCADE's shape healing, which changes the geometry), only when given.
     """
     notes: list[str] = []
-    probe_readable(path)
+    probe_readable(path, heal=heal)
     try:
         entities = _import_shapes(gmsh, path, target_unit)
     except Exception as err:  # gmsh raises a bare Exception with its last error message
@@ -140,6 +140,13 @@ try:
     gmsh.model.occ.importShapes(sys.argv[1], highestDimOnly=False)
     step("synchronizing")
     gmsh.model.occ.synchronize()
+    if len(sys.argv) > 2 and sys.argv[2]:
+        step("healing")
+        gmsh.model.occ.healShapes(
+            [], tolerance=float(sys.argv[2]), fixDegenerated=True, fixSmallEdges=True, fixSmallFaces=True,
+            sewFaces=True
+        )
+        gmsh.model.occ.synchronize()
     if gmsh.model.getEntities(2):
         x0, y0, z0, x1, y1, z1 = gmsh.model.getBoundingBox(-1, -1)
         diagonal = ((x1 - x0) ** 2 + (y1 - y0) ** 2 + (z1 - z0) ** 2) ** 0.5
@@ -152,55 +159,52 @@ except Exception:
 step("done")
 os._exit(0)
 """
-#: Seconds the probe may take before the file counts as one OpenCASCADE cannot read.
+#: Seconds the probe may take before the file counts as one OpenCASCADE cannot read (CLI: --cad-time-limit).
 PROBE_TIME_LIMIT = 300.0
+#: A step of the probe running longer than this is reported as still running (once).
+PROBE_PROGRESS_AFTER = 15.0
 
 
 #: Files whose probe ended normally, by (path, size, modification time): not probed again.
 _PROBED: set[tuple[str, int, int]] = set()
 
 
-def probe_readable(path: Path) -> None:
+def probe_readable(path: Path, *, heal: float | None = None) -> None:
     """Read ``path`` once with OpenCASCADE in a child process; a crash there is a CadFileError here.
 
+    The child imports, synchronizes, heals (with ``heal``) and meshes the faces coarsely, announcing
+    each step, which is logged as it starts (and again if it runs past :data:`PROBE_PROGRESS_AFTER`).
     Only a child ended by a signal counts (a segfault, an abort, or the kernel's out-of-memory
-    killer); read errors are left to the real import, which reports them with gmsh's message.
-    A file that passed is not probed again while its size and modification time stay the same.
+    killer) or one running past :data:`PROBE_TIME_LIMIT`; read errors are left to the real import,
+    which reports them with gmsh's message.  A file that passed is not probed again while its size
+    and modification time (and the healing asked for) stay the same.
     """
     if not sys.executable:  # an embedded interpreter: no Python to start
         return
     try:
         st = Path(path).stat()
-        key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns)
+        key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns, heal)
     except OSError:  # the import reports it
         key = None
     if key is not None and key in _PROBED:
         return
-    try:
-        child = subprocess.run(
-            [sys.executable, "-c", _PROBE, str(path)],
-            stdin=subprocess.DEVNULL,
-            capture_output=True,
-            check=False,
-            timeout=PROBE_TIME_LIMIT,
-        )
-    except subprocess.TimeoutExpired as err:
-        phase = _last_phase(err.stdout)
+    returncode, phase = _run_probe(path, heal)
+    if returncode is None:
         raise CadFileError(
-            f"{path}: OpenCASCADE took longer than {PROBE_TIME_LIMIT:g} s {phase or 'reading'} it (a coarse trial "
-            "mesh): the model is too large or damaged; export it again, or simplify it"
-        ) from None
-    if child.returncode >= 0:
+            f"{path}: OpenCASCADE took longer than {PROBE_TIME_LIMIT:g} s {phase or 'reading'} it (with a coarse trial "
+            "mesh): the model is too large or damaged; export it again, simplify it, or allow more time "
+            "(--cad-time-limit SECONDS)"
+        )
+    if returncode >= 0:
         with _LOCK:
             if key is not None:
                 _PROBED.add(key)
         return
     try:
-        name = signal.Signals(-child.returncode).name
+        name = signal.Signals(-returncode).name
     except ValueError:
-        name = f"signal {-child.returncode}"
+        name = f"signal {-returncode}"
     why = "possibly out of memory" if name == "SIGKILL" else "the file is damaged or truncated"
-    phase = _last_phase(child.stdout)
     doing = "reading it" if phase in ("", "reading") else f"{phase} it"
     raise CadFileError(
         f"{path}: OpenCASCADE crashed {doing} ({name}; {why}): export the model again from the CAD system, "
@@ -208,12 +212,44 @@ def probe_readable(path: Path) -> None:
     )
 
 
-def _last_phase(out: bytes | str | None) -> str:
-    """The last step the probe announced (``reading``, ``synchronizing``, ``meshing``), or ``""``."""
-    if isinstance(out, bytes):
-        out = out.decode(errors="replace")
-    steps = [s for s in (out or "").split() if s in ("reading", "synchronizing", "meshing", "done")]
-    return steps[-1] if steps else ""
+def _run_probe(path: Path, heal: float | None) -> tuple[int | None, str]:
+    """Run the probe child, logging its steps as they start; ``(return code or None on time-out, last step)``."""
+    import selectors
+    import time
+
+    args = [sys.executable, "-c", _PROBE, str(path), "" if heal is None else repr(float(heal))]
+    child = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    start = time.monotonic()
+    phase, since, told = "", start, False
+    buffer = b""
+    with selectors.DefaultSelector() as sel:
+        sel.register(child.stdout, selectors.EVENT_READ)
+        while True:
+            now = time.monotonic()
+            if now - start > PROBE_TIME_LIMIT:
+                child.kill()
+                child.wait()
+                return None, phase
+            if not told and phase and now - since > PROBE_PROGRESS_AFTER:
+                logger.warning("%s: still %s after %.0f s (OpenCASCADE)", path, phase, now - since)
+                told = True
+            if sel.select(timeout=1.0):
+                chunk = os.read(child.stdout.fileno(), 4096)
+                if not chunk:
+                    break
+                buffer += chunk
+                *lines, buffer = buffer.split(b"\n")
+                for line in lines:
+                    word = line.decode(errors="replace").strip()
+                    if word in _PHASES and word != "done":
+                        phase, since, told = word, time.monotonic(), False
+                        logger.info("%s: %s (OpenCASCADE, in a child process)", path, word)
+    child.stdout.close()
+    return child.wait(), phase
+
+
+#: The steps the probe announces.
+_PHASES = ("reading", "synchronizing", "healing", "meshing", "done")
 
 
 @contextmanager
