@@ -569,3 +569,36 @@ def test_the_probe_reports_its_steps_and_a_long_one(tmp_path, monkeypatch, caplo
         session.probe_readable(tmp_path / "slow.brep", heal=1e-3)
     said = caplog.text
     assert "reading (OpenCASCADE" in said and "healing (OpenCASCADE" in said and "still healing after" in said
+
+
+def _shared_cad(name: str):
+    from tests.conftest import SHARED_DATA
+
+    path = SHARED_DATA / "cad" / name
+    if not path.is_file():
+        pytest.skip(f"shared CAD data not found at {path}")
+    return path
+
+
+def test_bottle_as_a_solid_at_the_default_size_and_the_coarse_screw_says_so():
+    bottle = load_shape(_shared_cad("bottle.brep")).own_solid()
+    assert any("could not mesh the volumes at the default size" in n for n in bottle.notes) and bottle.volume > 0
+    screw = compute_spectrum(_shared_cad("screw.step"), k=50)  # P1 on the default mesh: too few DOFs for 50
+    assert any("degrees of freedom for k = 50 (fewer than 10 per eigenvalue)" in n for n in screw.notes)
+
+
+def test_a_brep_with_garbled_digits_is_one_line_not_a_crash(tmp_path):
+    """Ball.brep with the digits of every other line scrambled crashes OpenCASCADE (SIGSEGV) when read."""
+    rng = np.random.default_rng(0)
+    lines = _shared_cad("Ball.brep").read_bytes().split(b"\n")
+    for j in range(1, len(lines), 2):
+        line = bytearray(lines[j])
+        for i in range(len(line)):
+            if rng.random() < 0.5 and chr(line[i]).isdigit():
+                line[i] = ord(str(rng.integers(10)))
+        lines[j] = bytes(line)
+    path = tmp_path / "garbled.brep"
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises((CadFileError, CadTopologyError)) as info:
+        compute_spectrum(path, k=3)
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
