@@ -217,3 +217,19 @@ def test_a_valid_ply_with_an_edge_element_is_read_like_its_off_twin(tmp_path):
     truncated.write_bytes(_binary_ply_with_edges("<")[:-60])  # into the faces: meshio's error stands
     with pytest.raises(MeshFormatError, match="cannot read"):
         load_shape(truncated)
+
+
+def test_invariants_read_the_mesh_with_the_weld_asked_for(tmp_path):
+    """`shapedna invariants` dropped --no-weld: the two unwelded rectangles were read as one square."""
+    import json
+
+    path = tmp_path / "two-patches.off"
+    path.write_text(off_text(*two_patch_square()))
+    out = tmp_path / "inv.json"
+    corners = {}
+    for extra in ([], ["--no-weld"]):
+        assert main(["invariants", str(path), "-k", "60", *extra, "-o", str(out)]) == 0
+        corners[bool(extra)] = json.loads(out.read_text())["mesh_constant_term"]
+    # the constant term of the shape read: four right corners of the square, π²(1 − 1/4)/(12π²) = 1/4,
+    # or eight of the two ½ × 1 rectangles, 1/2
+    assert corners == pytest.approx({False: 0.25, True: 0.5}, rel=1e-12)

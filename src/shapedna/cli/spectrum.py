@@ -208,7 +208,13 @@ def cmd_fingerprint(args: argparse.Namespace) -> int:
 
 def _invariants_shape(args: argparse.Namespace) -> tuple[object, str | None]:
     """The shape for ``invariants``: refined for k accurate eigenvalues unless --h/--resolution is given."""
-    kw = {"repair": args.repair, "height_scale": args.height_scale}
+    kw = {
+        "repair": args.repair,
+        "height_scale": args.height_scale,
+        "weld": getattr(args, "weld", "manifold"),
+        "unit": getattr(args, "unit", None),
+        "heal": getattr(args, "heal", None),
+    }
     if args.h is not None or args.resolution is not None:
         return load_shape(args.input, h=args.h, resolution=args.resolution, **kw), None
     return refine_for_eigenvalues(args.input, args.k, args.degree, **kw)

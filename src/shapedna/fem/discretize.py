@@ -82,6 +82,9 @@ def refine_for_eigenvalues(
     dofs_per_eigenvalue: int = DOFS_PER_EIGENVALUE,
     repair: str | None = None,
     height_scale: float = 0.1,
+    weld: bool | str = True,
+    unit: str | None = None,
+    heal: float | bool | None = None,
 ) -> tuple[Shape, str | None]:
     """The shape ``source`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
 
@@ -91,7 +94,7 @@ def refine_for_eigenvalues(
     that is fine enough already, a solid or a shape that cannot be refined
     comes back as loaded, with ``None``.
     """
-    kw = {"repair": repair, "height_scale": height_scale}
+    kw = {"repair": repair, "height_scale": height_scale, "weld": weld, "unit": unit, "heal": heal}
     shape = load_shape(source, **kw)
     target = dofs_per_eigenvalue * k
 
