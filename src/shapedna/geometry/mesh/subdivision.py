@@ -85,6 +85,6 @@ def cone_constant_term(mesh: TriangleMesh) -> float:
     used[mesh.cells.ravel()] = True
     on_boundary = np.zeros(mesh.n_points, dtype=bool)
     on_boundary[np.asarray(mesh.boundary_edges, dtype=np.int64).ravel()] = True
-    full = np.where(on_boundary, np.pi, 2 * np.pi)
-    terms = (full**2 - alpha**2) / (24 * np.pi * alpha)
-    return float(terms[used].sum())
+    full = np.where(on_boundary, np.pi, 2 * np.pi)[used]
+    alpha = alpha[used]  # a vertex no cell uses (a welded-away copy) has no angle
+    return float(((full**2 - alpha**2) / (24 * np.pi * alpha)).sum())
