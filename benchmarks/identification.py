@@ -143,7 +143,7 @@ def compute(task: tuple) -> tuple[str, object]:
     from shapedna import compute_spectrum
     from shapedna.geometry import TriangleMesh
 
-    key, path, kind, seed, degree, k = task
+    key, path, kind, seed, degree, k, *levels = task
     points, faces, why = load(path)
     if why:
         return key, why
@@ -151,6 +151,8 @@ def compute(task: tuple) -> tuple[str, object]:
         if kind != "original":
             points, faces = disguise(points, faces, kind, seed)
         mesh = TriangleMesh(points, faces, source=f"{Path(path).name} {kind}")
+        if levels and levels[0]:  # --refine's midpoint subdivision of suspect and stored shape alike
+            mesh = mesh.subdivided(levels[0])
         return key, compute_spectrum(mesh, k=k, degree=degree, estimate_errors=True)
     except Exception as err:  # recorded and reported, never silent
         return key, f"{type(err).__name__}: {str(err)[:120]}"
@@ -206,13 +208,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--refine-last",
         action="store_true",
-        help="decide the last degree's undetermined again one degree up (as identify --refine does)",
+        help="decide the last degree's undetermined again as identify --refine does (a degree up, then subdivided)",
     )
     ap.add_argument("--same", default="", help="files that are one surface: A=B;C=D=E (see the docstring)")
     ap.add_argument("--json", help="write every outcome to this file")
     args = ap.parse_args(argv)
     _quiet()
-    from shapedna.fingerprint import decide
+    from shapedna.fingerprint import REFINE_DOF_LIMIT, decide, refinement_steps
     from shapedna.store import Store, identify
 
     t0 = time.perf_counter()
@@ -254,12 +256,18 @@ def main(argv: list[str] | None = None) -> int:
     records = []
     tables, refined_tables, ranked = {}, {}, {}
 
-    def spectrum_of(f: str, kind: str, degree: int):
-        s = spectra.get(f"{f}|{kind}|{degree}|{args.k}")
+    def key(f: str, kind: str, degree: int, levels: int = 0) -> str:
+        return f"{f}|{kind}|{degree}|{args.k}" + (f"|L{levels}" if levels else "")
+
+    def spectrum_of(f: str, kind: str, degree: int, levels: int = 0):
+        s = spectra.get(key(f, kind, degree, levels))
         return None if s is None or isinstance(s, str) else s
 
-    def score(degree: int) -> list[tuple[str, str, list[str]]]:
-        """The tables of one degree; returns the undetermined (file, kind, undecided stored names)."""
+    def score(degree: int, steps: list[tuple[int, int]]) -> list[tuple[str, str, list[str], int]]:
+        """The tables of one degree, undetermined ones decided again by ``steps`` (``identify --refine``'s).
+
+        Returns the still undetermined: (file, kind, undecided stored names, steps taken).
+        """
         pending = []
         table = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
         refined = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
@@ -292,17 +300,22 @@ def main(argv: list[str] | None = None) -> int:
                         hits = db.query(s, top=1)
                         first_right[0] += bool(hits) and hits[0][1].name in truth
                         first_right[1] += 1
-                    after = outcome
-                    finer = spectrum_of(f, kind, degree + 1)
-                    if outcome == "undetermined":
-                        pending.append((f, kind, [c.name for c in result.undecided]))
-                    if outcome == "undetermined" and finer is not None:
+                    after, result_after, taken = outcome, result, 0
+                    for d, lev in steps:  # as identify --refine: each step while still undetermined
+                        if after != "undetermined":
+                            break
+                        finer = spectrum_of(f, kind, d, lev)
+                        if finer is None:
+                            break
                         swap = {
-                            c.id: spectrum_of(str(Path(args.folder) / c.name), "original", degree + 1)
-                            for c in result.undecided
+                            c.id: spectrum_of(str(Path(args.folder) / c.name), "original", d, lev)
+                            for c in result_after.undecided
                         }
                         swap = {i: x for i, x in swap.items() if x is not None}
-                        after = _outcome(identify(finer, db, replacements=swap), truth)
+                        result_after = identify(finer, db, replacements=swap)
+                        after, taken = _outcome(result_after, truth), taken + 1
+                    if after == "undetermined":
+                        pending.append((f, kind, [c.name for c in result_after.undecided], taken))
                     refined[cls][after] += 1
                     c = result.match or (result.candidates[0] if result.candidates else None)
                     records.append(
@@ -329,21 +342,28 @@ def main(argv: list[str] | None = None) -> int:
         tables[degree], refined_tables[degree], ranked[degree] = table, refined, first_right
         return pending
 
-    for degree in degrees:
-        pending = score(degree)
-    if args.refine_last and pending:  # the last degree's undetermined, decided again one degree up
-        up = degrees[-1] + 1
-        need = {(f, kind) for f, kind, _ in pending} | {
-            (str(Path(args.folder) / n), "original") for _, _, names in pending for n in names
-        }
-        more = []
-        for f, kind in sorted(need):
-            seed = int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
-            more.append((f"{f}|{kind}|{up}|{args.k}", f, kind, seed, up, args.k))
-        print(f"#   --refine-last: {len(more)} spectra at P{up}", file=sys.stderr)
-        spectra.update(_cached(more, Path(args.cache), args.jobs))
-        records[:] = [r for r in records if r.get("degree") != degrees[-1]]
-        score(degrees[-1])
+    for i, degree in enumerate(degrees):
+        pending = score(degree, [(degrees[i + 1], 0)] if i + 1 < len(degrees) else [])
+    if args.refine_last and pending:  # the last degree's undetermined, decided again as identify --refine does
+        last = degrees[-1]
+        steps = refinement_steps(last, 0, subdividable=True)  # the DOF limit is checked per mesh below
+        vertices = dict(usable)  # P_d on V vertices: about d² V DOFs
+        for i, (d, lev) in enumerate(steps):
+            need = {(f, kind) for f, kind, _, taken in pending if taken == i} | {
+                (str(Path(args.folder) / n), "original") for _, _, names, taken in pending if taken == i for n in names
+            }
+            if not need:
+                break
+            more = []
+            for f, kind in sorted(need):
+                if vertices[f] * (4 if kind == "subdivided" else 1) * 4**lev * d**2 > REFINE_DOF_LIMIT:
+                    continue
+                seed = int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
+                more.append((key(f, kind, d, lev), f, kind, seed, d, args.k, lev))
+            print(f"#   --refine-last step {i + 1}: {len(more)} spectra at P{d}, subdivided ×{lev}", file=sys.stderr)
+            spectra.update(_cached(more, Path(args.cache), args.jobs))
+            records[:] = [r for r in records if r.get("degree") != last]
+            pending = score(last, steps[: i + 1])
     elapsed = time.perf_counter() - t0
     print(
         f"\n# {len(usable)} meshes, store of {args.store}, {args.splits} splits (seeds {args.seed}–"
@@ -352,8 +372,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     for degree, table in tables.items():
         versions = [("", table)]
-        if degree + 1 in tables or (args.refine_last and degree == degrees[-1]):
+        if degree + 1 in tables:
             versions.append((f" after --refine (undetermined decided again at P{degree + 1})", refined_tables[degree]))
+        elif args.refine_last and degree == degrees[-1]:
+            how = f"at P{degree + 1}, then P{degree + 1} on meshes subdivided once and twice"
+            versions.append((f" after --refine (undetermined decided again {how})", refined_tables[degree]))
         for title, t in versions:
             print(f"\n## P{degree}{title}\n")
             print("| class | " + " | ".join(OUTCOMES) + " |")

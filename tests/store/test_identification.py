@@ -195,3 +195,28 @@ def test_identify_refine_recomputes_both_at_the_degree_that_decides(tmp_path, ca
     assert main([*argv, "--refine"]) == 0
     out = capsys.readouterr().out
     assert f"--refine: the suspect and 1 stored shape(s) recomputed at P{degree}" in out and "copy of #1" in out
+
+
+def test_identify_refine_subdivides_a_coarse_mesh_when_a_degree_up_is_not_enough(tmp_path, capsys):
+    """42 vertices at P1, k = 12: P2 on the same cells is still undetermined; P2 subdivided once decides."""
+    from shapedna.cli.main import main
+
+    db = str(tmp_path / "coarse.sqlite")
+    assert main(["db", "add", "icosphere:resolution=1", "torus-mesh", "--db", db, "-p", "1", "-k", "12"]) == 0
+    capsys.readouterr()
+    assert main(["identify", "icosphere:resolution=1", "--db", db, "--refine"]) == 0
+    out = capsys.readouterr().out
+    assert "recomputed at P2 (162 DOFs" in out  # 42 + 120 edges: the same cells
+    assert "recomputed at P2 on meshes subdivided ×1 (642 DOFs" in out  # 162 + 480 edges
+    assert "verdict: copy of #1 icosphere:resolution=1" in out
+
+
+def test_refinement_steps_stay_within_the_dof_limit():
+    from shapedna.fingerprint import refinement_steps
+
+    assert refinement_steps(2, 10_000, subdividable=True) == [(3, 0), (3, 1), (3, 2)]
+    assert refinement_steps(2, 10_000) == [(3, 0)]  # no subdivision of a smooth or CAD shape
+    assert refinement_steps(1, 10_000, predicted=3, subdividable=True) == [(3, 0), (3, 1), (3, 2)]
+    # 40k P2 DOFs: P3 predicted 90k, subdivided once 360k, twice 1.44M > 500k
+    assert refinement_steps(2, 40_000, subdividable=True) == [(3, 0), (3, 1)]
+    assert refinement_steps(1, 10_000, dim=3) == [(2, 0)]

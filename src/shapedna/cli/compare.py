@@ -318,29 +318,51 @@ def _verdict_line(result) -> str:
 
 
 def _refine(args, db, suspect, result, options):
-    """``identify --refine``: the suspect and the undecided stored shapes recomputed at the degree that decides."""
+    """``identify --refine``: the suspect and the undecided stored shapes recomputed finer until the rule decides.
+
+    The steps are :func:`~shapedna.fingerprint.refinement_steps`: one degree up, then that
+    degree on midpoint-subdivided meshes (the same polyhedral surfaces).  Nothing is stored.
+    """
+    from ..compute import compute_spectrum
+    from ..fingerprint import refinement_steps
+    from ..geometry import TriangleMesh
     from ..store import identify
 
-    done = []
-    for _ in range(2):  # at most two rounds of raising the degree
-        res = result.resolution or {}
-        degree = res.get("degree") or ((suspect.degree or 1) + 1)
-        if suspect.degree is None or degree >= 8:
-            break
-        k = len(suspect.eigenvalues)
-        if read_if_spectrum(args.input) is None:
-            args.degree = degree
-            suspect = spectrum_of(args.input, args)
+    if suspect.degree is None or read_if_spectrum(args.input) is not None:
+        return suspect, result, []
+    k = len(suspect.eigenvalues)
+    loaded = _suspect_shape(args)
+    rows = {c.id: db.get(c.id) for c in result.undecided}
+    stored, done = {}, []
+    for i, row in rows.items():
+        try:
+            stored[i] = load_stored(row)
+        except (ValueError, OSError) as err:
+            done.append(f"--refine: #{i} {row.name} could not be read from {row.spectrum.source!r}: {err}")
+    meshes = all(isinstance(x, TriangleMesh) for x in [loaded, *stored.values()])
+    n_dofs = max([suspect.n_dofs] + [row.spectrum.n_dofs or 0 for row in rows.values()])
+    for degree, levels in refinement_steps(
+        suspect.degree, n_dofs, dim=suspect.dim, subdividable=meshes, predicted=(result.resolution or {}).get("degree")
+    ):
+        args.degree = degree
+        suspect = spectrum_of(loaded.subdivided(levels) if levels else loaded, args)
         replacements = {}
         for c in result.undecided:
-            row = db.get(c.id)
+            if c.id not in stored:
+                continue
+            row = rows[c.id]
             try:
-                replacements[c.id] = compute_stored(row, degree, max(k, len(row.spectrum.eigenvalues)))
+                shape = stored[c.id].subdivided(levels) if levels else stored[c.id]
+                kk = max(k, len(row.spectrum.eigenvalues))
+                replacements[c.id] = compute_spectrum(
+                    shape, k=kk, degree=degree, bc=row.spectrum.boundary, estimate_errors=True
+                )
             except (ValueError, OSError) as err:
                 done.append(f"--refine: #{c.id} {c.name} could not be recomputed from {row.spectrum.source!r}: {err}")
+        how = f" on meshes subdivided ×{levels}" if levels else ""
         done.append(
-            f"--refine: the suspect and {len(replacements)} stored shape(s) recomputed at P{degree} "
-            f"(error estimates from P{degree + 1}); nothing stored"
+            f"--refine: the suspect and {len(replacements)} stored shape(s) recomputed at P{degree}{how} "
+            f"({suspect.n_dofs} DOFs; error estimates from P{degree + 1}); nothing stored"
         )
         result = identify(suspect, db, replacements=replacements, **options)
         if result.verdict != "undetermined":
@@ -348,15 +370,25 @@ def _refine(args, db, suspect, result, options):
     return suspect, result, done
 
 
-def compute_stored(row, degree: int, k: int):
-    """A stored shape computed again from its source at ``degree`` (with estimates), read as it was stored."""
-    from ..compute import compute_spectrum
+def _suspect_shape(args: argparse.Namespace):
+    """The suspect loaded as ``spectrum`` reads it (with --weld, --unit, --heal, --repair)."""
+    return load_shape(
+        args.input,
+        h=args.h,
+        resolution=args.resolution,
+        repair=args.repair,
+        height_scale=args.height_scale,
+        weld=getattr(args, "weld", "manifold"),
+        unit=getattr(args, "unit", None),
+        heal=getattr(args, "heal", None),
+    )
 
-    s = row.spectrum
+
+def load_stored(row):
+    """A stored shape loaded again from its source, read as it was stored (its recipe's weld)."""
     from ..geometry.io import recipe_weld
 
-    weld = recipe_weld(s.recipe)
-    return compute_spectrum(s.source, k=k, degree=degree, bc=s.boundary, estimate_errors=True, weld=weld)
+    return load_shape(row.spectrum.source, weld=recipe_weld(row.spectrum.recipe))
 
 
 def _settings_from_store(args: argparse.Namespace, db) -> str | None:

@@ -32,6 +32,7 @@ from .invariants import (
 from .mds import classical_mds
 from .model import Fingerprint
 from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
+from .refinement import REFINE_DOF_LIMIT, refinement_steps
 
 __all__ = [
     "DEFAULT_DISTANCE",
@@ -39,6 +40,7 @@ __all__ = [
     "DISTANCES",
     "NORMALIZATIONS",
     "PRESERVED_TOLERANCE",
+    "REFINE_DOF_LIMIT",
     "ROUNDOFF",
     "SAFETY",
     "SAME_SHAPE_THRESHOLD",
@@ -62,6 +64,7 @@ __all__ = [
     "heat_trace_invariants",
     "is_polygon_source",
     "normalized_rows",
+    "refinement_steps",
     "solid_heat_trace_invariants",
     "verify",
     "weyl_area",
