@@ -216,7 +216,7 @@ def test_refinement_steps_stay_within_the_dof_limit():
 
     assert refinement_steps(2, 10_000, subdividable=True) == [(3, 0), (3, 1), (3, 2)]
     assert refinement_steps(2, 10_000) == [(3, 0)]  # no subdivision of a smooth or CAD shape
-    assert refinement_steps(1, 10_000, predicted=3, subdividable=True) == [(3, 0), (3, 1), (3, 2)]
+    assert refinement_steps(1, 10_000, predicted=3, subdividable=True) == [(3, 0), (3, 1)]  # ×9, ×36, ×144
     # 40k P2 DOFs: P3 predicted 90k, subdivided once 360k, twice 1.44M > 500k
     assert refinement_steps(2, 40_000, subdividable=True) == [(3, 0), (3, 1)]
     assert refinement_steps(1, 10_000, dim=3) == [(2, 0)]
