@@ -253,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
         names = [x.strip() for x in group.split("=")]
         for x in names:
             groups[x] = set(names)
-    records = []
+    records, lines = [], []  # lines: the suspects that were not proven right, printed at the end
     tables, refined_tables, ranked = {}, {}, {}
 
     def key(f: str, kind: str, degree: int, levels: int = 0) -> str:
@@ -300,6 +300,9 @@ def main(argv: list[str] | None = None) -> int:
                         hits = db.query(s, top=1)
                         first_right[0] += bool(hits) and hits[0][1].name in truth
                         first_right[1] += 1
+                        if not (hits and hits[0][1].name in truth):
+                            first = hits[0][1].name if hits else "nothing"
+                            lines.append(f"#   P{degree} split {split}: db query of {name} ({cls}) → {first} first")
                     after, result_after, taken = outcome, result, 0
                     for d, lev in steps:  # as identify --refine: each step while still undetermined
                         if after != "undetermined":
@@ -332,9 +335,9 @@ def main(argv: list[str] | None = None) -> int:
                             "resolution": result.resolution,
                         }
                     )
-                    if outcome == "copy (WRONG)" or (cls in SAME_SURFACE and outcome != "copy (right)"):
+                    if "WRONG" in outcome + after or (cls in SAME_SURFACE and outcome != "copy (right)"):
                         bounds = f" [{c.distance_low:.3g}, {c.distance_high}]" if c else ""
-                        print(
+                        lines.append(
                             f"#   P{degree} split {split}: {name} ({cls}) → {outcome}"
                             + (f" {c.name} at {c.distance:.3g}{bounds}" if c else "")
                             + (f"; after --refine: {after}" if after != outcome else "")
@@ -363,8 +366,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"#   --refine-last step {i + 1}: {len(more)} spectra at P{d}, subdivided ×{lev}", file=sys.stderr)
             spectra.update(_cached(more, Path(args.cache), args.jobs))
             records[:] = [r for r in records if r.get("degree") != last]
+            lines[:] = [x for x in lines if not x.startswith(f"#   P{last} ")]
             pending = score(last, steps[: i + 1])
     elapsed = time.perf_counter() - t0
+    print("\n".join(lines))
     print(
         f"\n# {len(usable)} meshes, store of {args.store}, {args.splits} splits (seeds {args.seed}–"
         f"{args.seed + args.splits - 1}), k = {args.k}, vertex cap {args.max_vertices}; "
