@@ -161,7 +161,7 @@ def compute(task: tuple) -> tuple[str, object]:
 def _cache_file(cache: Path, key: str) -> Path:
     """Where a computation's result is kept: keyed by the task and by how this shapedna reads and solves."""
     from shapedna import __version__
-    from shapedna.geometry.io import READ_RECIPE_VERSION
+    from shapedna.geometry.read_options import READ_RECIPE_VERSION
 
     return cache / (hashlib.sha1(f"{key}|{READ_RECIPE_VERSION}|{__version__}".encode()).hexdigest() + ".pkl")
 

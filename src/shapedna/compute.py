@@ -15,17 +15,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._version import __version__
-from .fem.discretize import discretize
+from .fem.discretize import DiscretizationOptions, discretize
 from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
 from .geometry import Shape, load_shape
-from .geometry.io import read_recipe
-from .geometry.meshing.tetrahedralize import enclosed_solid
+from .geometry.read_options import UNSET, ReadOptions, grouped
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
 from .solve.components import smallest_eigenpairs_by_component
-from .solve.eigen import check_solver_options
-from .solve.memory import check_memory, parse_memory_limit
+from .solve.memory import check_memory
+from .solve.options import SolverOptions
 from .solve.spectrum import BOUNDARY_CONDITIONS, EigenResult
 
 __all__ = ["compute_spectrum"]
@@ -34,28 +33,31 @@ logger = logging.getLogger(__name__)
 
 
 def compute_spectrum(
-    shape: Shape | str | Path,
+    shape: Shape | str | Path | tuple[np.ndarray, np.ndarray] | object,
     *,
     k: int = 50,
     degree: int = 1,
     bc: str = "neumann",
     vectors: bool = False,
-    h: float | None = None,
-    resolution: int | None = None,
-    repair: str | None = None,
-    allow_nonmanifold: bool = False,
-    backend: str = "auto",
-    check: str = "auto",
-    method: str = "auto",
-    seed: int = 0,
-    quadrature_degree: int | None = None,
-    height_scale: float = 0.1,
     estimate_errors: bool = False,
-    solid: bool = False,
-    weld: bool | str = True,
-    memory_limit: float | str | None = None,
-    unit: str | None = None,
-    heal: float | bool | None = None,
+    read: ReadOptions | None = None,
+    discretization: DiscretizationOptions | None = None,
+    solver: SolverOptions | None = None,
+    h: float | None = UNSET,
+    resolution: int | None = UNSET,
+    repair: str | None = UNSET,
+    allow_nonmanifold: bool = UNSET,
+    backend: str = UNSET,
+    check: str = UNSET,
+    method: str = UNSET,
+    seed: int = UNSET,
+    quadrature_degree: int | None = UNSET,
+    height_scale: float = UNSET,
+    solid: bool = UNSET,
+    weld: bool | str = UNSET,
+    memory_limit: float | str | None = UNSET,
+    unit: str | None = UNSET,
+    heal: float | bool | None = UNSET,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
 
@@ -65,6 +67,13 @@ def compute_spectrum(
         See :func:`shapedna.load_shape` (``(vertices, faces)`` arrays, ``trimesh``,
         ``lapy``, ``meshio`` and ``pyvista`` meshes are taken too).  A parametric surface
         is discretized on its parameter triangles with the integrals taken on the true surface.
+    read, discretization, solver : optional
+        The options in three groups: how to read (:class:`~shapedna.geometry.ReadOptions`: ``h``,
+        ``resolution``, ``repair``, ``height_scale``, ``weld``, ``unit``, ``heal``, ``solid``,
+        ``allow_nonmanifold``), how to discretize (:class:`~shapedna.fem.DiscretizationOptions`:
+        ``quadrature_degree``) and how to solve (:class:`~shapedna.solve.SolverOptions`: ``method``,
+        ``backend``, ``check``, ``seed``, ``memory_limit``).  Each field is also a keyword of its own,
+        described below; giving a keyword together with its group is a ``TypeError``.
     k : int
         Number of eigenvalues.
     degree : int
@@ -104,7 +113,7 @@ def compute_spectrum(
         crack (default, ``True``/``"manifold"``; welds that would make the surface non-manifold are
         not made; both reported in ``Spectrum.notes``), every one (``"all"``), or none (``False``:
         the cut they make is kept; see :mod:`shapedna.geometry.mesh.weld`).  ``Spectrum.recipe`` records
-        it, with the repair (see :func:`shapedna.geometry.io.read_recipe`).
+        it, with every other reading option (see :meth:`shapedna.geometry.ReadOptions.recipe`).
     memory_limit : float or str, optional
         Bytes the computation may use (``8e9``, ``"8G"``; ``"inf"``: no check).  Default: the cgroup
         limit where there is one, else the available memory.  The memory of the assembly and the
@@ -122,41 +131,41 @@ def compute_spectrum(
     InsufficientMemoryError
         The estimated memory exceeds the limit; raised before assembling.
     """
+    read = grouped(
+        ReadOptions,
+        read,
+        _flat(h, resolution, repair, height_scale, weld, unit, heal, solid, allow_nonmanifold),
+        name="read",
+    )
+    discretization = grouped(
+        DiscretizationOptions, discretization, {"quadrature_degree": quadrature_degree}, name="discretization"
+    )
+    flat_solver = {"method": method, "backend": backend, "check": check, "seed": seed, "memory_limit": memory_limit}
+    solver = grouped(SolverOptions, solver, flat_solver, name="solver")
     _check_options(
-        k=k,
-        degree=degree,
-        bc=bc,
-        seed=seed,
-        quadrature_degree=quadrature_degree,
-        estimate_errors=estimate_errors,
-        solver={"method": method, "check": check, "backend": backend},
-        memory_limit=memory_limit,
+        k=k, degree=degree, bc=bc, estimate_errors=estimate_errors, solver=solver, discretization=discretization
     )
     t0 = time.perf_counter()
-    shape = load_shape(
-        shape, h=h, resolution=resolution, repair=repair, height_scale=height_scale, weld=weld, unit=unit, heal=heal
-    )
-    if solid and shape.dim == 2:
-        shape = enclosed_solid(shape, h=h)
-    notes = [*shape.notes, *shape.validate(allow_nonmanifold=allow_nonmanifold)]
+    shape = load_shape(shape, read)
+    notes = [*shape.notes, *shape.validate(allow_nonmanifold=read.allow_nonmanifold)]
     check_memory(
         shape.cell_geometry(),
         degree + 1 if estimate_errors else degree,
         k,
-        quadrature_degree=quadrature_degree,
-        method=method,
-        backend=backend,
-        limit=memory_limit,
+        quadrature_degree=discretization.quadrature_degree,
+        method=solver.method,
+        backend=solver.backend,
+        limit=solver.memory_limit,
     )
     t1 = time.perf_counter()
-    a, b, dofmap = discretize(shape, degree, quadrature_degree=quadrature_degree)
+    a, b, dofmap = discretize(shape, degree, quadrature_degree=discretization.quadrature_degree)
     measure = float(b.sum())
     t2 = time.perf_counter()
     notes += _resolution_note(shape, dofmap, measure, degree, k)
     free = _free_dofs(shape, dofmap, bc.lower(), notes)
     if free is not None:
         a, b = a[free][:, free], b[free][:, free]
-    solver_options = {"method": method, "backend": backend, "check": check, "seed": seed}
+    solver_options = {"method": solver.method, "backend": solver.backend, "check": solver.check, "seed": solver.seed}
 
     def solve(a: sp.sparray, b: sp.sparray, k: int, *, vectors: bool) -> EigenResult:
         factor_bytes = estimate_factor_bytes(a.shape[0], shape.dim)
@@ -179,10 +188,9 @@ def compute_spectrum(
             k=k,
             degree=degree + 1,
             bc=bc,
-            allow_nonmanifold=True,
-            quadrature_degree=quadrature_degree,
-            memory_limit=memory_limit,
-            **solver_options,
+            read=ReadOptions(allow_nonmanifold=True),
+            discretization=discretization,
+            solver=solver,
         )
         errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
         timings["error_estimate"] = time.perf_counter() - t3
@@ -205,8 +213,33 @@ def compute_spectrum(
         timings=timings,
         version=__version__,
         errors=errors,
-        recipe=read_recipe(weld=weld, repair=repair, heal=heal),
+        recipe=read.recipe(),
     )
+
+
+def _flat(
+    h: object,
+    resolution: object,
+    repair: object,
+    height_scale: object,
+    weld: object,
+    unit: object,
+    heal: object,
+    solid: object,
+    allow_nonmanifold: object,
+) -> dict[str, object]:
+    """The flat reading keywords of :func:`compute_spectrum` by their :class:`ReadOptions` names."""
+    return {
+        "h": h,
+        "resolution": resolution,
+        "repair": repair,
+        "height_scale": height_scale,
+        "weld": weld,
+        "unit": unit,
+        "heal": heal,
+        "solid": solid,
+        "allow_nonmanifold": allow_nonmanifold,
+    }
 
 
 def _check_options(
@@ -214,26 +247,22 @@ def _check_options(
     k: int,
     degree: int,
     bc: str,
-    seed: int,
-    quadrature_degree: int | None,
     estimate_errors: bool,
-    solver: dict[str, str],
-    memory_limit: float | str | None,
+    solver: SolverOptions,
+    discretization: DiscretizationOptions,
 ) -> None:
     """Reject bad arguments before any work: TypeError for a wrong type, ValueError for a wrong value."""
     _check_integer("the number of eigenvalues k", k, low=1)
     _check_integer("degree", degree, low=1, high=MAX_DEGREE)
-    _check_integer("seed", seed, low=0)
-    if quadrature_degree is not None:
-        _check_integer("quadrature_degree", quadrature_degree, low=1)
+    _check_integer("seed", solver.seed, low=0)
+    if discretization.quadrature_degree is not None:
+        _check_integer("quadrature_degree", discretization.quadrature_degree, low=1)
     if not isinstance(bc, str):
         raise TypeError(f"boundary condition must be a string ({', '.join(BOUNDARY_CONDITIONS)}), got {bc!r}")
     if bc.lower() not in BOUNDARY_CONDITIONS:
         raise ValueError(f"boundary condition must be one of {', '.join(BOUNDARY_CONDITIONS)}, got {bc!r}")
     if estimate_errors and degree >= MAX_DEGREE:
         raise ValueError(f"error estimates solve with degree p + 1, so p must be below {MAX_DEGREE}")
-    check_solver_options(**solver)
-    parse_memory_limit(memory_limit)
 
 
 def _check_integer(name: str, value: object, *, low: int, high: int | None = None) -> None:

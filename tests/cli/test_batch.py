@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from shapedna.cli.main import main
-from shapedna.geometry.io import read_recipe
+from shapedna.geometry.read_options import read_recipe
 from shapedna.solve import Spectrum
 from shapedna.store import Store
 
@@ -148,3 +148,28 @@ def test_a_failure_line_names_the_input_once(tmp_path, capsys):
     assert main(["db", "add", str(bad), "--db", str(tmp_path / "s.sqlite"), "-k", "3"]) == 1
     line = next(x for x in capsys.readouterr().out.splitlines() if "failed  " in x)
     assert line.count(str(bad)) == 1, line
+
+
+def test_db_add_resumes_only_inputs_read_the_same_way(tmp_path, capsys):
+    """The recipe holds every reading option: another --resolution is another reading (it was skipped)."""
+    db = str(tmp_path / "r.sqlite")
+    base = ["db", "add", "sphere", "--db", db, "-k", "4", "--no-estimate-errors"]
+    assert main([*base, "--resolution", "3"]) == 0
+    capsys.readouterr()
+    assert main([*base, "--resolution", "4"]) == 0
+    assert "1 stored, 0 failed, 0 already there" in capsys.readouterr().out
+    assert main([*base, "--resolution", "4"]) == 0
+    assert "0 stored, 0 failed, 1 already there" in capsys.readouterr().out
+    with Store(db) as store:
+        recipes = sorted(r.spectrum.recipe for r in store.all())
+    assert recipes == ["read-v4;weld=manifold;resolution=3", "read-v4;weld=manifold;resolution=4"]
+    # a mesh file read with another --h: the same geometry (its content hash), so nothing to compute
+    from shapedna import load_shape
+
+    ico = load_shape("icosphere:resolution=1")
+    mesh = tmp_path / "ico.off"
+    lines = [f"OFF\n{len(ico.points)} {len(ico.cells)} 0"] + [" ".join(map(repr, map(float, p))) for p in ico.points]
+    mesh.write_text("\n".join(lines + [f"3 {a} {b} {c}" for a, b, c in ico.cells]) + "\n")
+    add = ["db", "add", str(mesh), "--db", db, "-k", "4", "--no-estimate-errors"]
+    assert main(add) == 0 and main([*add, "--h", "0.1"]) == 0
+    assert "0 stored, 0 failed, 1 already there" in capsys.readouterr().out.splitlines()[-1]

@@ -181,3 +181,47 @@ def test_version_answers_without_importing_numpy():
     from shapedna import __version__
 
     assert out == ["shapedna", __version__, "False"]
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["spectrum", "x.off"],
+        ["invariants", "x.off"],
+        ["db", "add", "x.off"],
+        ["db", "query", "x.off"],
+        ["identify", "x.off"],
+        ["compare", "a.off", "b.off"],
+        ["verify", "a.off", "b.off"],
+        ["mds", "a.off", "b.off", "-o", "m.png"],
+    ],
+)
+def test_every_command_that_computes_a_spectrum_takes_the_same_spectrum_options(argv):
+    """One argument group: --solid, --unit, --heal, --weld, --memory-limit … on every such command."""
+    from shapedna.cli.main import build_parser
+    from shapedna.cli.options import read_options, solver_options
+
+    more = ["--solid", "--h", "0.3", "--unit", "mm", "--heal", "1e-4", "--weld", "all", "--memory-limit", "2G"]
+    args = build_parser().parse_args([*argv, *more, "--backend", "superlu", "--method", "block"])
+    assert read_options(args).recipe() == "read-v4;weld=all;heal=0.0001;h=0.3;unit=mm;solid"
+    assert (solver_options(args).backend, solver_options(args).memory_limit) == ("superlu", 2 * 1024**3)
+
+
+def test_db_add_and_identify_take_solid(tmp_path, capsys):
+    """--solid on db add and identify: the stored row is the enclosed solid (its volume the polyhedron's)."""
+    from shapedna import load_shape
+    from shapedna.store import Store
+
+    db = str(tmp_path / "s.sqlite")
+    common = ["--solid", "--h", "0.5", "-k", "6", "--no-estimate-errors"]
+    assert main(["db", "add", "icosphere:resolution=2", "--db", db, *common]) == 0
+    with Store(db) as store:
+        (row,) = store.all()
+    ico = load_shape("icosphere:resolution=2")
+    p = np.asarray(ico.points)[np.asarray(ico.cells)]
+    volume = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6
+    assert row.spectrum.dim == 3 and row.spectrum.measure == pytest.approx(volume, rel=1e-12)
+    capsys.readouterr()
+    # a stored row without error estimates can be proven different, never the same: undetermined (4)
+    assert main(["identify", "icosphere:resolution=2", "--db", db, *common[:-1]]) == 4
+    assert "verdict: undetermined" in capsys.readouterr().out

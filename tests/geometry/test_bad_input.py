@@ -47,7 +47,7 @@ def test_duplicated_seam_is_welded_to_the_square(tmp_path):
     np.testing.assert_allclose(s.eigenvalues, exact, rtol=1e-3, atol=1e-8)
     assert s.n_components == 1 and s.n_zero_modes == 1
     assert any(n.startswith("welded 7 coincident vertices") for n in s.notes)
-    assert s.recipe == "read-v3;weld=manifold"
+    assert s.recipe == "read-v4;weld=manifold"
 
 
 def test_no_weld_keeps_the_cut_two_rectangles(tmp_path, capsys):
@@ -56,11 +56,11 @@ def test_no_weld_keeps_the_cut_two_rectangles(tmp_path, capsys):
     s = compute_spectrum(path, k=4, degree=3, weld=False)
     # two ½ × 1 rectangles: each has 0 and π², 4π², ...
     np.testing.assert_allclose(s.eigenvalues, np.pi**2 * np.array([0, 0, 1, 1]), rtol=1e-3, atol=1e-8)
-    assert s.n_components == 2 and s.recipe == "read-v3;no-weld"
+    assert s.n_components == 2 and s.recipe == "read-v4;no-weld"
     assert not any("welded" in n for n in s.notes)
     out = tmp_path / "s.json"
     assert main(["spectrum", str(path), "-k", "3", "--no-weld", "-o", str(out)]) == 0
-    assert '"recipe": "read-v3;no-weld"' in out.read_text()
+    assert '"recipe": "read-v4;no-weld"' in out.read_text()
 
 
 def test_weld_that_collapses_a_triangle_is_degenerate_and_drop_degenerate_repairs_it(tmp_path):
@@ -187,7 +187,7 @@ def test_stl_with_a_collapsed_facet_is_repaired_on_request(tmp_path):
     with pytest.raises(DegenerateMeshError, match="--repair drop-degenerate"):
         load_shape(path)
     s = compute_spectrum(path, k=3, repair="drop-degenerate")
-    assert s.measure == pytest.approx(1.0) and s.recipe == "read-v3;weld=manifold;repair=drop-degenerate"
+    assert s.measure == pytest.approx(1.0) and s.recipe == "read-v4;weld=manifold;repair=drop-degenerate"
 
 
 def _binary_ply_with_edges(order: str) -> bytes:

@@ -50,7 +50,7 @@ def test_arrays_are_welded_like_files(sphere):
     s = compute_spectrum((points, cells), k=8)
     np.testing.assert_allclose(s.eigenvalues, expected, rtol=1e-10, atol=1e-10)
     assert any(n.startswith("welded 1 coincident vertex") for n in s.notes)
-    assert compute_spectrum((points, cells), k=3, weld=False).recipe == "read-v3;no-weld"
+    assert compute_spectrum((points, cells), k=3, weld=False).recipe == "read-v4;no-weld"
 
 
 def test_trimesh(sphere):

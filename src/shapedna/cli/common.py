@@ -17,11 +17,12 @@ from ..errors import ShapeDNAError, StoreError
 from ..fingerprint import DEFAULT_NORMALIZATION, NORMALIZATIONS
 from ..geometry import Shape, load_shape
 from ..geometry.mesh.weld import WELD_MODES
-from ..geometry.meshing.tetrahedralize import enclosed_solid
 from ..solve import Spectrum
-from ..solve.backends import BACKENDS
 from ..solve.memory import parse_memory_limit
+from ..solve.options import BACKEND_CHOICES, CHECKS, METHODS
+from ..solve.spectrum import BOUNDARY_CONDITIONS
 from ..solve.spectrum_io import read_if_spectrum
+from .options import read_options, solver_options
 
 if TYPE_CHECKING:
     from ..store import BaseStore
@@ -61,12 +62,23 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     """The options of every command that computes spectra: degree, k, boundary condition, mesh size, solver."""
     sp.add_argument("-p", "--degree", type=int, default=1, help="Lagrange element degree p, 1–8 (default 1)")
     sp.add_argument("-k", type=int, default=50, help="number of eigenvalues (default 50)")
-    sp.add_argument(
-        "--bc", choices=("neumann", "dirichlet"), default="neumann", help="boundary condition (default neumann)"
-    )
+    sp.add_argument("--bc", choices=BOUNDARY_CONDITIONS, default="neumann", help="boundary condition (default neumann)")
     size = sp.add_mutually_exclusive_group()
-    size.add_argument("--h", type=float, help="target edge length of built-in shapes")
-    size.add_argument("--resolution", type=int, help="mesh resolution of built-in shapes (divisions/level)")
+    size.add_argument(
+        "--h",
+        type=float,
+        help="target edge length of built-in shapes, NURBS lattices, CAD models (gmsh) and --solid (TetGen); "
+        "default: each shape's own",
+    )
+    size.add_argument(
+        "--resolution", type=int, help="mesh resolution of built-in shapes and height fields (divisions/level)"
+    )
+    sp.add_argument(
+        "--solid",
+        action="store_true",
+        help="fingerprint the solid enclosed by the closed surface INPUT: a CAD model's volumes meshed by gmsh "
+        "(boundary on the exact faces), a mesh's by TetGen (extra 'solid'); target edge --h",
+    )
     sp.add_argument(
         "--height-scale",
         type=float,
@@ -119,13 +131,13 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument(
         "--backend",
         default="auto",
-        choices=("auto", *BACKENDS),
+        choices=BACKEND_CHOICES,
         help="sparse factorization (default: fastest installed)",
     )
     sp.add_argument(
         "--check",
         default="auto",
-        choices=("auto", "deflation", "inertia", "none"),
+        choices=CHECKS,
         help="completeness check of the eigensolver: auto (default) = none for the block solver (its blocks "
         "hold every multiplicity a mesh symmetry allows), deflation for ARPACK; deflation = a deflated Lanczos "
         "run; inertia = also count eigenvalues by Sylvester's law (slow)",
@@ -133,7 +145,7 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument(
         "--method",
         default="auto",
-        choices=("auto", "block", "arpack", "lobpcg"),
+        choices=METHODS,
         help="eigensolver: auto (default: block shift-invert Lanczos, LOBPCG+AMG for solids whose Cholesky factor "
         "would exceed 12 GB), block, ARPACK, or LOBPCG with AMG (extra 'amg')",
     )
@@ -175,20 +187,9 @@ def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool
         degree=args.degree,
         bc=args.bc,
         vectors=vectors,
-        h=args.h,
-        resolution=args.resolution,
-        repair=args.repair,
-        allow_nonmanifold=args.allow_nonmanifold,
-        backend=args.backend,
-        check=args.check,
-        method=args.method,
-        height_scale=args.height_scale,
         estimate_errors=getattr(args, "estimate_errors", False),
-        solid=getattr(args, "solid", False),
-        weld=getattr(args, "weld", "manifold"),
-        memory_limit=getattr(args, "memory_limit", None),
-        unit=getattr(args, "unit", None),
-        heal=getattr(args, "heal", None),
+        read=read_options(args),
+        solver=solver_options(args),
     )
 
 
@@ -266,19 +267,7 @@ def shape_of(source: str, args: argparse.Namespace) -> Shape:
     """
     if read_if_spectrum(source) is not None:
         raise ValueError(f"{source} is a spectrum file; eigenfunctions need the shape it was computed on")
-    shape = load_shape(
-        source,
-        h=args.h,
-        resolution=args.resolution,
-        repair=args.repair,
-        height_scale=args.height_scale,
-        weld=getattr(args, "weld", "manifold"),
-        unit=getattr(args, "unit", None),
-        heal=getattr(args, "heal", None),
-    )
-    if getattr(args, "solid", False) and shape.dim == 2:
-        shape = enclosed_solid(shape, h=args.h)
-    return shape
+    return load_shape(source, read_options(args))
 
 
 def _matrix_csv(d: np.ndarray, labels: Sequence[str], fh: TextIO) -> None:

@@ -24,6 +24,7 @@ from ..fingerprint import (
     verify,
 )
 from ..geometry import load_shape
+from ..geometry.read_options import ReadOptions
 from ..solve.spectrum import problem_kind
 from ..solve.spectrum_io import read_if_spectrum
 from .common import (
@@ -36,6 +37,7 @@ from .common import (
     spectrum_of,
     write_matrix,
 )
+from .options import read_options
 
 __all__ = [
     "add_compare_parser",
@@ -371,24 +373,13 @@ def _refine(args, db, suspect, result, options):
 
 
 def _suspect_shape(args: argparse.Namespace):
-    """The suspect loaded as ``spectrum`` reads it (with --weld, --unit, --heal, --repair)."""
-    return load_shape(
-        args.input,
-        h=args.h,
-        resolution=args.resolution,
-        repair=args.repair,
-        height_scale=args.height_scale,
-        weld=getattr(args, "weld", "manifold"),
-        unit=getattr(args, "unit", None),
-        heal=getattr(args, "heal", None),
-    )
+    """The suspect loaded as ``spectrum`` reads it (every reading option)."""
+    return load_shape(args.input, read_options(args))
 
 
 def load_stored(row):
-    """A stored shape loaded again from its source, read as it was stored (its recipe's weld)."""
-    from ..geometry.io import recipe_weld
-
-    return load_shape(row.spectrum.source, weld=recipe_weld(row.spectrum.recipe))
+    """A stored shape loaded again from its source, read as it was stored (every option its recipe records)."""
+    return load_shape(row.spectrum.source, ReadOptions.from_recipe(row.spectrum.recipe))
 
 
 def _settings_from_store(args: argparse.Namespace, db) -> str | None:
@@ -398,9 +389,7 @@ def _settings_from_store(args: argparse.Namespace, db) -> str | None:
     """
     if args.degree is not None and args.k is not None:
         return None
-    shape = load_shape(
-        args.input, h=args.h, resolution=args.resolution, repair=args.repair, height_scale=args.height_scale
-    )
+    shape = load_shape(args.input, read_options(args))
     dirichlet, _ = problem_kind(args.bc, shape.has_boundary, shape.n_components)
     settings = db.settings_of((shape.dim, bool(dirichlet)))
     degree, k, count = settings[0] if settings else (1, 50, 0)

@@ -14,10 +14,11 @@ from collections.abc import Sequence
 
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
 from ..geometry import load_shape
-from ..geometry.io import read_recipe
+from ..geometry.read_options import canonical_recipe
 from ..solve.spectrum_io import read_if_spectrum
 from .batch import Progress, computed
 from .common import add_fingerprint_options, add_spectrum_options, open_store, set_help, spectrum_of, write_matrix
+from .options import read_options
 
 __all__ = [
     "add_db_parser",
@@ -202,26 +203,26 @@ def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[
     """The inputs to compute, and the stale rows each one replaces.
 
     An input is already there when a row of it with these settings was read by
-    the recipe these options read it by (:func:`shapedna.geometry.io.read_recipe`),
+    the recipe these options read it by (:meth:`shapedna.geometry.ReadOptions.recipe`; older recipes
+    in today's form, :func:`~shapedna.geometry.read_options.canonical_recipe`),
     or — for rows read by another recipe, or stored before recipes were recorded —
     when such a row holds the geometry the input reads as now (its content hash,
-    from reading it again: no solve).  Rows of an input that hold other geometry (a
-    mesh read before welding, say) are stale: the input is recomputed and its
-    spectrum replaces them.
+    from reading it again: no solve).  Rows of an unknown reading that hold other
+    geometry (a mesh read before welding, say) are stale: the input is recomputed and its
+    spectrum replaces them; rows read with other options (another ``--resolution``) stay.
     """
     todo, stale = [], {}
-    recipe_now = read_recipe(
-        weld=getattr(args, "weld", "manifold"), repair=args.repair, heal=getattr(args, "heal", None)
-    )
+    recipe_now = read_options(args).recipe()
     for source in sources:
         rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
-        if any(recipe == recipe_now for _, _, recipe in rows):
+        if any(canonical_recipe(recipe) == recipe_now for _, _, recipe in rows):
             continue
         if rows:
             current = _reading_hash(source, args)
             if current in {h for _, h, _ in rows}:
                 continue
-            stale[source] = [i for i, h, _ in rows if h != current]
+            # only rows of an unknown reading can be stale; a row read with other options is another reading
+            stale[source] = [i for i, h, recipe in rows if h != current and not canonical_recipe(recipe)]
         todo.append(source)
     return todo, stale
 
@@ -232,9 +233,7 @@ def _reading_hash(source: str, args: argparse.Namespace) -> str | None:
         spectrum = read_if_spectrum(source)
         if spectrum is not None:
             return spectrum.source_hash or spectrum.source
-        kw = {"h": args.h, "resolution": args.resolution, "repair": args.repair, "height_scale": args.height_scale}
-        kw["weld"] = getattr(args, "weld", "manifold")
-        return load_shape(source, **kw).content_hash()
+        return load_shape(source, read_options(args)).content_hash()
     except (Exception, SystemExit):  # whatever it is, computing it will record it
         return None
 

@@ -33,6 +33,7 @@ from ..solve.spectrum_io import (
     write_spectrum,
 )
 from .common import add_fingerprint_options, add_spectrum_options, shape_of, spectrum_of
+from .options import read_options
 
 __all__ = [
     "add_fingerprint_parser",
@@ -80,11 +81,6 @@ def add_spectrum_parser(sub: argparse._SubParsersAction) -> None:
         "--vectors",
         action="store_true",
         help="also compute eigenvectors (written to .json with the vertex map, .ev, or a mesh file; not .csv)",
-    )
-    sp.add_argument(
-        "--solid",
-        action="store_true",
-        help="fingerprint the solid enclosed by the closed surface INPUT (TetGen mesh, target edge --h; extra 'solid')",
     )
     sp.set_defaults(func=cmd_spectrum)
 
@@ -208,16 +204,11 @@ def cmd_fingerprint(args: argparse.Namespace) -> int:
 
 def _invariants_shape(args: argparse.Namespace) -> tuple[object, str | None]:
     """The shape for ``invariants``: refined for k accurate eigenvalues unless --h/--resolution is given."""
-    kw = {
-        "repair": args.repair,
-        "height_scale": args.height_scale,
-        "weld": getattr(args, "weld", "manifold"),
-        "unit": getattr(args, "unit", None),
-        "heal": getattr(args, "heal", None),
-    }
+    options = read_options(args)
+    shape = load_shape(args.input, options)
     if args.h is not None or args.resolution is not None:
-        return load_shape(args.input, h=args.h, resolution=args.resolution, **kw), None
-    return refine_for_eigenvalues(args.input, args.k, args.degree, **kw)
+        return shape, None
+    return refine_for_eigenvalues(shape, args.k, args.degree, options=options)
 
 
 def cmd_invariants(args: argparse.Namespace) -> int:

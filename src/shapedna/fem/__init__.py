@@ -1,7 +1,7 @@
 """Finite elements: quadrature, Lagrange elements, DOF maps, cell maps, assembly, discretization of a shape."""
 
 from .assemble import assemble_laplace, local_matrices, metric
-from .discretize import discretize, lagrange_dof_count, refine_for_eigenvalues
+from .discretize import DiscretizationOptions, discretize, lagrange_dof_count, refine_for_eigenvalues
 from .dofmap import DofMap, build_dofmap, build_dofmap_by_position
 from .lagrange import LagrangeElement, lagrange_element
 from .mapping import AffineSimplexMap, CellMap
@@ -10,6 +10,7 @@ from .quadrature import QuadratureRule, simplex_quadrature
 __all__ = [
     "AffineSimplexMap",
     "CellMap",
+    "DiscretizationOptions",
     "DofMap",
     "LagrangeElement",
     "QuadratureRule",

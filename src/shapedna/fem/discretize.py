@@ -10,6 +10,7 @@ shape fine enough for a number of eigenvalues through the shape's own
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,16 +18,32 @@ import scipy.sparse as sp
 
 from ..geometry import CellGeometry, Shape, load_shape
 from ..geometry.mesh.topology import unique_edges
+from ..geometry.read_options import ReadOptions
 from .assemble import assemble_laplace
 from .dofmap import DofMap, build_dofmap, build_dofmap_by_position
 from .lagrange import LagrangeElement, lagrange_element
 from .mapping import AffineSimplexMap, CellMap, NodalCellMap
 
-__all__ = ["DOFS_PER_EIGENVALUE", "discretize", "lagrange_dof_count", "refine_for_eigenvalues"]
+__all__ = ["DOFS_PER_EIGENVALUE", "DiscretizationOptions", "discretize", "lagrange_dof_count", "refine_for_eigenvalues"]
 
 #: :func:`refine_for_eigenvalues` aims at this many DOFs per requested eigenvalue (P3: the upper
 #: eigenvalues of a heat-trace fit are then accurate to ~1e-3).
 DOFS_PER_EIGENVALUE = 20
+
+
+@dataclass(frozen=True)
+class DiscretizationOptions:
+    """How ``compute_spectrum`` discretizes (``compute_spectrum(discretization=...)``).
+
+    Attributes
+    ----------
+    quadrature_degree : int, optional
+        Exactness of the cell quadrature; default 2p on flat cells (exact), 2p + 4 on curved
+        triangles and 2p + 2 on curved tetrahedra (see :func:`~shapedna.fem.assemble.assemble_laplace`).
+        Raise it for strongly curved maps.
+    """
+
+    quadrature_degree: int | None = None
 
 
 def discretize(
@@ -75,27 +92,22 @@ def lagrange_dof_count(cells: np.ndarray, degree: int) -> int:
 
 
 def refine_for_eigenvalues(
-    source: str | Path,
+    shape: Shape,
     k: int,
     degree: int,
     *,
+    options: ReadOptions | None = None,
     dofs_per_eigenvalue: int = DOFS_PER_EIGENVALUE,
-    repair: str | None = None,
-    height_scale: float = 0.1,
-    weld: bool | str = True,
-    unit: str | None = None,
-    heal: float | bool | None = None,
 ) -> tuple[Shape, str | None]:
-    """The shape ``source`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
+    """``shape`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
 
-    A mesh file is refined by midpoint subdivision (the same polyhedral
-    surface, finer cells; at most 4 times); a built-in shape is rebuilt with a
-    smaller ``h`` (see :meth:`~shapedna.geometry.Shape.refinements`).  A shape
-    that is fine enough already, a solid or a shape that cannot be refined
-    comes back as loaded, with ``None``.
+    A mesh is refined by midpoint subdivision (the same polyhedral surface, finer cells; at
+    most 4 times); a built-in shape is rebuilt from its spec with a smaller ``h`` and the other
+    reading ``options`` it was loaded with (see :meth:`~shapedna.geometry.Shape.refinements`).
+    A shape that is fine enough already, a solid or a shape that cannot be refined comes back
+    as it is, with ``None``.
     """
-    kw = {"repair": repair, "height_scale": height_scale, "weld": weld, "unit": unit, "heal": heal}
-    shape = load_shape(source, **kw)
+    options = options or ReadOptions()
     target = dofs_per_eigenvalue * k
 
     def dofs(s: Shape) -> int:
@@ -106,7 +118,8 @@ def refine_for_eigenvalues(
     n = dofs(shape)
     if n >= target:
         return shape, None
-    rebuild = None if Path(source).is_file() else (lambda h: load_shape(source, h=h, **kw))
+    source = shape.source
+    rebuild = None if Path(source).is_file() else (lambda h: load_shape(source, options.replace(h=h)))
     refined = None
     for refined, how in shape.refinements(math.sqrt(n / target), rebuild):  # noqa: B007 (the last one is kept)
         if dofs(refined) >= target:

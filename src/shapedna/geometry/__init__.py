@@ -9,6 +9,7 @@ from .io import load_shape, read_shape, register_reader
 from .mesh import CurvedTetMesh, RepairReport, TetMesh, TriangleMesh, remove_degenerate_triangles
 from .mesh_files import read_mesh
 from .parametric import ParametricPatch, ParametricSolid, ParametricSurface, SolidMap, SurfaceMap
+from .read_options import ReadOptions
 from .shape import CellGeometry, Shape
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "ParametricPatch",
     "ParametricSolid",
     "ParametricSurface",
+    "ReadOptions",
     "RepairReport",
     "Shape",
     "SolidMap",

@@ -23,7 +23,6 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,8 +31,6 @@ import numpy as np
 from .._optional import available
 from ..errors import ShapeSpecError, UnsupportedFormatError, UnsupportedShapeError
 from .catalog import SHAPES, shape_from_spec
-from .mesh.triangle import REPAIRS
-from .mesh.weld import weld_mode
 from .mesh_files import (
     POINT_CLOUD_REMEDY,
     check_input_file,
@@ -45,17 +42,15 @@ from .mesh_files import (
 )
 from .parametric.heightfield import IMAGE_SUFFIXES, read_height_field
 from .parametric.nurbs_files import read_nurbs_surface
+from .read_options import UNSET, ReadOptions, grouped
 from .shape import Shape
 
 __all__ = [
-    "READ_RECIPE_VERSION",
     "SHAPE_FILE_SUFFIXES",
     "ReadOptions",
     "instance_of",
     "load_shape",
-    "read_recipe",
     "read_shape",
-    "recipe_weld",
     "register_coercion",
     "register_reader",
 ]
@@ -66,63 +61,8 @@ CAD_SUFFIXES = (".step", ".stp", ".iges", ".igs", ".brep", ".brp")
 #: ``db add`` offers).
 SHAPE_FILE_SUFFIXES = (".off", ".obj", ".ply", ".stl", ".vtk", ".vtu", ".msh", ".mesh", ".json", ".3dm", *CAD_SUFFIXES)
 
-#: How files and in-memory meshes are read (welding, checks, quad splits); a change of reading
-#: that changes the meshes it gives bumps it, so that spectra read the old way are not mixed in.
-READ_RECIPE_VERSION = "read-v3"
-
 #: Point clouds (no surface): refused with what to do.
 POINT_CLOUD_SUFFIXES = (".xyz", ".pts", ".las", ".laz", ".pcd", ".pwn", ".e57")
-
-
-def read_recipe(*, weld: bool | str = True, repair: str | None = None, heal: float | bool | None = None) -> str:
-    """The canonical description of how the input was read, e.g. ``"read-v3;weld=manifold;repair=drop-degenerate"``.
-
-    ``read-v2`` recipes said ``weld`` for what is now ``weld=all``.
-    """
-    mode = weld_mode(weld)
-    welding = "no-weld" if mode == "none" else f"weld={mode}"
-    healing = [] if heal is None else ["no-heal"] if heal is False else [f"heal={float(heal)!r}"]
-    return ";".join([READ_RECIPE_VERSION, welding, *([f"repair={repair}"] if repair else []), *healing])
-
-
-def recipe_weld(recipe: str) -> bool | str:
-    """The ``weld`` argument a stored recipe was read with (``True`` for recipes before recipes were kept)."""
-    parts = recipe.split(";") if recipe else []
-    if "no-weld" in parts:
-        return False
-    if "weld" in parts:  # read-v2: every coincident group was welded
-        return "all"
-    return next((p.split("=", 1)[1] for p in parts if p.startswith("weld=")), True)
-
-
-@dataclass(frozen=True)
-class ReadOptions:
-    """What a reader may need besides the path.
-
-    Attributes
-    ----------
-    h, resolution : optional
-        Mesh size of shapes meshed on reading (NURBS lattices, height-field grids).
-    repair : str or None
-        Repair asked for (see :data:`~shapedna.geometry.mesh.triangle.REPAIRS`).
-    height_scale : float
-        Height of an image's brightest pixel.
-    weld : bool or {"manifold", "all", "none"}
-        Weld coincident vertices of meshes (see :mod:`~shapedna.geometry.mesh.weld`).
-    unit : str or None
-        CAD models: convert STEP/IGES coordinates to this length unit, or state a BREP file's.
-    heal : float, False or None
-        CAD models: heal and sew with this tolerance (changes the geometry; noted); ``None``: sew only
-        faces that are not sewn, at the file's tolerance; ``False``: never.
-    """
-
-    h: float | None = None
-    resolution: int | None = None
-    repair: str | None = None
-    height_scale: float = 0.1
-    weld: bool | str = True
-    unit: str | None = None
-    heal: float | bool | None = None
 
 
 Reader = Callable[[Path, ReadOptions], Shape]
@@ -329,14 +269,16 @@ register_coercion(instance_of("pyvista", "PolyData"), _from_pyvista, describe="p
 
 def load_shape(
     shape: Shape | str | Path | object,
+    options: ReadOptions | None = None,
     *,
-    h: float | None = None,
-    resolution: int | None = None,
-    repair: str | None = None,
-    height_scale: float = 0.1,
-    weld: bool | str = True,
-    unit: str | None = None,
-    heal: float | bool | None = None,
+    h: float | None = UNSET,
+    resolution: int | None = UNSET,
+    repair: str | None = UNSET,
+    height_scale: float = UNSET,
+    weld: bool | str = UNSET,
+    unit: str | None = UNSET,
+    heal: float | bool | None = UNSET,
+    solid: bool = UNSET,
 ) -> Shape:
     """A shape from a shape object, a file path, a built-in shape spec (``"torus:R=2,r=1"``) or an in-memory mesh.
 
@@ -353,14 +295,28 @@ def load_shape(
     :mod:`shapedna.geometry.mesh.weld`); a :class:`Shape` is taken as it is.  CAD models
     (``.step``, ``.iges``, ``.brep``; extra ``cad``) take ``unit`` (convert or state the
     length unit) and ``heal`` (a sewing tolerance), see :func:`shapedna.geometry.cad.read_cad`.
+    ``solid=True`` gives the solid a closed surface encloses (a CAD model's volumes meshed by gmsh,
+    a mesh's by TetGen with target edge ``h``; extra ``solid``).
+
+    The reading options are one :class:`~shapedna.geometry.ReadOptions` (``options``) or the
+    same fields as keywords (``h=``, ``weld=``, …); giving both is a ``TypeError``.
     """
-    if repair is not None and repair not in REPAIRS:
-        raise ValueError(f"unknown repair {repair!r}; available: {', '.join(REPAIRS)}")
+    flat = {"h": h, "resolution": resolution, "repair": repair, "height_scale": height_scale, "weld": weld}
+    flat.update(unit=unit, heal=heal, solid=solid)
+    options = grouped(ReadOptions, options, flat, name="options")
+    loaded = _loaded(shape, options)
+    if options.solid and loaded.dim == 2:
+        from .meshing.tetrahedralize import enclosed_solid
+
+        loaded = enclosed_solid(loaded, h=options.h)
+    return loaded
+
+
+def _loaded(shape: Shape | str | Path | object, options: ReadOptions) -> Shape:
+    """:func:`load_shape` before ``solid``."""
+    h, resolution, repair = options.h, options.resolution, options.repair
     if isinstance(shape, Shape):
         return shape.repaired(repair)
-    options = ReadOptions(
-        h=h, resolution=resolution, repair=repair, height_scale=height_scale, weld=weld, unit=unit, heal=heal
-    )
     if not isinstance(shape, (str, os.PathLike)):
         return _coerced(shape, options)
     path = Path(shape)

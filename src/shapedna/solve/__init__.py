@@ -2,11 +2,13 @@
 
 from .backends import available_backends, count_eigenvalues_below, factorize
 from .eigen import smallest_eigenpairs
+from .options import SolverOptions
 from .spectrum import EigenResult, SolverInfo, Spectrum
 
 __all__ = [
     "EigenResult",
     "SolverInfo",
+    "SolverOptions",
     "Spectrum",
     "available_backends",
     "count_eigenvalues_below",
