@@ -67,8 +67,26 @@ def fresh_database() -> Iterator[str]:
     try:
         yield with_database(ADMIN_URL, name)
     finally:
-        with admin_connection() as con:
-            con.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        _drop_database(name)
+
+
+def _drop_database(name: str, tries: int = 20) -> None:
+    """``DROP DATABASE … WITH (FORCE)``, again after a moment while a process the test role may not end holds it.
+
+    An autovacuum worker (a superuser's process) can be working in the new database right then: FORCE
+    may not terminate it, and it ends by itself within a second.
+    """
+    import psycopg
+
+    for attempt in range(tries):
+        try:
+            with admin_connection() as con:
+                con.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+            return
+        except (psycopg.errors.InsufficientPrivilege, psycopg.errors.ObjectInUse):
+            if attempt == tries - 1:
+                raise
+            time.sleep(0.5)
 
 
 def fresh_schema(database_url: str) -> str:

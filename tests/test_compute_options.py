@@ -119,3 +119,15 @@ def test_the_recipe_records_every_option_that_changes_the_geometry():
     assert canonical_recipe("read-v2;weld") == canonical_recipe("read-v3;weld=manifold") == "read-v4;weld=manifold"
     assert canonical_recipe("read-v2;no-weld") == "read-v4;no-weld"
     assert canonical_recipe("") == canonical_recipe("read-v1;weld") == ""  # unknown: checked by content hash
+
+
+def test_a_spectrum_is_saved_and_read_by_public_calls(tmp_path):
+    import shapedna
+
+    s = compute_spectrum("sphere", k=6, degree=2, resolution=3, estimate_errors=True)
+    for suffix in (".json", ".ev"):
+        path = shapedna.write_spectrum(s, tmp_path / f"s{suffix}")
+        back = shapedna.read_spectrum(path)
+        assert back.eigenvalues.tobytes() == s.eigenvalues.tobytes()  # full precision, bit for bit
+        assert back.recipe == s.recipe and (suffix == ".ev" or back.errors.tobytes() == s.errors.tobytes())
+    assert "annotations" not in dir(shapedna) and {"read_spectrum", "ReadOptions"} <= set(dir(shapedna))

@@ -33,6 +33,8 @@ _LAZY = {
     "read_mesh": ".geometry",
     "shape_from_spec": ".geometry",
     "Spectrum": ".solve",
+    "read_spectrum": ".solve.spectrum_io",
+    "write_spectrum": ".solve.spectrum_io",
     "smallest_eigenpairs": ".solve",
 }
 
@@ -53,8 +55,10 @@ __all__ = [
     "compute_spectrum",
     "load_shape",
     "read_mesh",
+    "read_spectrum",
     "shape_from_spec",
     "smallest_eigenpairs",
+    "write_spectrum",
 ]
 
 
@@ -67,4 +71,4 @@ def __getattr__(name: str) -> object:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+    return sorted({*__all__, "__version__"})  # what the package means to export (no "annotations")

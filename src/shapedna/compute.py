@@ -214,6 +214,8 @@ def compute_spectrum(
         version=__version__,
         errors=errors,
         recipe=read.recipe(),
+        polyhedral=shape.polyhedral,
+        corner_term=shape.corner_term,
     )
 
 

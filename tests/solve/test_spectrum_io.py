@@ -7,7 +7,7 @@ import pytest
 
 from shapedna.errors import SpectrumFormatError
 from shapedna.solve import Spectrum
-from shapedna.solve.spectrum_io import file_degree, read_if_spectrum, read_spectrum, spectrum_text, write_spectrum
+from shapedna.solve.spectrum_io import read_if_spectrum, read_spectrum, spectrum_text, write_spectrum
 
 
 def _spectrum(k: int = 7, n: int = 12, *, vectors: int = 0) -> Spectrum:
@@ -41,7 +41,7 @@ def test_shapedna_reads_the_ev_that_lapy_writes(tmp_path):
     spectrum = read_if_spectrum(path)
     assert np.array_equal(spectrum.eigenvalues, lam)
     assert (spectrum.degree, spectrum.n_dofs, spectrum.dim, spectrum.measure) == (1, 12, 2, 2.5)
-    assert spectrum.boundary == "neumann" and spectrum.source == str(path) and file_degree(path) == 1
+    assert spectrum.boundary == "neumann" and spectrum.source == str(path)
 
 
 def test_json_gaps_are_filled_as_documented(tmp_path):
@@ -49,9 +49,27 @@ def test_json_gaps_are_filled_as_documented(tmp_path):
     exact.write_text(json.dumps({"eigenvalues": [1.0, 2.0], "boundary": "Dirichlet", "degree": None}))
     spectrum = read_if_spectrum(exact)
     assert spectrum.boundary == "dirichlet" and spectrum.has_boundary  # Dirichlet conditions need a boundary
-    assert file_degree(exact) is None and spectrum.source == str(exact)
+    assert spectrum.degree is None and spectrum.source == str(exact)  # no degree stated: exact eigenvalues
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"eigenvalues": [1.0, "x"], "boundary": "neumann"}))
     with pytest.raises(SpectrumFormatError, match=r"bad\.json"):
         read_if_spectrum(bad)
     assert spectrum_text(spectrum, "csv").splitlines() == ["index,eigenvalue", "0,1.0", "1,2.0"]
+
+
+def test_exact_spectra_have_no_degree_and_are_stored_as_one_kind(tmp_path):
+    """A spectrum file without a degree (other tools write none) is exact, also after a store round trip."""
+    from shapedna.store import Store
+
+    ev = tmp_path / "exact.ev"
+    ev.write_text("Area: 12.566370614359172\nEigenvalues:\n{ 0 ; 2 ; 2 ; 2 ; 6 }\n")  # the unit sphere
+    spectrum = read_spectrum(ev)
+    assert spectrum.degree is None
+    write_spectrum(spectrum, tmp_path / "again.ev")
+    assert read_spectrum(tmp_path / "again.ev").degree is None and "Degree:" not in (tmp_path / "again.ev").read_text()
+    with Store(tmp_path / "s.sqlite") as store:
+        first, created = store.store(spectrum, name="exact")
+        again, created_again = store.store(spectrum, name="exact")
+        assert created and not created_again and first == again  # "exact" is one value of the unique key
+        assert store.get(first).spectrum.degree is None
+        assert store.settings_of((2, False)) == []  # no FEM settings to copy from exact rows

@@ -220,3 +220,22 @@ def test_refinement_steps_stay_within_the_dof_limit():
     # 40k P2 DOFs: P3 predicted 90k, subdivided once 360k, twice 1.44M > 500k
     assert refinement_steps(2, 40_000, subdividable=True) == [(3, 0), (3, 1)]
     assert refinement_steps(1, 10_000, dim=3) == [(2, 0)]
+
+
+def test_the_polyhedral_note_is_told_by_the_shape_not_by_its_source_string():
+    """In-memory meshes were missed (their source names no mesh file); exact flat polytopes get no note."""
+    from shapedna import compute_spectrum, load_shape
+    from shapedna.fingerprint.budget import polyhedral_note
+
+    ico = load_shape("icosphere:resolution=2")
+    arrays = compute_spectrum((np.asarray(ico.points), np.asarray(ico.cells)), k=4, degree=2)
+    assert arrays.polyhedral is True and arrays.source == "(vertices, faces) arrays"
+    assert polyhedral_note(arrays, "the suspect")  # the guess from the source string said no
+    square = compute_spectrum("square", k=4, degree=2, resolution=4)
+    assert square.polyhedral is False and not polyhedral_note(square, "the suspect")
+    disk = compute_spectrum("disk", k=4, degree=2, resolution=4)
+    assert disk.polyhedral is False and not polyhedral_note(disk, "the suspect")
+    from shapedna.solve import Spectrum
+
+    old = Spectrum.from_dict({**arrays.to_dict(), "polyhedral": None, "source": "part.stl"})
+    assert old.polyhedral is None and polyhedral_note(old, "x")  # an older file: told from its source

@@ -12,10 +12,8 @@ from ..fem.discretize import refine_for_eigenvalues
 from ..fingerprint import (
     SolidInvariants,
     SurfaceInvariants,
-    discrete_constant_term,
     fingerprint,
     heat_trace_invariants,
-    is_polygon_source,
     solid_heat_trace_invariants,
 )
 from ..geometry import load_shape
@@ -26,7 +24,6 @@ from ..solve.spectrum_io import (
     EIGENFUNCTION_FORMATS,
     SPECTRUM_FORMATS,
     check_eigenfunction_path,
-    file_degree,
     read_if_spectrum,
     spectrum_text,
     write_eigenfunctions,
@@ -215,11 +212,11 @@ def cmd_invariants(args: argparse.Namespace) -> int:
     """``shapedna invariants``: a table of estimates ± uncertainty next to the true values."""
     refined, true_c0 = None, None
     spectrum = read_if_spectrum(args.input)
-    exact = spectrum is not None and file_degree(args.input) is None  # no degree stated: exact eigenvalues
     if spectrum is None:
         shape, refined = _invariants_shape(args)
-        true_c0 = discrete_constant_term(shape)
+        true_c0 = shape.discrete_constant_term()
         spectrum = spectrum_of(shape, args)
+    exact = spectrum.degree is None  # a spectrum file stating no degree: exact eigenvalues
     out = sys.stderr if args.output == "-" else sys.stdout
     if spectrum.dim == 3:
         solid = solid_heat_trace_invariants(spectrum.eigenvalues, boundary=spectrum.boundary)
@@ -231,7 +228,7 @@ def cmd_invariants(args: argparse.Namespace) -> int:
             inv = heat_trace_invariants(spectrum.eigenvalues, boundary=spectrum.boundary, closed=closed)
         else:
             inv = heat_trace_invariants(spectrum)
-        polygon = is_polygon_source(args.input)
+        polygon = bool(spectrum.corner_term)
         _print_surface(spectrum, inv, polygon=polygon, refined=refined, true_c0=true_c0, exact=exact, out=out)
         result = inv.to_dict()
         result["constant_term_meaning"] = "corner term" if polygon else "euler_characteristic / 6"

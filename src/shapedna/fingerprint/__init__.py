@@ -25,7 +25,6 @@ from .invariants import (
     SurfaceInvariants,
     discrete_constant_term,
     heat_trace_invariants,
-    is_polygon_source,
     solid_heat_trace_invariants,
     weyl_area,
 )
@@ -62,7 +61,6 @@ __all__ = [
     "fingerprint",
     "fingerprint_budget",
     "heat_trace_invariants",
-    "is_polygon_source",
     "normalized_rows",
     "refinement_steps",
     "solid_heat_trace_invariants",

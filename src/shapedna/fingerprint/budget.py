@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry.catalog import POLYHEDRAL_SHAPES
 from ..geometry.io import CAD_SUFFIXES, SHAPE_FILE_SUFFIXES
 from ..solve import Spectrum
 from .decision import (
@@ -62,8 +63,6 @@ __all__ = [
     "verify",
 ]
 
-#: Built-in shapes that are polyhedral approximations of curved ones.
-POLYHEDRAL_SHAPES = ("icosphere", "torus-mesh", "polygon-disk")
 #: Mean relative difference below which :func:`compare_spectra` says "same shape" (1 %).
 SAME_SHAPE_THRESHOLD = 0.01
 
@@ -121,7 +120,10 @@ def polyhedral_note(spectrum: Spectrum, label: str) -> list[str]:
     list of str
         One note, or none.
     """
-    if spectrum.degree >= 2 and spectrum.dim == 2 and is_polyhedral_source(spectrum.source):
+    polyhedral = spectrum.polyhedral
+    if polyhedral is None:  # not recorded (an older file or store row): told from the source
+        polyhedral = is_polyhedral_source(spectrum.source)
+    if (spectrum.degree or 0) >= 2 and spectrum.dim == 2 and polyhedral:
         return [
             f"{label} is a triangle mesh with P{spectrum.degree}: the budget does not cover how the polyhedron "
             "approximates a smooth surface (use P1, where the discretization error dominates, or --tolerance)"

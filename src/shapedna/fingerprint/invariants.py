@@ -73,8 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry.mesh.subdivision import cone_constant_term
-from ..geometry.mesh.triangle import TriangleMesh
+from ..geometry import Shape
 from ..solve import Spectrum
 from ..solve.spectrum import problem_kind
 from .heat_trace_fit import exact_estimates
@@ -87,7 +86,6 @@ __all__ = [
     "SurfaceInvariants",
     "discrete_constant_term",
     "heat_trace_invariants",
-    "is_polygon_source",
     "solid_heat_trace_invariants",
     "weyl_area",
 ]
@@ -165,22 +163,13 @@ class SurfaceInvariants:
         return out
 
 
-def is_polygon_source(source: str | object) -> bool:
-    """Whether ``source`` is a plane polygon spec (``polygon:FILE``), whose c₀ is a corner term.
-
-    For such a shape the constant term of the heat trace is the corner term
-    ``Σ (π² − α²)/(24πα)``, not ``χ/6``, so ``6 c₀`` is no Euler characteristic.
-    """
-    return str(source).lower().startswith("polygon:")
-
-
-def discrete_constant_term(shape: object) -> float | None:
-    """The c₀ of the discrete shape itself when it is a triangle mesh (its cone sum), else ``None``.
+def discrete_constant_term(shape: Shape) -> float | None:
+    """The c₀ of the discrete shape itself (a mesh's cone sum), else ``None``: ``shape.discrete_constant_term()``.
 
     See :func:`shapedna.geometry.mesh.subdivision.cone_constant_term`; for a
     polygon's mesh that is its corner term.
     """
-    return cone_constant_term(shape) if isinstance(shape, TriangleMesh) else None
+    return shape.discrete_constant_term()
 
 
 def _robust(values: np.ndarray) -> Estimate:

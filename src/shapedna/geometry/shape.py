@@ -86,6 +86,14 @@ class Shape(ABC):
 
     #: 2 for surfaces, 3 for solids.
     dim: ClassVar[int]
+    #: The cells are a polyhedral stand-in for a curved surface or solid (mesh data: files, arrays,
+    #: ``icosphere``): P2+ bounds then leave out how the polyhedron approximates it.  Exact
+    #: geometries (parametric, CAD, implicit) and the flat built-in polytopes (square, rectangle,
+    #: box, cube) are not.
+    polyhedral: bool = False
+    #: The constant term of the heat trace is a plane polygon's corner term ``Σ (π² − α²)/(24πα)``,
+    #: not ``χ/6`` (``polygon:`` shapes).
+    corner_term: bool = False
     #: Provenance: a path, a shape spec or a description.
     source: str
     #: What happened to the shape on the way in (triangulation, repairs, …).
@@ -123,6 +131,13 @@ class Shape(ABC):
     def repaired(self, repair: str | None) -> Shape:
         """The shape after the requested repair (see :data:`~shapedna.geometry.mesh.triangle.REPAIRS`), in its notes."""
         return self
+
+    def discrete_constant_term(self) -> float | None:
+        """c₀ of the heat trace of the discrete shape itself, where it differs from the smooth one (meshes).
+
+        ``None`` for exact geometries, whose c₀ is the smooth one (χ/6, or a polygon's corner term).
+        """
+        return None
 
     def refinements(self, ratio: float, rebuild: Rebuild | None = None) -> Iterator[tuple[Shape, str]]:
         """Finer versions of the same shape, coarsest first, each with what was done.

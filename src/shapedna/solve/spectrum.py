@@ -126,8 +126,9 @@ class Spectrum:
     eigenvalues : (k,) array
         Ascending; for Neumann and closed surfaces the first one per connected
         component is zero up to round-off (it is not clipped).
-    degree : int
-        Polynomial degree p of the Lagrange elements.
+    degree : int or None
+        Polynomial degree p of the Lagrange elements; ``None`` for exact eigenvalues (a
+        spectrum file that states no degree — other tools write none — is exact).
     n_dofs : int
         Number of degrees of freedom of the discrete space (before Dirichlet
         DOFs are removed).
@@ -170,10 +171,15 @@ class Spectrum:
         How the input was read into the shape (e.g. ``"read-v2;weld"``): spectra of the
         same source read by another recipe are not the same computation.  Empty for spectra
         computed before recipes were recorded.
+    polyhedral : bool or None
+        Whether the shape was a polyhedral stand-in for a curved geometry (mesh data; see
+        ``Shape.polyhedral``); ``None`` when not recorded (older files and stores: told from the source).
+    corner_term : bool or None
+        Whether the heat trace's constant term is a polygon's corner term (``Shape.corner_term``).
     """
 
     eigenvalues: np.ndarray
-    degree: int
+    degree: int | None
     n_dofs: int
     boundary: str
     measure: float
@@ -190,6 +196,8 @@ class Spectrum:
     version: str = ""
     errors: np.ndarray | None = None
     recipe: str = ""
+    polyhedral: bool | None = None
+    corner_term: bool | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "eigenvalues", _readonly(self.eigenvalues))
@@ -276,6 +284,9 @@ class Spectrum:
             "solver": dataclasses.asdict(self.solver) if self.solver else None,
             "recipe": self.recipe,
         }
+        for fact in ("polyhedral", "corner_term"):
+            if getattr(self, fact) is not None:
+                out[fact] = getattr(self, fact)
         if self.errors is not None:
             out["errors"] = self.errors.tolist()
         if eigenvectors and self.eigenvectors is not None:
@@ -293,7 +304,7 @@ class Spectrum:
         solver = data.get("solver")
         return cls(
             eigenvalues=np.asarray(data["eigenvalues"], dtype=np.float64),
-            degree=int(data.get("degree", 1)),
+            degree=None if data.get("degree") is None else int(data["degree"]),
             n_dofs=int(data.get("n_dofs", 0)),
             boundary=str(data["boundary"]),
             measure=float(data.get("measure", float("nan"))),
@@ -310,4 +321,6 @@ class Spectrum:
             version=str(data.get("version", "")),
             errors=data.get("errors"),
             recipe=str(data.get("recipe", "")),
+            polyhedral=None if data.get("polyhedral") is None else bool(data["polyhedral"]),
+            corner_term=None if data.get("corner_term") is None else bool(data["corner_term"]),
         )

@@ -31,7 +31,6 @@ __all__ = [
     "EIGENFUNCTION_FORMATS",
     "SPECTRUM_FORMATS",
     "check_eigenfunction_path",
-    "file_degree",
     "read_if_spectrum",
     "read_spectrum",
     "spectrum_text",
@@ -191,7 +190,7 @@ def _ev_text(s: Spectrum, *, eigenvectors: bool) -> str:
         f" Program: shapedna {s.version}",
         f" Source: {s.source}",
         " Refine: 0",
-        f" Degree: {s.degree}",
+        *([f" Degree: {s.degree}"] if s.degree is not None else []),
         f" Dimension: {s.dim}",
         f" DoF: {s.n_dofs}",
         f" NumEW: {len(s)}",
@@ -223,9 +222,10 @@ def _ev_text(s: Spectrum, *, eigenvectors: bool) -> str:
 def read_spectrum(path: str | Path) -> Spectrum:
     """Read a spectrum file: shapedna's JSON, or a ``.ev`` file from shapedna, LaPy or ShapeDNA.
 
-    A file that states no element degree (or ``"degree": null``) reads as
-    degree 1, as before; :func:`file_degree` tells.  A Dirichlet spectrum that
-    does not say whether its shape has a boundary has one.
+    A file that states no element degree (or ``"degree": null``) holds exact
+    eigenvalues (``Spectrum.degree is None``): shapedna always writes the degree of
+    what it computed.  A Dirichlet spectrum that does not say whether its shape has
+    a boundary has one.
     """
     path = Path(path)
     if not path.is_file():
@@ -247,8 +247,6 @@ def _from_json(data: Any, path: Path) -> Spectrum:
     if not isinstance(data, dict):
         raise SpectrumFormatError(f"{path} is not a shapedna spectrum JSON (no object with 'eigenvalues')")
     data = dict(data)
-    if data.get("degree") is None:
-        data.pop("degree", None)
     if isinstance(data.get("boundary"), str):
         data["boundary"] = data["boundary"].lower()
     if "has_boundary" not in data and data.get("boundary") == "dirichlet":
@@ -294,7 +292,7 @@ def _from_ev(f: dict[str, Any], path: Path) -> Spectrum:
             has_boundary = bc == "dirichlet" or float(f.get("BLength", 0) or 0) > 0
         return Spectrum(
             eigenvalues=f["eigenvalues"],
-            degree=int(f.get("Degree", 1)),
+            degree=int(f["Degree"]) if f.get("Degree") else None,
             n_dofs=int(f.get("DoF", 0)),
             boundary=bc,
             measure=float(f.get("Area" if dim == 2 else "Volume", "nan")),
@@ -308,22 +306,6 @@ def _from_ev(f: dict[str, Any], path: Path) -> Spectrum:
         )
     except ValueError as err:
         raise SpectrumFormatError(f"{path}: a header field of the .ev file is not readable ({err})") from None
-
-
-def file_degree(source: str | Path | object) -> int | None:
-    """The element degree a spectrum file states; ``None`` when it states none (or is not a spectrum file).
-
-    A list of eigenvalues without a degree — exact ones, or of unknown origin —
-    is not a finite-element spectrum (``shapedna invariants`` then fits no error column).
-    """
-    path = Path(str(source))
-    if read_if_spectrum(path) is None:
-        return None
-    if path.suffix.lower() == ".ev":
-        degree = _ev_fields(path).get("Degree")
-        return int(degree) if degree else None
-    degree = json.loads(path.read_text()).get("degree")
-    return None if degree is None else int(degree)
 
 
 def read_if_spectrum(source: str | Path | object) -> Spectrum | None:

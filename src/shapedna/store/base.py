@@ -34,7 +34,7 @@ from ..solve.spectrum import problem_kind
 from .export import export_format, write_export
 from .matrix import SpectraMatrix
 from .queries import QueryMixin
-from .rows import MISSING, StoredShape, decode_row, plain, plain_row, select_list
+from .rows import EXACT_DEGREE, MISSING, StoredShape, decode_row, plain, plain_row, select_list, stored_degree
 
 __all__ = ["WRITTEN", "BaseStore"]
 
@@ -177,7 +177,7 @@ class BaseStore(QueryMixin):
         self, spectrum: Spectrum, name: str | None, tags: tuple[str, ...], replaces: Sequence[int], *, bump: bool = True
     ) -> tuple[int, bool]:
         values = _values(spectrum, name, tags)
-        key = (values["content_hash"], spectrum.degree, spectrum.boundary, len(spectrum))
+        key = (values["content_hash"], values["degree"], spectrum.boundary, len(spectrum))
         stale: list[int] = []
         if replaces and self.find(*key) is None:
             existing, stale = replaces[0], list(replaces[1:])
@@ -332,7 +332,7 @@ class BaseStore(QueryMixin):
             "GROUP BY degree, k, dim, boundary, has_boundary, n_components"
         ):
             dirichlet, _ = problem_kind(boundary, bool(has_boundary), n_components)
-            if (dim, bool(dirichlet)) == tuple(problem):
+            if (dim, bool(dirichlet)) == tuple(problem) and degree != EXACT_DEGREE:  # FEM settings only
                 counts[degree, k] = counts.get((degree, k), 0) + int(count)
         ranked = sorted(counts.items(), key=lambda item: (-item[1], -item[0][0], -item[0][1]))
         return [(degree, k, n) for (degree, k), n in ranked]
@@ -392,7 +392,7 @@ def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> dict
         "name": name or spectrum.source,
         "source": spectrum.source,
         "content_hash": spectrum.source_hash or spectrum.source,
-        "degree": spectrum.degree,
+        "degree": stored_degree(spectrum.degree),
         "boundary": spectrum.boundary,
         "k": len(spectrum),
         "dim": spectrum.dim,

@@ -23,6 +23,8 @@ rerun resumes.
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import contextlib
 import dataclasses
 import logging
@@ -238,6 +240,8 @@ def compute_on_cluster(
     files = sorted({(p, os.stat(p).st_size) for s, p in paths.items() if p != s or Path(s).is_file()})
     _check_workers(client, files)
     lost = (OSError, TimeoutError, distributed.comm.CommClosedError)
+    # a cancelled task (the cluster went away): Dask's FutureCancelledError derives from concurrent.futures'
+    cancelled = (concurrent.futures.CancelledError, asyncio.CancelledError)
     sizes = dict(files)
     order = sorted(range(len(sources)), key=lambda i: -sizes.get(paths[sources[i]], 0))  # largest files first
     pending = {}
@@ -257,7 +261,7 @@ def compute_on_cluster(
             if future.status == "error" or isinstance(outcome, BaseException):
                 if isinstance(outcome, distributed.KilledWorker):
                     outcome = (source, None, WORKER_DIED)
-                elif type(outcome).__name__ == "CancelledError" or isinstance(outcome, lost):
+                elif isinstance(outcome, (*cancelled, *lost)):
                     raise _gone(client, len(pending), outcome) from None
                 else:  # the task's own errors are results; this one is the cluster's
                     text = " ".join(str(outcome).split())

@@ -18,6 +18,16 @@ from ..errors import StoreError
 from ..solve import SolverInfo, Spectrum
 from ..solve.spectrum import problem_kind
 
+#: The ``degree`` column of a spectrum of exact eigenvalues (``Spectrum.degree is None``): one value,
+#: so that the unique key (content hash, degree, boundary, k) holds one exact spectrum per shape and k.
+EXACT_DEGREE = 0
+
+
+def stored_degree(degree: int | None) -> int:
+    """The ``degree`` column of ``Spectrum.degree``."""
+    return EXACT_DEGREE if degree is None else int(degree)
+
+
 __all__ = [
     "COLUMNS",
     "MISSING",
@@ -105,7 +115,7 @@ def decode_row(r: tuple, path: Path) -> StoredShape:
         solver, timings, notes, tags = (json.loads(r[i]) for i in (12, 13, 14, 15))
         spectrum = Spectrum(
             eigenvalues=eigenvalue_array(r[11], k, row_id, path),
-            degree=r[4],
+            degree=None if r[4] == EXACT_DEGREE else r[4],
             n_dofs=r[7],
             boundary=r[5],
             measure=r[8],

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ...errors import MeshError
+from .cones import cone_angle_sums
 from .topology import edge_face_incidence, split_triangles
 from .triangle import TriangleMesh
 
@@ -59,14 +60,7 @@ def loop_subdivision(mesh: TriangleMesh, levels: int = 1) -> TriangleMesh:
 
 def cone_angles(mesh: TriangleMesh) -> np.ndarray:
     """Total angle of the triangles at each vertex (2π at flat interior points, π at straight boundary points)."""
-    p = np.asarray(mesh.points, dtype=np.float64)[mesh.cells]  # (m, 3, 3 or 2)
-    angles = np.empty(mesh.cells.shape)
-    for i in range(3):  # the three corners of every triangle at once
-        u = p[:, (i + 1) % 3] - p[:, i]
-        w = p[:, (i + 2) % 3] - p[:, i]
-        cos = np.einsum("ij,ij->i", u, w) / (np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1))
-        angles[:, i] = np.arccos(np.clip(cos, -1.0, 1.0))
-    return np.bincount(mesh.cells.ravel(), weights=angles.ravel(), minlength=mesh.n_points)
+    return cone_angle_sums(mesh.points, mesh.cells, mesh.n_points)
 
 
 def cone_constant_term(mesh: TriangleMesh) -> float:
@@ -80,11 +74,4 @@ def cone_constant_term(mesh: TriangleMesh) -> float:
     polyhedron it can differ from ``χ/6`` by much more than rounding tolerates
     (a cube: 7/18 instead of 1/3).
     """
-    alpha = cone_angles(mesh)
-    used = np.zeros(mesh.n_points, dtype=bool)
-    used[mesh.cells.ravel()] = True
-    on_boundary = np.zeros(mesh.n_points, dtype=bool)
-    on_boundary[np.asarray(mesh.boundary_edges, dtype=np.int64).ravel()] = True
-    full = np.where(on_boundary, np.pi, 2 * np.pi)[used]
-    alpha = alpha[used]  # a vertex no cell uses (a welded-away copy) has no angle
-    return float(((full**2 - alpha**2) / (24 * np.pi * alpha)).sum())
+    return mesh.discrete_constant_term()

@@ -40,7 +40,9 @@ class TetMesh(Shape):
     __slots__ = ("__dict__", "cells", "notes", "points", "source")
     dim = 3
 
-    def __init__(self, points, cells, *, source: str = "", notes: tuple[str, ...] = ()) -> None:
+    def __init__(
+        self, points, cells, *, source: str = "", notes: tuple[str, ...] = (), polyhedral: bool = True
+    ) -> None:
         quality.check_coordinates(points, source=source)
         pts = np.asarray(points, dtype=np.float64)
         tet = np.asarray(cells)
@@ -85,6 +87,7 @@ class TetMesh(Shape):
         object.__setattr__(self, "cells", tet)
         object.__setattr__(self, "source", str(source))
         object.__setattr__(self, "notes", notes)
+        object.__setattr__(self, "polyhedral", bool(polyhedral))
 
     def __setattr__(self, name: str, value: object) -> None:
         raise AttributeError("TetMesh is immutable; build a new one")

@@ -12,6 +12,7 @@ import numpy as np
 from ...errors import DegenerateMeshError, DuplicateCellError, EmptyMeshError, MeshError
 from ..shape import CellGeometry, Rebuild, Shape, mesh_hash, rebuilt_finer
 from . import quality, topology
+from .cones import cone_sum
 from .weld import WELD_NOTE_PREFIX
 
 __all__ = ["DEGENERACY_TOLERANCE", "REPAIRS", "RepairReport", "TriangleMesh", "remove_degenerate_triangles"]
@@ -82,6 +83,8 @@ class TriangleMesh(Shape):
         source: str = "",
         notes: tuple[str, ...] = (),
         allow_degenerate: bool = False,
+        polyhedral: bool = True,
+        corner_term: bool = False,
     ) -> None:
         quality.check_coordinates(points, source=source)
         pts = np.asarray(points, dtype=np.float64)
@@ -116,6 +119,8 @@ class TriangleMesh(Shape):
         object.__setattr__(self, "cells", _frozen(tri))
         object.__setattr__(self, "source", str(source))
         object.__setattr__(self, "notes", tuple(notes))
+        object.__setattr__(self, "polyhedral", bool(polyhedral))
+        object.__setattr__(self, "corner_term", bool(corner_term))
         quality.check_size(self.points[self.used_vertices], source=self.source)
         if not allow_degenerate:
             self.check_degenerate()
@@ -351,7 +356,8 @@ class TriangleMesh(Shape):
             pts = pts @ np.asarray(matrix, dtype=np.float64).T
         if offset is not None:
             pts = pts + np.asarray(offset, dtype=np.float64)
-        return TriangleMesh(pts, self.cells, source=self.source, notes=self.notes)
+        facts = {"polyhedral": self.polyhedral, "corner_term": self.corner_term}
+        return TriangleMesh(pts, self.cells, source=self.source, notes=self.notes, **facts)
 
     def subdivided(self, levels: int = 1) -> TriangleMesh:
         """Each triangle split into four at its edge midpoints, ``levels`` times: the same polyhedral surface, finer."""
@@ -360,7 +366,18 @@ class TriangleMesh(Shape):
             edges, tri_edges, _ = topology.edge_face_incidence(cells)
             cells = topology.split_triangles(cells, tri_edges, len(points))
             points = np.vstack([points, points[edges].mean(axis=1)])
-        return TriangleMesh(points, cells, source=f"{self.source} (midpoint subdivision ×{levels})")
+        return TriangleMesh(
+            points,
+            cells,
+            source=f"{self.source} (midpoint subdivision ×{levels})",
+            polyhedral=self.polyhedral,
+            corner_term=self.corner_term,
+        )
+
+    def discrete_constant_term(self) -> float:
+        """c₀ of the heat trace of this polyhedral surface: its cone (and corner) sum, see
+        :func:`~shapedna.geometry.mesh.subdivision.cone_constant_term`."""
+        return cone_sum(self.points, self.cells, self.boundary_edges)
 
     def scaled(self, factor: float) -> TriangleMesh:
         """Mesh scaled by ``factor`` about the origin."""
@@ -407,5 +424,12 @@ def remove_degenerate_triangles(
     if len(keep) == 0:
         raise EmptyMeshError(f"all {mesh.n_cells} triangles of {mesh.source or 'the mesh'} have zero area")
     logger.warning("%s%s", msg, f" from {mesh.source}" if mesh.source else "")
-    new = TriangleMesh(mesh.points, mesh.cells[keep], source=mesh.source, notes=(*mesh.notes, msg))
+    new = TriangleMesh(
+        mesh.points,
+        mesh.cells[keep],
+        source=mesh.source,
+        notes=(*mesh.notes, msg),
+        polyhedral=mesh.polyhedral,
+        corner_term=mesh.corner_term,
+    )
     return new, RepairReport("drop-degenerate", bad, msg)

@@ -316,7 +316,8 @@ def polygon_mesh(
     if len(graded) > 8:  # a digitized outline: every vertex is slightly singular, say it in short
         per_corner = f"{layers[graded].min()}-{layers[graded].max()} at {len(graded)} corners"
     grading = f",corner_ratio={corner_ratio:g},layers={per_corner}" if len(graded) else ""
-    mesh = TriangleMesh(points, cells, source=f"{name}:resolution={m}{grading}")
+    source = f"{name}:resolution={m}{grading}"
+    mesh = TriangleMesh(points, cells, source=source, polyhedral=False, corner_term=True)  # the polygon itself
     if mesh.n_components != 1 or not mesh.is_manifold:
         raise MeshError(f"meshing {name} failed to produce a connected manifold mesh")
     return mesh

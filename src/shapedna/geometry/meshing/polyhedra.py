@@ -46,14 +46,14 @@ def rectangle_mesh(
     hh = short / n_short
     nx, ny = max(1, round(a / hh)), max(1, round(b / hh))
     uv, tris = grid_triangulation(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1))
-    return TriangleMesh(uv, tris, source=f"rectangle:a={a},b={b},resolution={n_short}")
+    return TriangleMesh(uv, tris, source=f"rectangle:a={a},b={b},resolution={n_short}", polyhedral=False)
 
 
 def square_mesh(a: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> TriangleMesh:
     """Structured triangulation of the square ``[0, a]²``."""
     mesh = rectangle_mesh(a, a, h=h, resolution=resolution)
     n = divisions(a, h, resolution, 16)
-    return TriangleMesh(mesh.points, mesh.cells, source=f"square:a={a},resolution={n}")
+    return TriangleMesh(mesh.points, mesh.cells, source=f"square:a={a},resolution={n}", polyhedral=False)
 
 
 def disk_mesh(radius: float = 1.0, *, h: float | None = None, resolution: int | None = None) -> TriangleMesh:
@@ -163,4 +163,4 @@ def box_tet_mesh(a: float = 1.0, b: float = 1.0, c: float = 1.0, *, n: int = 4, 
     short = min(a, b, c)
     nx, ny, nz = (max(1, round(n * s / short)) for s in (a, b, c))
     pts, tets = kuhn_grid(np.linspace(0, a, nx + 1), np.linspace(0, b, ny + 1), np.linspace(0, c, nz + 1))
-    return TetMesh(pts, tets, source=source or f"box:a={a},b={b},c={c},resolution={n}")
+    return TetMesh(pts, tets, source=source or f"box:a={a},b={b},c={c},resolution={n}", polyhedral=False)
