@@ -34,6 +34,7 @@ __all__ = [
     "SurfaceNotClosedError",
     "UnsupportedFormatError",
     "UnsupportedShapeError",
+    "failure_text",
 ]
 
 
@@ -241,3 +242,22 @@ class NotInStoreError(ShapeDNAError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+def failure_text(err: BaseException) -> str:
+    """The one-line text of a refusal or a failure (what the CLI prints and ``db add`` records)."""
+    message = " ".join(str(err).split())
+    if isinstance(err, SystemExit):
+        return (
+            f"a third-party library stopped the program (sys.exit({err.code!r})): the file is malformed or of a kind "
+            "it cannot read; convert it to another format"
+        )
+    if isinstance(err, ShapeDNAError):  # ours say what to do (InsufficientMemoryError is a MemoryError too)
+        return message or type(err).__name__
+    if isinstance(err, MemoryError):
+        return "out of memory: use a coarser mesh (--h/--resolution), a lower --degree or a smaller -k"
+    if isinstance(err, ValueError | OSError | ImportError):
+        return message or type(err).__name__
+    return (
+        f"unexpected {type(err).__name__}: {message} (a bug of shapedna: run with -vv for the traceback and report it)"
+    )

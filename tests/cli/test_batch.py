@@ -33,8 +33,8 @@ def _fake_compute(source, **kwargs):
 @pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(), reason="the workers inherit the patch")
 @pytest.mark.parametrize("jobs", ["1", "2"])
 def test_every_failure_is_recorded_and_the_batch_goes_on(jobs, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("shapedna.cli.common.compute_spectrum", _fake_compute)
-    monkeypatch.setattr("shapedna.cli.batch.WORKER_START_METHOD", "fork")  # forked workers inherit the fake
+    monkeypatch.setattr("shapedna.compute.compute_spectrum", _fake_compute)  # what compute_one calls
+    monkeypatch.setattr("shapedna.batch.local.WORKER_START_METHOD", "fork")  # forked workers inherit the fake
     db = str(tmp_path / "b.sqlite")
     sources = ["good", "exits", "eats-memory", "also-good"] + (["kills-its-worker", "last"] if jobs == "2" else [])
     assert main(["db", "add", *sources, "--db", db, "-k", "5", "--jobs", jobs]) == 1
@@ -125,7 +125,6 @@ def test_rows_computed_before_recipes_are_recomputed_only_when_the_input_reads_a
 
 
 def test_a_shape_stored_meanwhile_by_another_run_is_already_there_not_stored_twice(tmp_path, capsys, monkeypatch):
-    import shapedna.cli.db as db_cli
     from shapedna.store import Store
 
     db = str(tmp_path / "race.sqlite")
@@ -134,7 +133,7 @@ def test_a_shape_stored_meanwhile_by_another_run_is_already_there_not_stored_twi
     first = capsys.readouterr().out
     assert first.count("stored  ") == 2
     # the second run planned before the first stored (as two concurrent runs do): its plan is everything
-    monkeypatch.setattr(db_cli, "_resume_plan", lambda db, sources, args: (list(sources), {}))
+    monkeypatch.setattr("shapedna.batch.plan_additions", lambda store, sources, options: (list(sources), {}))
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.count("already there  ") == 2 and "stored  " not in out and "# 0 stored" in out

@@ -9,9 +9,9 @@ import sys
 import numpy as np
 import pytest
 
+from shapedna.batch import WORKER_DIED
 from shapedna.cli.main import main
 from shapedna.store import open_store
-from shapedna.store.distributed import WORKER_DIED
 from tests.servers import PrivatePostgres, local_cluster, subprocess_env, time_limit, wait_until
 
 pytestmark = pytest.mark.servers
@@ -76,10 +76,13 @@ def test_jobs_and_dask_give_bit_identical_stores_in_sqlite_and_postgres(tmp_path
         assert failures == []
     import distributed
 
-    from shapedna.store.distributed import add_shapes
+    from shapedna.batch import add_shapes
+    from shapedna.store import distributed as old
 
     with distributed.Client(address) as client, open_store(tmp_path / "api.sqlite") as db:  # the Python API
         ids, failures = add_shapes(db, [*TINY, "no-such-shape"], client=client, k=8, degree=2, resolution=2)
+        with pytest.warns(DeprecationWarning, match="moved to shapedna.batch.add_shapes"):  # the old import
+            assert old.add_shapes(db, TINY, client=client, k=8, degree=2, resolution=2) == ([], [])  # all there
         assert len(ids) == len(TINY) and [f[0] for f in failures] == ["no-such-shape"]
     rows, hits, _ = _contents(str(tmp_path / "api.sqlite"), query)
     assert rows == reference and hits == ranking
@@ -178,7 +181,7 @@ def test_a_local_cluster_keeps_dasks_start_up_chatter_to_itself(caplog):
     import logging
 
     pytest.importorskip("distributed")
-    from shapedna.store.distributed import cluster_client
+    from shapedna.batch import cluster_client
 
     before = logging.getLogger("distributed").level
     with caplog.at_level(logging.INFO), cluster_client("local", n_workers=1) as client:

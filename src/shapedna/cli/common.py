@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, TextIO
 import numpy as np
 
 from ..compute import compute_spectrum
-from ..errors import ShapeDNAError, StoreError
+from ..errors import StoreError
 from ..fingerprint import DEFAULT_NORMALIZATION, NORMALIZATIONS
 from ..geometry import Shape, load_shape
 from ..geometry.mesh.weld import WELD_MODES
@@ -32,7 +32,6 @@ __all__ = [
     "UNDETERMINED_VERDICT",
     "add_fingerprint_options",
     "add_spectrum_options",
-    "error_text",
     "open_store",
     "set_help",
     "shape_of",
@@ -211,25 +210,6 @@ def open_store(path: str, *, readonly: bool) -> BaseStore:
         what = "is a folder, not a store" if Path(path).is_dir() else "does not exist"
         raise StoreError(f"store {path} {what}: give --db a store file, or create one with `shapedna db add ... --db`")
     return open_any(path, readonly=readonly)
-
-
-def error_text(err: BaseException) -> str:
-    """The one-line text of a refusal or a failure (also what ``db add`` records as a failure)."""
-    message = " ".join(str(err).split())
-    if isinstance(err, SystemExit):
-        return (
-            f"a third-party library stopped the program (sys.exit({err.code!r})): the file is malformed or of a kind "
-            "it cannot read; convert it to another format"
-        )
-    if isinstance(err, ShapeDNAError):  # ours say what to do (InsufficientMemoryError is a MemoryError too)
-        return message or type(err).__name__
-    if isinstance(err, MemoryError):
-        return "out of memory: use a coarser mesh (--h/--resolution), a lower --degree or a smaller -k"
-    if isinstance(err, ValueError | OSError | ImportError):
-        return message or type(err).__name__
-    return (
-        f"unexpected {type(err).__name__}: {message} (a bug of shapedna: run with -vv for the traceback and report it)"
-    )
 
 
 def set_help(parser: argparse.ArgumentParser, dest: str, text: str) -> None:

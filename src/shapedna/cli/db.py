@@ -10,15 +10,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-from collections.abc import Sequence
 
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
-from ..geometry import load_shape
-from ..geometry.read_options import canonical_recipe
-from ..solve.spectrum_io import read_if_spectrum
-from .batch import Progress, computed
+from ..solve.spectrum import ProblemKind
 from .common import add_fingerprint_options, add_spectrum_options, open_store, set_help, spectrum_of, write_matrix
-from .options import read_options
+from .options import compute_options
+from .progress import Progress
 
 __all__ = [
     "add_db_parser",
@@ -143,25 +140,24 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     dc.set_defaults(func=cmd_db_copy)
 
 
-#: The options of ``db add`` that are not compute options (never sent to workers: the store URL stays here).
-_NOT_SENT = ("func", "db", "inputs", "tags", "jobs", "scheduler", "task_timeout")
-
-
 def cmd_db_add(args: argparse.Namespace) -> int:
     """``shapedna db add``: compute what is missing (in parallel with --jobs or --scheduler), record failures, go on."""
+    from ..batch import plan_additions
+
     tags = tuple(t for t in args.tags.split(",") if t)
-    options = {k: v for k, v in vars(args).items() if k not in _NOT_SENT}
+    options = compute_options(args)
     stored = failed = replaced = raced = 0
     with open_store(args.db, readonly=False) as db, contextlib.ExitStack() as stack:
         sources = args.inputs  # folders and globs expanded before (cli.arguments.prepare)
-        todo, stale = _resume_plan(db, sources, args)
+        todo, stale = plan_additions(db, sources, options)
         if args.scheduler and todo:
-            from ..store.distributed import cluster_client, compute_on_cluster
-            from .batch import _compute_for_store  # the --jobs workers' task, run by the Dask workers alike
+            from ..batch import cluster_client, compute_on_cluster
 
             client = stack.enter_context(cluster_client(args.scheduler))
-            results = compute_on_cluster(client, _compute_for_store, todo, options, time_limit=args.task_timeout)
+            results = compute_on_cluster(client, todo, options, time_limit=args.task_timeout)
         else:
+            from ..batch import computed
+
             results = computed(todo, options, jobs=args.jobs)
         progress = Progress(len(todo))
         for i, (source, spectrum, error) in enumerate(results, 1):
@@ -197,45 +193,6 @@ def cmd_db_copy(args: argparse.Namespace) -> int:
         copied, there = copy_store(src, dst)
         print(f"# {copied} copied, {there} already there; {len(dst)} shapes in {dst.location}")
     return 0
-
-
-def _resume_plan(db, sources: Sequence[str], args: argparse.Namespace) -> tuple[list[str], dict[str, list[int]]]:
-    """The inputs to compute, and the stale rows each one replaces.
-
-    An input is already there when a row of it with these settings was read by
-    the recipe these options read it by (:meth:`shapedna.geometry.ReadOptions.recipe`; older recipes
-    in today's form, :func:`~shapedna.geometry.read_options.canonical_recipe`),
-    or — for rows read by another recipe, or stored before recipes were recorded —
-    when such a row holds the geometry the input reads as now (its content hash,
-    from reading it again: no solve).  Rows of an unknown reading that hold other
-    geometry (a mesh read before welding, say) are stale: the input is recomputed and its
-    spectrum replaces them; rows read with other options (another ``--resolution``) stay.
-    """
-    todo, stale = [], {}
-    recipe_now = read_options(args).recipe()
-    for source in sources:
-        rows = db.stored_for(source, args.degree, args.bc, args.k, with_errors=args.estimate_errors)
-        if any(canonical_recipe(recipe) == recipe_now for _, _, recipe in rows):
-            continue
-        if rows:
-            current = _reading_hash(source, args)
-            if current in {h for _, h, _ in rows}:
-                continue
-            # only rows of an unknown reading can be stale; a row read with other options is another reading
-            stale[source] = [i for i, h, recipe in rows if h != current and not canonical_recipe(recipe)]
-        todo.append(source)
-    return todo, stale
-
-
-def _reading_hash(source: str, args: argparse.Namespace) -> str | None:
-    """The content hash that computing ``source`` would store (read, not solved); ``None`` if it cannot be read."""
-    try:
-        spectrum = read_if_spectrum(source)
-        if spectrum is not None:
-            return spectrum.source_hash or spectrum.source
-        return load_shape(source, read_options(args)).content_hash()
-    except (Exception, SystemExit):  # whatever it is, computing it will record it
-        return None
 
 
 def cmd_db_show(args: argparse.Namespace) -> int:
@@ -318,7 +275,7 @@ def cmd_db_mds(args: argparse.Namespace) -> int:
     """``shapedna db mds``: the store's fingerprints → classical MDS → figure (and the matrix)."""
     from ..plot import plot_mds, short_names
 
-    problem = (args.dim, args.bc == "dirichlet")  # the kind --bc asks for (Spectrum.problem)
+    problem = ProblemKind.of(args.dim, args.bc)  # the kind --bc asks for (Spectrum.problem)
     with open_store(args.db, readonly=True) as db:
         ids, d = db.pairwise_distances(
             problem=problem, normalization=args.normalization, n=args.n, method=args.distance, reweight=args.reweight

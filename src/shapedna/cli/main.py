@@ -18,9 +18,8 @@ import sys
 from collections.abc import Sequence
 
 from .._version import __version__
-from ..errors import ShapeDNAError
+from ..errors import ShapeDNAError, failure_text
 from .arguments import EXIT_STATUS, check_arguments, leaf_parser, prepare, tighten
-from .common import error_text
 from .compare import add_compare_parser, add_identify_parser, add_mds_parser, add_verify_parser
 from .db import add_db_parser
 from .demo import add_demo_parser
@@ -80,7 +79,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (Exception, SystemExit) as err:  # SystemExit: a third-party library's sys.exit inside a command
         logging.getLogger(__name__).debug("the error in full", exc_info=True)
         named = isinstance(err, ShapeDNAError | ValueError | OSError | ImportError)  # their messages name the file
-        print(f"shapedna: error: {'' if named else _inputs(args)}{error_text(err)}", file=sys.stderr)
+        print(f"shapedna: error: {'' if named else _inputs(args)}{failure_text(err)}", file=sys.stderr)
         return 1
 
 

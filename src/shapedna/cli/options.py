@@ -7,7 +7,7 @@ import argparse
 from ..geometry.read_options import ReadOptions
 from ..solve.options import SolverOptions
 
-__all__ = ["read_options", "solver_options"]
+__all__ = ["compute_options", "read_options", "solver_options"]
 
 
 def read_options(args: argparse.Namespace) -> ReadOptions:
@@ -35,3 +35,17 @@ def solver_options(args: argparse.Namespace) -> SolverOptions:
         check=get("check", "auto"),
         memory_limit=get("memory_limit"),
     )
+
+
+def compute_options(args: argparse.Namespace) -> dict:
+    """The keyword arguments of :func:`shapedna.batch.compute_one` (and of ``compute_spectrum``) for ``args``."""
+    get = args.__dict__.get
+    return {
+        "k": args.k,
+        "degree": args.degree,
+        "bc": args.bc,
+        "estimate_errors": bool(get("estimate_errors", False)),
+        "read": read_options(args),
+        "solver": solver_options(args),
+        "cad_time_limit": get("cad_time_limit"),
+    }

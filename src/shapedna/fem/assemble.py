@@ -21,7 +21,7 @@ from ..errors import DegenerateMeshError
 from .dofmap import DofMap
 from .lagrange import LagrangeElement
 from .mapping import CellMap
-from .quadrature import simplex_quadrature
+from .quadrature import default_quadrature_degree, simplex_quadrature
 
 __all__ = ["assemble_laplace", "local_matrices", "metric", "scatter"]
 
@@ -126,7 +126,7 @@ def local_matrices(
         b_loc = sqrt_det[:, None, None] * mass_ref
         a_loc = np.einsum("m,mab,abij->mij", sqrt_det, ginv, stiff_ref, optimize=True)
     else:
-        rule = simplex_quadrature(element.dim, quadrature_degree or 2 * p + (4 if element.dim == 2 else 2))
+        rule = simplex_quadrature(element.dim, quadrature_degree or default_quadrature_degree(p, element.dim))
         phi, dphi = element.tabulate(rule.points)
         x, jac = cell_map.evaluate(rule.points)
         sqrt_det, ginv = metric(jac)

@@ -26,7 +26,7 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["QuadratureRule", "simplex_quadrature"]
+__all__ = ["QuadratureRule", "default_quadrature_degree", "simplex_quadrature"]
 
 
 @dataclass(frozen=True)
@@ -163,6 +163,16 @@ def _tet_symmetric(degree: int) -> tuple[np.ndarray, np.ndarray] | None:
     bary = [_orbit(kind, params) for kind, params, _ in orbits]
     weights = np.concatenate([np.full(len(b), w) for b, (_, _, w) in zip(bary, orbits, strict=True)])
     return np.concatenate(bary)[:, 1:], weights
+
+
+def default_quadrature_degree(degree: int, dim: int) -> int:
+    """Quadrature exactness on curved cells for Lagrange degree p: 2p + 4 on triangles, 2p + 2 on tetrahedra.
+
+    The integrands are polynomials of degree 2p times the metric's smooth factors; the margin keeps
+    the quadrature error below the discretization error at every degree (``tests/fem``).  Flat
+    cells are integrated exactly with degree 2p.
+    """
+    return 2 * degree + (4 if dim == 2 else 2)
 
 
 @lru_cache(maxsize=64)

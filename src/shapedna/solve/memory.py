@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InsufficientMemoryError
-from ..fem.quadrature import simplex_quadrature
+from ..fem.quadrature import default_quadrature_degree, simplex_quadrature
 from ..geometry import CellGeometry
 from .backends import available_backends, estimate_factor_bytes
 from .eigen import DENSE_FALLBACK_LIMIT, DENSE_LIMIT, FACTOR_MEMORY_LIMIT, block_params
@@ -244,7 +244,7 @@ def estimate_memory(
     assembly = _ASSEMBLY_BYTES_PER_ENTRY * entries
     if geometry.cell_map is not None or geometry.boundary_projection is not None:
         # curved cells: Jacobians, metric and mapped gradients at every quadrature point of every cell
-        q = quadrature_degree or 2 * degree + (4 if d == 2 else 2)
+        q = quadrature_degree or default_quadrature_degree(degree, d)
         n_points = len(simplex_quadrature(d, q).weights)
         assembly = max(assembly, 16.0 * entries + 8.0 * m * n_points * (3.5 * d * n_basis + 24))
     matrices = 24.0 * (entries if nnz >= entries / 2 else nnz)  # CSR keeps its unpruned arrays

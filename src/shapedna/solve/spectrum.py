@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "SolverInfo", "Spectrum", "problem_kind"]
+__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "ProblemKind", "SolverInfo", "Spectrum", "problem_kind"]
 
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
 
@@ -117,6 +117,24 @@ def problem_kind(
     return dirichlet, np.where(dirichlet, 0, np.asarray(n_components))
 
 
+class ProblemKind(NamedTuple):
+    """The kind of eigenvalue problem a spectrum solves; spectra of other kinds are not compared.
+
+    ``dim`` is 2 (surfaces) or 3 (solids); ``dirichlet`` says whether the boundary is held at zero
+    (a Dirichlet spectrum of a shape with a boundary).  Neumann spectra and those of closed shapes
+    are of one kind: they start with a zero eigenvalue per component.
+    """
+
+    dim: int
+    dirichlet: bool
+
+    @classmethod
+    def of(cls, dim: int, boundary: str, has_boundary: bool = True, n_components: int = 1) -> ProblemKind:
+        """The kind of a spectrum with this ``boundary`` condition on a shape (with a boundary by default)."""
+        dirichlet, _ = problem_kind(boundary, has_boundary, n_components)
+        return cls(int(dim), bool(dirichlet))
+
+
 @dataclass(frozen=True, eq=False)
 class Spectrum:
     """Eigenvalues of the Laplace–Beltrami operator of a shape, with provenance.
@@ -216,10 +234,9 @@ class Spectrum:
         return len(self.eigenvalues)
 
     @property
-    def problem(self) -> tuple[int, bool]:
-        """``(dim, dirichlet)``: the kind of eigenvalue problem (:func:`problem_kind`); other kinds are not compared."""
-        dirichlet, _ = problem_kind(self.boundary, self.has_boundary, self.n_components)
-        return self.dim, bool(dirichlet)
+    def problem(self) -> ProblemKind:
+        """The kind of eigenvalue problem (:class:`ProblemKind`); spectra of other kinds are not compared."""
+        return ProblemKind.of(self.dim, self.boundary, self.has_boundary, self.n_components)
 
     @property
     def n_zero_modes(self) -> int:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..errors import NotInStoreError
 from ..solve import Spectrum
-from ..solve.spectrum import problem_kind
+from ..solve.spectrum import ProblemKind, problem_kind
 from .export import export_format, write_export
 from .matrix import SpectraMatrix
 from .queries import QueryMixin
@@ -324,7 +324,7 @@ class BaseStore(QueryMixin):
         rows = self.stored_for(source, degree, boundary, k, with_errors=with_errors)
         return any(recipe is None or r == recipe for _, _, r in rows)
 
-    def settings_of(self, problem: tuple[int, bool]) -> list[tuple[int, int, int]]:
+    def settings_of(self, problem: ProblemKind) -> list[tuple[int, int, int]]:
         """``(degree, k, count)`` of the stored spectra of kind ``problem`` (``Spectrum.problem``), commonest first."""
         counts: dict[tuple[int, int], int] = {}
         for degree, k, dim, boundary, has_boundary, n_components, count in self._rows(

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..solve.spectrum import ProblemKind
+
 __all__ = ["SpectraMatrix"]
 
 #: Prepared fingerprint settings kept per matrix (each costs 4 bytes × rows × n).
@@ -69,7 +71,7 @@ class SpectraMatrix:
         raw = sum(sum(a.nbytes for a in g) for g in self.groups)
         return raw + sum(p.centred.nbytes + 3 * p.norms2.nbytes + 3 * p.ids.nbytes for p in self._prepared.values())
 
-    def min_nonzero_count(self, problem: tuple[int, bool] | None) -> int:
+    def min_nonzero_count(self, problem: ProblemKind | None) -> int:
         """The fewest non-zero eigenvalues a spectrum (of kind ``problem``) has; 0 if there is none."""
         counts = [
             (lam.shape[1] - zeros)[_of_problem(dims, dirichlet, problem)]
@@ -108,7 +110,7 @@ class SpectraMatrix:
             self._masks[key] = ok
         return self._masks[key]
 
-    def uncomparable(self, problem: tuple[int, bool] | None) -> np.ndarray:
+    def uncomparable(self, problem: ProblemKind | None) -> np.ndarray:
         """Ids of the stored spectra of kind ``problem`` that no query can use (see :meth:`_comparable`)."""
         key = ("uncomparable", problem)
         if key not in self._masks:
@@ -116,7 +118,7 @@ class SpectraMatrix:
             self._masks[key] = np.sort(np.concatenate(bad)) if bad else np.zeros(0, dtype=np.int64)
         return self._masks[key]
 
-    def nonzero_counts(self, problem: tuple[int, bool] | None) -> np.ndarray:
+    def nonzero_counts(self, problem: ProblemKind | None) -> np.ndarray:
         """The distinct non-zero eigenvalue counts of the comparable spectra of kind ``problem``, ascending."""
         key = ("counts", problem)
         if key not in self._masks:
@@ -128,9 +130,7 @@ class SpectraMatrix:
             self._masks[key] = np.unique(np.concatenate(counts)) if counts else np.zeros(0, dtype=np.int64)
         return self._masks[key]
 
-    def _selected(
-        self, n: int, problem: tuple[int, bool] | None, count: int | None = None
-    ) -> list[tuple[int, np.ndarray]]:
+    def _selected(self, n: int, problem: ProblemKind | None, count: int | None = None) -> list[tuple[int, np.ndarray]]:
         """``(group index, row indices)`` of the comparable spectra of kind ``problem`` with at least ``n``
         non-zero values (exactly ``count``, when given)."""
         out = []
@@ -169,7 +169,7 @@ class SpectraMatrix:
         *,
         normalization: str,
         reweight: bool,
-        problem: tuple[int, bool] | None,
+        problem: ProblemKind | None,
         count: int | None = None,
         log: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -192,7 +192,7 @@ class SpectraMatrix:
         n: int,
         normalization: str,
         reweight: bool,
-        problem: tuple[int, bool] | None,
+        problem: ProblemKind | None,
         count: int | None = None,
         log: bool = False,
     ) -> _Prepared:
@@ -250,7 +250,7 @@ class SpectraMatrix:
         *,
         normalization: str,
         reweight: bool,
-        problem: tuple[int, bool] | None,
+        problem: ProblemKind | None,
         count: int | None = None,
         log: bool = False,
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -326,7 +326,7 @@ def _wild(norms2: np.ndarray) -> np.ndarray:
         return ~(norms2 <= 1e24)
 
 
-def _of_problem(dims: np.ndarray, dirichlet: np.ndarray, problem: tuple[int, bool] | None) -> np.ndarray:
+def _of_problem(dims: np.ndarray, dirichlet: np.ndarray, problem: ProblemKind | None) -> np.ndarray:
     """Mask of the spectra of kind ``problem`` (all if None), see :attr:`Spectrum.problem`."""
     if problem is None:
         return np.ones(len(dims), dtype=bool)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..solve import Spectrum
+from ..solve.spectrum import ProblemKind
 from .matrix import SpectraMatrix
 from .rows import StoredShape, plain_row
 
@@ -124,7 +125,7 @@ class QueryMixin:
         *,
         normalization: str = "slope",
         reweight: bool = False,
-        problem: tuple[int, bool] | None = None,
+        problem: ProblemKind | None = None,
         count: int | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and fingerprints ``(m, n)`` of every comparable stored spectrum with at least ``n`` non-zero eigenvalues
@@ -163,15 +164,15 @@ class QueryMixin:
             logger.info("store %s: %d spectra read into the query matrix", self.location, matrix.n_rows)
         return self._cache[1]
 
-    def min_nonzero_count(self, problem: tuple[int, bool] | None = None) -> int:
+    def min_nonzero_count(self, problem: ProblemKind | None = None) -> int:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
         return self._matrix().min_nonzero_count(problem)
 
-    def uncomparable(self, problem: tuple[int, bool] | None = None) -> list[int]:
+    def uncomparable(self, problem: ProblemKind | None = None) -> list[int]:
         """Ids of the stored spectra (of kind ``problem``) that queries skip: missed zero modes, non-finite values."""
         return [int(i) for i in self._matrix().uncomparable(problem)]
 
-    def _warn_uncomparable(self, problem: tuple[int, bool] | None) -> None:
+    def _warn_uncomparable(self, problem: ProblemKind | None) -> None:
         bad = self.uncomparable(problem)
         if bad:
             shown = ", ".join(f"#{i}" for i in bad[:10]) + (f" and {len(bad) - 10} more" if len(bad) > 10 else "")
@@ -257,7 +258,7 @@ class QueryMixin:
     def pairwise_distances(
         self,
         *,
-        problem: tuple[int, bool],
+        problem: ProblemKind,
         normalization: str = "first",
         n: int | None = None,
         method: str = "log-rms",

@@ -1,4 +1,4 @@
-"""The batch runner of ``db add``: spectra computed in worker processes that fail alone and die with their parent.
+"""Spectra computed in local worker processes (``db add --jobs``) that fail alone and die with their parent.
 
 Every failure of an input — a shapedna error, a third-party ``sys.exit``,
 ``MemoryError``, an unexpected exception, even a worker killed under it — is a
@@ -8,7 +8,6 @@ one-line error for that input, and the batch goes on.  Workers end when the
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 import threading
@@ -16,9 +15,9 @@ import time
 from collections.abc import Iterator, Sequence
 
 from ..solve import Spectrum
-from .common import error_text, spectrum_of
+from .worker import _compute_job
 
-__all__ = ["Progress", "computed"]
+__all__ = ["WORKER_START_METHOD", "computed"]
 
 #: What ``db add`` records when a worker process dies under an input (killed for memory, a crash).
 _WORKER_DIED = (
@@ -28,9 +27,12 @@ _WORKER_DIED = (
 
 
 def computed(sources: Sequence[str], options: dict, *, jobs: int) -> Iterator[tuple[str, Spectrum | None, str | None]]:
-    """``(source, spectrum, error)`` of every source as it is computed: in order with one job, else as finished."""
+    """``(source, spectrum, error)`` of every source as it is computed: in order with one job, else as finished.
+
+    ``options`` are the keyword arguments of :func:`~shapedna.batch.worker.compute_one`.
+    """
     if jobs <= 1:
-        yield from (_compute_for_store((source, options)) for source in sources)
+        yield from (_compute_job((source, options)) for source in sources)
         return
     yield from _in_workers(sources, options, jobs)
 
@@ -64,7 +66,7 @@ def _in_workers(sources: Sequence[str], options: dict, jobs: int) -> Iterator[tu
                 initializer=_init_worker,
                 initargs=(os.getpid(),),
             ) as pool:
-                futures = {pool.submit(_compute_for_store, (source, options)): i for i, source in batch}
+                futures = {pool.submit(_compute_job, (source, options)): i for i, source in batch}
                 for future in as_completed(futures):
                     result = future.result()
                     done.add(futures[future])
@@ -83,20 +85,6 @@ def _file_size(source: str) -> int:
         return os.stat(source).st_size
     except (OSError, ValueError):
         return 0
-
-
-def _compute_for_store(job: tuple[str, dict]) -> tuple[str, Spectrum | None, str | None]:
-    """Worker: the spectrum of one input, or the one-line error (run in a separate process).
-
-    Every failure is an error line — a third-party ``sys.exit``, ``MemoryError``
-    and unexpected exceptions included —, never the end of the batch;
-    ``KeyboardInterrupt`` still stops it.
-    """
-    source, options = job
-    try:
-        return source, spectrum_of(source, argparse.Namespace(**options)), None
-    except (Exception, SystemExit) as err:
-        return source, None, error_text(err)
 
 
 def _init_worker(parent: int) -> None:
@@ -148,33 +136,3 @@ def _single_blas_thread() -> None:
     from threadpoolctl import threadpool_limits
 
     _WORKER_LIMITS.append(threadpool_limits(1))
-
-
-class Progress:
-    """A progress bar on stderr (when it is a terminal) under the per-item lines printed on stdout."""
-
-    def __init__(self, total: int, *, width: int = 30) -> None:
-        self.total, self.width, self.done = total, width, 0
-        self.start = time.perf_counter()
-        self.live = sys.stderr.isatty() and total > 0
-
-    def step(self, line: str) -> None:
-        """Print ``line`` and advance the bar by one."""
-        self.done += 1
-        if self.live:
-            sys.stderr.write("\r\033[K")
-        print(line, flush=True)
-        if not self.live:
-            return
-        elapsed = time.perf_counter() - self.start
-        eta = elapsed / self.done * (self.total - self.done)
-        filled = int(self.width * self.done / self.total)
-        bar = "#" * filled + "." * (self.width - filled)
-        sys.stderr.write(f"[{bar}] {self.done}/{self.total}  {elapsed:.0f} s elapsed, ~{eta:.0f} s left")
-        sys.stderr.flush()
-
-    def close(self) -> None:
-        """End the bar's line."""
-        if self.live:
-            sys.stderr.write("\r\033[K")
-            sys.stderr.flush()
