@@ -70,7 +70,7 @@ def _fails_with(exc: BaseException):
     ],
 )
 def test_third_party_exits_and_unexpected_errors_are_one_line_naming_the_input(exc, words, capsys, monkeypatch):
-    monkeypatch.setattr("shapedna.cli.common.compute_spectrum", _fails_with(exc))
+    monkeypatch.setattr("shapedna.cli.spectrum.compute_spectrum", _fails_with(exc))
     assert main(["spectrum", "bad.ply"]) == 1
     err = capsys.readouterr().err.strip()
     assert err.startswith("shapedna: error: bad.ply: ") and words in err
@@ -83,7 +83,7 @@ def test_an_output_that_cannot_be_written_is_one_line_before_any_work(tmp_path, 
     def never(*args, **kwargs):
         raise AssertionError("the spectrum was computed before the output was checked")
 
-    monkeypatch.setattr(spectrum_cli, "spectrum_of", never)
+    monkeypatch.setattr(spectrum_cli, "compute_spectrum", never)
     a_file = tmp_path / "a-file"
     a_file.write_text("")
     for target, why in ((a_file / "x.json", "a part of its folder is a file"), ("/proc/x.json", "cannot write")):

@@ -165,7 +165,11 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
 
 def _cad_time_limit(args: argparse.Namespace) -> None:
     """``--cad-time-limit``: the CAD probe's time limit for this process."""
-    limit = getattr(args, "cad_time_limit", None)
+    limit_cad_time(getattr(args, "cad_time_limit", None))
+
+
+def limit_cad_time(limit: float | None) -> None:
+    """The CAD probe's time limit for this process (``--cad-time-limit``; ``None``: the default)."""
     if limit is not None:
         if not limit > 0:
             raise ValueError(f"--cad-time-limit must be positive, got {limit}")

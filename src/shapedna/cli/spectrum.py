@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import TextIO
 
+from ..compute import compute_spectrum
 from ..fem.discretize import refine_for_eigenvalues
 from ..fingerprint import (
     SolidInvariants,
@@ -29,8 +30,8 @@ from ..solve.spectrum_io import (
     write_eigenfunctions,
     write_spectrum,
 )
-from .common import add_fingerprint_options, add_spectrum_options, shape_of, spectrum_of
-from .options import read_options
+from .common import add_fingerprint_options, add_spectrum_options, limit_cad_time, spectrum_of
+from .options import compute_options, read_options
 
 __all__ = [
     "add_fingerprint_parser",
@@ -141,16 +142,23 @@ def _components(n: int) -> str:
 
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file (``-o -``: the file on stdout, the table on stderr)."""
+    options = compute_options(args)
     mesh_out = _writes_mesh(args)
-    shape = shape_of(args.input, args) if mesh_out else args.input
-    if mesh_out:
-        check_eigenfunction_path(args.output, dim=shape.dim)  # before computing
-    spectrum = spectrum_of(shape, args, vectors=args.vectors)
+    spectrum = read_if_spectrum(args.input)  # asked once: a spectrum file is printed as it is
+    shape = None
+    if spectrum is None:
+        limit_cad_time(options.pop("cad_time_limit"))
+        shape = load_shape(args.input, options["read"]) if mesh_out else args.input
+        if mesh_out:
+            check_eigenfunction_path(args.output, dim=shape.dim)  # before computing
+        spectrum = compute_spectrum(shape, vectors=args.vectors, **options)
+    elif mesh_out:
+        raise ValueError(f"{args.input} is a spectrum file; eigenfunctions need the shape it was computed on")
     out = sys.stderr if args.output == "-" else sys.stdout
     t = spectrum.timings
     info = spectrum.solver
     print(
-        f"# {spectrum.source}: P{spectrum.degree}, {spectrum.n_dofs} DOFs, {spectrum.boundary}, "
+        f"# {spectrum.source}: {spectrum.element}, {spectrum.n_dofs} DOFs, {spectrum.boundary}, "
         f"{'volume' if spectrum.dim == 3 else 'area'} {spectrum.measure:.10g}, {_components(spectrum.n_components)}",
         file=out,
     )

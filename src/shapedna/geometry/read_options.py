@@ -36,7 +36,8 @@ class ReadOptions:
     height_scale : float
         Height of an image's brightest pixel.
     weld : bool or {"manifold", "all", "none"}
-        Weld coincident vertices of meshes (see :mod:`~shapedna.geometry.mesh.weld`).
+        Weld coincident vertices of meshes (see :mod:`~shapedna.geometry.mesh.weld`); kept as the
+        mode's name (``True`` is ``"manifold"``, ``False`` ``"none"``).
     unit : str or None
         CAD models: convert STEP/IGES coordinates to this length unit, or state a BREP file's.
     heal : float, False or None
@@ -61,7 +62,7 @@ class ReadOptions:
     def __post_init__(self) -> None:
         if self.repair is not None and self.repair not in REPAIRS:
             raise ValueError(f"unknown repair {self.repair!r}; available: {', '.join(REPAIRS)}")
-        weld_mode(self.weld)  # raises on an unknown mode
+        object.__setattr__(self, "weld", weld_mode(self.weld))  # one spelling: "manifold", "all" or "none"
 
     def replace(self, **changes: object) -> ReadOptions:
         """A copy with ``changes``."""
@@ -69,8 +70,7 @@ class ReadOptions:
 
     def recipe(self) -> str:
         """The canonical text, e.g. ``"read-v4;weld=manifold;h=0.05;solid"`` (defaults left out but the weld)."""
-        mode = weld_mode(self.weld)
-        parts = [READ_RECIPE_VERSION, "no-weld" if mode == "none" else f"weld={mode}"]
+        parts = [READ_RECIPE_VERSION, "no-weld" if self.weld == "none" else f"weld={self.weld}"]
         if self.repair:
             parts.append(f"repair={self.repair}")
         if self.heal is not None:

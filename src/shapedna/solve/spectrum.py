@@ -234,6 +234,11 @@ class Spectrum:
         return len(self.eigenvalues)
 
     @property
+    def element(self) -> str:
+        """``"P2"``: the Lagrange degree as written, or ``"exact"`` for exact eigenvalues."""
+        return "exact" if self.degree is None else f"P{self.degree}"
+
+    @property
     def problem(self) -> ProblemKind:
         """The kind of eigenvalue problem (:class:`ProblemKind`); spectra of other kinds are not compared."""
         return ProblemKind.of(self.dim, self.boundary, self.has_boundary, self.n_components)
