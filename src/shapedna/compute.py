@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ._version import __version__
+from .fem.boundary import CLOSED_DIRICHLET_NOTE, dirichlet_free_dofs, restricted, with_boundary_zeros
 from .fem.discretize import DiscretizationOptions, discretize
 from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
@@ -162,9 +163,11 @@ def compute_spectrum(
     measure = float(b.sum())
     t2 = time.perf_counter()
     notes += _resolution_note(shape, dofmap, measure, degree, k)
-    free = _free_dofs(shape, dofmap, bc.lower(), notes)
-    if free is not None:
-        a, b = a[free][:, free], b[free][:, free]
+    if bc.lower() == "dirichlet" and not shape.has_boundary:
+        notes.append(CLOSED_DIRICHLET_NOTE)
+        logger.info(CLOSED_DIRICHLET_NOTE)
+    free = dirichlet_free_dofs(dofmap, bc.lower(), shape.has_boundary)
+    a, b = restricted(a, b, free)
     solver_options = {"method": solver.method, "backend": solver.backend, "check": solver.check, "seed": solver.seed}
 
     def solve(a: sp.sparray, b: sp.sparray, k: int, *, vectors: bool) -> EigenResult:
@@ -177,8 +180,8 @@ def compute_spectrum(
     else:
         result = solve(a, b, k, vectors=vectors)
     vecs = result.eigenvectors
-    if vecs is not None and free is not None:
-        vecs = _with_dirichlet_zeros(vecs, free, dofmap.n_dofs)
+    if vecs is not None:
+        vecs = with_boundary_zeros(vecs, free, dofmap.n_dofs)
     timings = {"load": t1 - t0, "assemble": t2 - t1, **result.info.timings}
     errors = None
     if estimate_errors:  # the same problem with degree p + 1 on the same cells
@@ -299,21 +302,3 @@ def _resolution_note(shape: Shape, dofmap: DofMap, measure: float, degree: int, 
     )
     logger.warning("%s: %s", shape.source or "shape", note)
     return [note]
-
-
-def _free_dofs(shape: Shape, dofmap: DofMap, bc: str, notes: list[str]) -> np.ndarray | None:
-    """The DOFs off the Dirichlet boundary (``None``: all are free, Neumann or a closed shape)."""
-    if bc != "dirichlet":
-        return None
-    if not shape.has_boundary:
-        notes.append("closed surface: no boundary, so Dirichlet is the same problem as Neumann")
-        logger.info(notes[-1])
-        return None
-    return np.setdiff1d(np.arange(dofmap.n_dofs), dofmap.boundary_dofs)
-
-
-def _with_dirichlet_zeros(vecs: np.ndarray, free: np.ndarray, n_dofs: int) -> np.ndarray:
-    """Eigenvectors on all DOFs: the computed values on the free ones, zero on the Dirichlet boundary."""
-    full = np.zeros((n_dofs, vecs.shape[1]))
-    full[free] = vecs
-    return full
