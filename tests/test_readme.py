@@ -3,6 +3,7 @@
 import re
 
 from tests.conftest import ROOT
+from tests.helpers import drawn_colours
 
 
 def test_python_example_runs():
@@ -37,6 +38,6 @@ def test_the_quick_start_demo_runs_and_gets_every_verdict_right(tmp_path, monkey
     db, png = tmp_path / argv[argv.index("--db") + 1], tmp_path / argv[argv.index("--plot") + 1]
     with sqlite3.connect(db) as con:
         assert con.execute("SELECT COUNT(*) FROM spectra WHERE errors IS NOT NULL").fetchone()[0] == 17
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert sum(v for c, v in drawn_colours(png).items() if c != "grey") > 50  # the MDS map's markers are drawn
     assert main([*argv, "-k", "12"]) == 0  # again: everything is already stored
     assert capsys.readouterr().out.count("already stored") == 17

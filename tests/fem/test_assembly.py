@@ -90,7 +90,7 @@ def test_curved_cell_products_equal_the_defining_sums(d, p, monkeypatch):
     wdet = rng.uniform(0.5, 2.0, (m, q))
     half = rng.standard_normal((m, q, d, d))
     ginv = half @ half.transpose(0, 1, 3, 2) + d * np.eye(d)  # symmetric positive definite, as G⁻¹ is
-    a, b = assemble._curved_local(wdet, ginv, phi, dphi)
+    a, b = assemble.curved_local_matrices(wdet, ginv, phi, dphi)
     a_ref = np.einsum("mq,qia,mqab,qjb->mij", wdet, dphi, ginv, dphi)
     b_ref = np.einsum("mq,qi,qj->mij", wdet, phi, phi)
     np.testing.assert_allclose(a, a_ref, rtol=1e-13, atol=1e-13 * np.abs(a_ref).max())

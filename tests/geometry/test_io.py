@@ -43,7 +43,7 @@ def test_nonconvex_polygon_is_ear_clipped(tmp_path):
 def test_line_and_token_off_paths_read_the_same_arrays_and_the_line_path_declines_other_layouts():
     """The loadtxt path (one vertex or triangle per line) gives exactly the token path's arrays, and leaves
     every layout it cannot prove (several vertices on a line, a quad, trailing data, colours) to the others."""
-    from shapedna.geometry.off_format import _read_line_triangle_off, _read_plain_triangle_off
+    from shapedna.geometry.off_format import read_line_triangle_off, read_plain_triangle_off
 
     m = icosphere(resolution=2)
     rng = np.random.default_rng(0)
@@ -52,7 +52,7 @@ def test_line_and_token_off_paths_read_the_same_arrays_and_the_line_path_decline
         f"3 {a} {b} {c}\n" for a, b, c in m.cells
     )
     for head in (f"OFF\n{m.n_points} {m.n_cells} 0\n", f"OFF {m.n_points} {m.n_cells} 0\r\n"):
-        lines, tokens = _read_line_triangle_off(head + body), _read_plain_triangle_off(head + body)
+        lines, tokens = read_line_triangle_off(head + body), read_plain_triangle_off(head + body)
         assert lines is not None
         np.testing.assert_array_equal(lines[0], pts)  # repr round-trips: bit for bit
         np.testing.assert_array_equal(lines[0], tokens[0])
@@ -65,9 +65,9 @@ def test_line_and_token_off_paths_read_the_same_arrays_and_the_line_path_decline
         tri + "3 0 1 2 255 0 0\n",  # a face colour
         "COFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
     ):
-        assert _read_line_triangle_off(text) is None
-    assert _read_line_triangle_off(tri + "3 0 1 2\n\n") is not None
-    assert _read_line_triangle_off(tri + "3 0 1 2\n \t\n") is not None  # whitespace after the data: still this layout
+        assert read_line_triangle_off(text) is None
+    assert read_line_triangle_off(tri + "3 0 1 2\n\n") is not None
+    assert read_line_triangle_off(tri + "3 0 1 2\n \t\n") is not None  # whitespace after the data: still this layout
 
 
 @pytest.mark.filterwarnings("error")  # numpy's loadtxt warns on a blank line inside the rows it reads

@@ -11,6 +11,7 @@ from shapedna.cli.main import main
 from shapedna.geometry import load_shape
 from shapedna.plot import eigenfunction_figure
 from shapedna.plot.eigenfunction import surface_triangles
+from tests.helpers import drawn_colours
 
 
 def centre_colour(points, cells, values, view, dx=0.0):
@@ -62,7 +63,8 @@ def test_a_solid_is_drawn_by_its_boundary():
 def test_cli_eigenfunction_of_a_solid_and_spectrum_labels(tmp_path, capsys):
     ef = tmp_path / "ef.png"
     assert main(["plot", "eigenfunction", "cube", "--resolution", "3", "-k", "3", "--index", "1", "-o", str(ef)]) == 0
-    assert ef.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    colours = drawn_colours(ef)  # λ1 of the cube changes sign: both ends of the diverging colour map are drawn
+    assert colours["red"] > 100 and colours["blue"] > 100
     svg = tmp_path / "s.svg"
     args = ["plot", "spectrum", "square", "disk", "-k", "6", "--labels", "unit square,unit disk"]
     assert main([*args, "-o", str(svg)]) == 0

@@ -92,7 +92,7 @@ def test_prefaulted_basis_gives_the_same_eigenpairs_bit_for_bit(monkeypatch):
     fac = factorize(lap, "superlu")
     kw = {"block": 6, "basis": 60, "tol": 1e-8, "seed": 2}
     memory = BasisMemory(n, basis_capacity(n, 12, block=6, basis=60))
-    assert memory._thread is not None
+    assert memory.prefaulting
     fresh = block_lanczos(fac.solve, mass, 12, **kw)
     made = []
     real = lanczos.BasisMemory.__init__

@@ -111,7 +111,10 @@ def test_non_convergence_is_a_typed_error_with_partial_results():
     with pytest.raises(EigenNoConvergence) as info:
         smallest_eigenpairs(a, b, 60, maxiter=1, tol=1e-15)
     assert isinstance(info.value, RuntimeError)
-    assert info.value.eigenvalues is not None
+    partial = np.asarray(info.value.eigenvalues)
+    converged = smallest_eigenpairs(a, b, 60).eigenvalues
+    assert 0 < len(partial) < 60  # what had converged, and only that: the lowest of the true ones
+    np.testing.assert_allclose(partial, converged[: len(partial)], rtol=0, atol=1e-9 * converged[-1])
 
 
 def test_too_many_eigenvalues_is_a_clear_error():

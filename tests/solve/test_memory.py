@@ -46,7 +46,7 @@ def test_numbers_none_and_inf():
 def test_dof_and_nonzero_counts_match_the_assembled_matrices(spec, resolution, degree, rtol):
     shape = load_shape(spec, resolution=resolution)
     geometry = shape.cell_geometry()
-    n, nnz = memory._dof_counts(geometry.n_vertices, len(geometry.cells), shape.dim, degree)
+    n, nnz = memory.dof_counts(geometry.n_vertices, len(geometry.cells), shape.dim, degree)
     a, _, _ = discretize(shape, degree)
     assert n == pytest.approx(a.shape[0], rel=rtol)
     assert nnz == pytest.approx(a.nnz, rel=rtol)  # the square's boundary edges are not counted

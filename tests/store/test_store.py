@@ -7,6 +7,7 @@ import pytest
 
 from shapedna import compute_spectrum
 from shapedna.store import Store
+from tests.helpers import drawn_colours
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +83,8 @@ def test_cli_db_add_list_query(tmp_path, capsys):
     assert hits[0]["name"] == "sphere:radius=2" and hits[0]["distance"] < 1e-8
     png = tmp_path / "map.png"
     assert main(["db", "mds", "--db", db, "-o", str(png)]) == 0
-    assert "3 stored shapes, n = 14" in capsys.readouterr().out and png.read_bytes()[:4] == b"\x89PNG"
+    assert "3 stored shapes, n = 14" in capsys.readouterr().out
+    assert sum(v for c, v in drawn_colours(png).items() if c != "grey") > 50  # the map's markers are drawn
     assert main(["db", "mds", "--db", db, "-o", str(png), "--bc", "dirichlet"]) == 1  # none of that kind
 
 

@@ -23,7 +23,7 @@ from .lagrange import LagrangeElement
 from .mapping import CellMap
 from .quadrature import default_quadrature_degree, simplex_quadrature
 
-__all__ = ["assemble_laplace", "local_matrices", "metric", "scatter"]
+__all__ = ["assemble_laplace", "curved_local_matrices", "local_matrices", "metric", "scatter"]
 
 logger = logging.getLogger(__name__)
 
@@ -131,7 +131,7 @@ def local_matrices(
         x, jac = cell_map.evaluate(rule.points)
         sqrt_det, ginv = metric(jac)
         _check_measure(sqrt_det, _scale(x, jac))
-        a_loc, b_loc = _curved_local(sqrt_det * rule.weights, ginv, phi, dphi)
+        a_loc, b_loc = curved_local_matrices(sqrt_det * rule.weights, ginv, phi, dphi)
     a_loc = 0.5 * (a_loc + a_loc.transpose(0, 2, 1))
     return a_loc, b_loc
 
@@ -141,7 +141,7 @@ def local_matrices(
 CURVED_BLOCK = 2**21
 
 
-def _curved_local(
+def curved_local_matrices(
     wdet: np.ndarray, ginv: np.ndarray, phi: np.ndarray, dphi: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Local matrices of curved cells from the weighted measure ``(m, q)`` and ``G⁻¹`` ``(m, q, d, d)``.

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import MeshFormatError, UnsupportedFormatError
 
-__all__ = ["POINT_CLOUD_REMEDY", "read_off"]
+__all__ = ["POINT_CLOUD_REMEDY", "read_line_triangle_off", "read_off", "read_plain_triangle_off"]
 
 _COMMENT = re.compile(r"#[^\n]*")
 #: numpy 2's loadtxt refuses a non-integer in an integer column (numpy 1 truncated it, with a warning).
@@ -48,9 +48,9 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
         raise MeshFormatError(f"cannot read {path}: {err}") from err
     if "#" in text:
         text = _COMMENT.sub("", text)
-    fast = _read_line_triangle_off(text)
+    fast = read_line_triangle_off(text)
     if fast is None:
-        fast = _read_plain_triangle_off(text)
+        fast = read_plain_triangle_off(text)
     if fast is not None:
         return fast
     lines = [ln for ln in (s.strip() for s in text.splitlines()) if ln]
@@ -96,7 +96,7 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
 _OFF_HEAD = re.compile(r"\s*OFF\s+(\d+)\s+(\d+)\s+\d+[ \t]*\r?\n")
 
 
-def _read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
+def read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Fastest path: plain ``OFF``, one vertex of three coordinates per line, one triangle per line.
 
     numpy's C line parser (``loadtxt``) takes 1.8 s for a million vertices and two million
@@ -129,7 +129,7 @@ def _read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | 
     return points, [faces[:, 1:]]
 
 
-def _read_plain_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
+def read_plain_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Fast path for the common case: plain ``OFF``, three coordinates per vertex, only triangles.
 
     Returns ``None`` (use the general parser) unless the token count proves that layout.

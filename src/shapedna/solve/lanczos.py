@@ -74,6 +74,11 @@ class BasisMemory:
         self.v.fill(0.0)
         self.bv.fill(0.0)
 
+    @property
+    def prefaulting(self) -> bool:
+        """Whether a thread is touching the basis's pages ahead of the first use (large bases)."""
+        return self._thread is not None
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """``V, BV``, once their pages are in."""
         if self._thread is not None:

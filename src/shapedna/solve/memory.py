@@ -39,6 +39,7 @@ from .eigen import DENSE_FALLBACK_LIMIT, DENSE_LIMIT, FACTOR_MEMORY_LIMIT, block
 __all__ = [
     "MemoryEstimate",
     "check_memory",
+    "dof_counts",
     "estimate_memory",
     "format_bytes",
     "memory_available",
@@ -240,7 +241,7 @@ def estimate_memory(
     d, m = geometry.ref_dim, len(geometry.cells)
     n_basis = math.comb(degree + d, d)
     entries = float(m) * n_basis**2
-    n, nnz = _dof_counts(geometry.n_vertices, m, d, degree)
+    n, nnz = dof_counts(geometry.n_vertices, m, d, degree)
     assembly = _ASSEMBLY_BYTES_PER_ENTRY * entries
     if geometry.cell_map is not None or geometry.boundary_projection is not None:
         # curved cells: Jacobians, metric and mapped gradients at every quadrature point of every cell
@@ -293,7 +294,7 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
     return max(peak + basis_bytes, kept + lanczos) + resident, parts
 
 
-def _dof_counts(n_vertices: int, m: int, d: int, p: int) -> tuple[float, float]:
+def dof_counts(n_vertices: int, m: int, d: int, p: int) -> tuple[float, float]:
     """Degrees of freedom and non-zeros of A of degree-p elements on m cells, from counts alone.
 
     Surfaces: ``E = V + m`` edges (Euler, up to χ).  Solids: ``F = 2m + F_b/2``
