@@ -106,7 +106,7 @@ def test_identify_rejects_a_different_shape_and_a_coarse_suspect_is_undetermined
 
 
 def test_cli_identify_and_verify(store, capsys):
-    from shapedna.cli.common import NEGATIVE_VERDICT
+    from shapedna.cli.arguments import NEGATIVE_VERDICT
     from shapedna.cli.main import main
 
     argv = ["identify", "ellipsoid:a=1.1,b=1,c=1", "-p", "3", "-k", "20", "--resolution", "4", "--db", str(store)]

@@ -26,6 +26,8 @@ from ..store.export import EXPORT_FORMATS
 __all__ = [
     "EXIT_STATUS",
     "INPUT_SUFFIXES",
+    "NEGATIVE_VERDICT",
+    "UNDETERMINED_VERDICT",
     "check_arguments",
     "exit_status",
     "expand_inputs",
@@ -35,6 +37,10 @@ __all__ = [
 ]
 
 #: The exit codes, for the top-level help.
+#: Exit status of identify/verify/compare when the verdict is negative (1 is an error, 2 a usage error).
+NEGATIVE_VERDICT = 3
+#: Exit status of identify/verify when the error bounds are too wide to decide.
+UNDETERMINED_VERDICT = 4
 EXIT_STATUS = (
     "exit status: 0 success; 1 refused input or failed computation (one line 'shapedna: error: ...' on stderr); "
     "2 usage error (with the usage line); 3 negative verdict (identify: no copy; verify: changed; "

@@ -27,16 +27,10 @@ from ..geometry import load_shape
 from ..geometry.read_options import ReadOptions
 from ..solve.spectrum import problem_kind
 from ..solve.spectrum_io import read_if_spectrum
-from .common import (
-    NEGATIVE_VERDICT,
-    UNDETERMINED_VERDICT,
-    add_fingerprint_options,
-    add_spectrum_options,
-    open_store,
-    set_help,
-    spectrum_of,
-    write_matrix,
-)
+from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
+from .arguments import NEGATIVE_VERDICT, UNDETERMINED_VERDICT
+from .inputs import open_store, spectrum_of
+from .matrix_output import write_matrix
 from .options import read_options
 
 __all__ = [

@@ -13,7 +13,9 @@ import sys
 
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
 from ..solve.spectrum import ProblemKind
-from .common import add_fingerprint_options, add_spectrum_options, open_store, set_help, spectrum_of, write_matrix
+from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
+from .inputs import open_store, spectrum_of
+from .matrix_output import write_matrix
 from .options import compute_options
 from .progress import Progress
 

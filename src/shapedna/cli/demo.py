@@ -65,7 +65,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..fingerprint import classical_mds
     from ..geometry import load_shape
     from ..store import identify
-    from .common import open_store
+    from .inputs import open_store
 
     t0 = time.perf_counter()
     options = {"k": args.k, "degree": args.degree, "estimate_errors": True}

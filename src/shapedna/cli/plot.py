@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_spectrum_options, shape_of, spectrum_of
+from .argument_groups import add_spectrum_options
+from .inputs import shape_of, spectrum_of
 
 __all__ = ["add_plot_parser", "cmd_plot_eigenfunction", "cmd_plot_spectrum"]
 

@@ -30,7 +30,8 @@ from ..solve.spectrum_io import (
     write_eigenfunctions,
     write_spectrum,
 )
-from .common import add_fingerprint_options, add_spectrum_options, limit_cad_time, spectrum_of
+from .argument_groups import add_fingerprint_options, add_spectrum_options
+from .inputs import limit_cad_time, spectrum_of
 from .options import compute_options, read_options
 
 __all__ = [

@@ -1,48 +1,17 @@
-"""What the subcommands share: the spectrum and fingerprint options, reading or computing a spectrum, opening a
-store, the one-line error texts and exit codes."""
+"""The argument groups every subcommand that computes or fingerprints a spectrum shares, built from the library's
+constants (one group: the same spectrum options everywhere)."""
 
 from __future__ import annotations
 
 import argparse
-import csv
-import sys
-from collections.abc import Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING, TextIO
 
-import numpy as np
-
-from ..compute import compute_spectrum
-from ..errors import StoreError
 from ..fingerprint import DEFAULT_NORMALIZATION, NORMALIZATIONS
-from ..geometry import Shape, load_shape
 from ..geometry.mesh.weld import WELD_MODES
-from ..solve import Spectrum
 from ..solve.memory import parse_memory_limit
 from ..solve.options import BACKEND_CHOICES, CHECKS, METHODS
 from ..solve.spectrum import BOUNDARY_CONDITIONS
-from ..solve.spectrum_io import read_if_spectrum
-from .options import read_options, solver_options
 
-if TYPE_CHECKING:
-    from ..store import BaseStore
-
-__all__ = [
-    "NEGATIVE_VERDICT",
-    "UNDETERMINED_VERDICT",
-    "add_fingerprint_options",
-    "add_spectrum_options",
-    "open_store",
-    "set_help",
-    "shape_of",
-    "spectrum_of",
-    "write_matrix",
-]
-
-#: Exit status of identify/verify/compare when the verdict is negative (1 is an error, 2 a usage error).
-NEGATIVE_VERDICT = 3
-#: Exit status of identify/verify when the error bounds are too wide to decide.
-UNDETERMINED_VERDICT = 4
+__all__ = ["add_fingerprint_options", "add_spectrum_options", "set_help"]
 
 
 def add_fingerprint_options(p: argparse.ArgumentParser, default: str = DEFAULT_NORMALIZATION) -> None:
@@ -163,39 +132,6 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
 
 
-def _cad_time_limit(args: argparse.Namespace) -> None:
-    """``--cad-time-limit``: the CAD probe's time limit for this process."""
-    limit_cad_time(getattr(args, "cad_time_limit", None))
-
-
-def limit_cad_time(limit: float | None) -> None:
-    """The CAD probe's time limit for this process (``--cad-time-limit``; ``None``: the default)."""
-    if limit is not None:
-        if not limit > 0:
-            raise ValueError(f"--cad-time-limit must be positive, got {limit}")
-        from ..geometry.cad import session
-
-        session.PROBE_TIME_LIMIT = float(limit)
-
-
-def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool = False) -> Spectrum:
-    """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed with ``args``."""
-    _cad_time_limit(args)
-    spectrum = read_if_spectrum(source)
-    if spectrum is not None:
-        return spectrum
-    return compute_spectrum(
-        source,
-        k=args.k,
-        degree=args.degree,
-        bc=args.bc,
-        vectors=vectors,
-        estimate_errors=getattr(args, "estimate_errors", False),
-        read=read_options(args),
-        solver=solver_options(args),
-    )
-
-
 def _memory_size(text: str) -> float:
     """``--memory-limit``'s type: bytes from ``8G``-style text, or argparse's usage error."""
     try:
@@ -204,58 +140,8 @@ def _memory_size(text: str) -> float:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
-def open_store(path: str, *, readonly: bool) -> BaseStore:
-    """The store ``path`` (a SQLite file or a ``postgresql://`` URL); for reading, a file must exist (none is
-    created) and every store is opened read-only, without writing."""
-    from ..store import open_store as open_any  # lazy: only the store commands open one
-    from ..store.urls import is_postgres_url
-
-    if readonly and not is_postgres_url(path) and not Path(path).is_file():
-        what = "is a folder, not a store" if Path(path).is_dir() else "does not exist"
-        raise StoreError(f"store {path} {what}: give --db a store file, or create one with `shapedna db add ... --db`")
-    return open_any(path, readonly=readonly)
-
-
 def set_help(parser: argparse.ArgumentParser, dest: str, text: str) -> None:
     """Replace the help of ``parser``'s option ``dest`` (a command whose default differs from the shared one)."""
     for action in parser._actions:
         if action.dest == dest:
             action.help = text
-
-
-def write_matrix(d: np.ndarray, labels: Sequence[str], target: str) -> Path | None:
-    """Write a distance matrix: heat map (figure ending), CSV with the labels (``pandas.read_csv(f, index_col=0)``),
-    ``.npy`` (the bare array, in the order of ``labels``), or CSV on standard output for ``-`` (returns ``None``).
-    """
-    if target == "-":
-        _matrix_csv(d, labels, sys.stdout)
-        return None
-    path = Path(target)
-    if path.suffix.lower() == ".npy":
-        np.save(path, np.asarray(d, dtype=np.float64))
-    elif path.suffix.lower() == ".csv":
-        with path.open("w", newline="") as fh:
-            _matrix_csv(d, labels, fh)
-    else:
-        from ..plot import plot_distance_matrix
-
-        return plot_distance_matrix(d, labels, path)
-    return path
-
-
-def shape_of(source: str, args: argparse.Namespace) -> Shape:
-    """The shape that :func:`spectrum_of` computes on for ``args`` (the enclosed solid with ``--solid``), loaded once.
-
-    For commands that need the mesh as well as the spectrum (eigenfunction figures and files): pass the shape
-    to :func:`spectrum_of`, so that its vertices are those that ``Spectrum.vertex_dofs`` numbers.
-    """
-    if read_if_spectrum(source) is not None:
-        raise ValueError(f"{source} is a spectrum file; eigenfunctions need the shape it was computed on")
-    return load_shape(source, read_options(args))
-
-
-def _matrix_csv(d: np.ndarray, labels: Sequence[str], fh: TextIO) -> None:
-    w = csv.writer(fh, lineterminator="\n")
-    w.writerow(["name", *labels])
-    for label, row in zip(labels, d, strict=True):
-        w.writerow([label, *(float(x) for x in row)])
