@@ -252,27 +252,7 @@ def block_lanczos(
         if w.flags.f_contiguous != tmp.flags.f_contiguous:
             tmp = np.empty_like(w)
         n_solves += bs
-        # B-orthogonalize against the basis: first the last two blocks, which carry the three-term
-        # recurrence (most of w), then one full classical Gram–Schmidt pass, repeated only if it
-        # removed more than half of what was left ("twice is enough").  A pass whose coefficients
-        # are all below SKIP_LEVEL (relative) is not applied: it would change w by less than that,
-        # and the basis stays orthogonal to ~SKIP_LEVEL (measured: the level grows ~100× per step
-        # when not restored, so about every other step still applies its pass)
-        loc = slice(max(0, j - 2 * bs), j)
-        c = np.zeros((j, bs))
-        c[loc] = bv[:, loc].T @ w
-        w -= np.matmul(v[:, loc], c[loc], out=tmp if w.shape == tmp.shape else None)
-        norm0 = np.einsum("ij,ij->j", w, w)  # Euclidean norms suffice for the heuristics, scaled by B's size
-        for _ in range(2):
-            ci = bv[:, :j].T @ w
-            if np.abs(ci).max() <= SKIP_LEVEL * np.sqrt(b_size * norm0.max()):  # B-inner products vs ‖w‖_B
-                break
-            w -= np.matmul(v[:, :j], ci, out=tmp if w.shape == tmp.shape else None)
-            c += ci
-            norm1 = np.einsum("ij,ij->j", w, w)
-            if np.all(norm1 >= 0.25 * norm0):
-                break
-            norm0 = norm1
+        w, c = _orthogonalize(w, v, bv, j, bs, tmp, b_size)
         t[:j, cur] = c
         t[cur, :j] = t[:j, cur].T
         q, bq, r = _b_orthonormalize(w, b, rng, work)
@@ -287,10 +267,7 @@ def block_lanczos(
         due = j >= first_ritz and since_ritz >= _ritz_interval(j, n, bs)
         if due or value_tol is not None or j + bs > cap:
             since_ritz = 0
-            tj = 0.5 * (t[:j, :j] + t[:j, :j].T)
-            theta, s = np.linalg.eigh(tj)
-            top = np.argsort(theta)[::-1]
-            want = top[: min(nev, j)]
+            theta, s, top, want = _rayleigh_ritz(t, j, nev)
             res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
             nu = theta[want]
             done = j >= nev and np.all(res <= tol * np.abs(nu))
@@ -306,20 +283,77 @@ def block_lanczos(
                     return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
                 restarts += 1
                 extend = False
-                kept = top[: min(keep_n, j - bs)]
-                kn = len(kept)
-                sk = s[:, kept]
-                v[:, :kn] = v[:, :j] @ sk
-                bv[:, :kn] = bv[:, :j] @ sk
-                t[:] = 0.0
-                t[:kn, :kn] = np.diag(theta[kept])
-                coupling = r @ s[cur, :][:, kept]  # (bs, kn)
-                j = kn
-                t[j : j + bs, :kn] = coupling
-                t[:kn, j : j + bs] = coupling.T
+                j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
         if extend:
             t[j : j + bs, cur] = r
             t[cur, j : j + bs] = r.T
         v[:, j : j + bs], bv[:, j : j + bs] = q, bq
         cur = slice(j, j + bs)
         j += bs
+
+
+def _orthogonalize(
+    w: np.ndarray, v: np.ndarray, bv: np.ndarray, j: int, bs: int, tmp: np.ndarray, b_size: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``w`` B-orthogonalized against the basis ``V[:, :j]``, and the coefficients ``(j, bs)`` removed.
+
+    First the last two blocks, which carry the three-term recurrence (most of ``w``), then one
+    full classical Gram–Schmidt pass, repeated only if it removed more than half of what was left
+    ("twice is enough").  A pass whose coefficients are all below :data:`SKIP_LEVEL` (relative) is
+    not applied: it would change ``w`` by less than that, and the basis stays orthogonal to
+    ~SKIP_LEVEL (measured: the level grows ~100× per step when not restored, so about every other
+    step still applies its pass).  ``tmp`` is the output buffer of the block products.
+    """
+    loc = slice(max(0, j - 2 * bs), j)
+    c = np.zeros((j, bs))
+    c[loc] = bv[:, loc].T @ w
+    w -= np.matmul(v[:, loc], c[loc], out=tmp if w.shape == tmp.shape else None)
+    norm0 = np.einsum("ij,ij->j", w, w)  # Euclidean norms suffice for the heuristics, scaled by B's size
+    for _ in range(2):
+        ci = bv[:, :j].T @ w
+        if np.abs(ci).max() <= SKIP_LEVEL * np.sqrt(b_size * norm0.max()):  # B-inner products vs ‖w‖_B
+            break
+        w -= np.matmul(v[:, :j], ci, out=tmp if w.shape == tmp.shape else None)
+        c += ci
+        norm1 = np.einsum("ij,ij->j", w, w)
+        if np.all(norm1 >= 0.25 * norm0):
+            break
+        norm0 = norm1
+    return w, c
+
+
+def _rayleigh_ritz(t: np.ndarray, j: int, nev: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Ritz values and vectors of the projected matrix ``T[:j, :j]``: ``(θ, S, order largest first, the wanted)``."""
+    tj = 0.5 * (t[:j, :j] + t[:j, :j].T)
+    theta, s = np.linalg.eigh(tj)
+    top = np.argsort(theta)[::-1]
+    return theta, s, top, top[: min(nev, j)]
+
+
+def _thick_restart(
+    v: np.ndarray,
+    bv: np.ndarray,
+    t: np.ndarray,
+    theta: np.ndarray,
+    s: np.ndarray,
+    kept: np.ndarray,
+    r: np.ndarray,
+    cur: slice,
+    j: int,
+    bs: int,
+) -> int:
+    """Keep the Ritz vectors ``kept`` as the new basis (in place), with ``T`` diagonal and coupled to the next block.
+
+    ``R`` (the new block's coefficients) times the last block rows ``S[cur, :]`` couples the next
+    block to the kept Ritz vectors.  Returns the new basis size.
+    """
+    kn = len(kept)
+    sk = s[:, kept]
+    v[:, :kn] = v[:, :j] @ sk
+    bv[:, :kn] = bv[:, :j] @ sk
+    t[:] = 0.0
+    t[:kn, :kn] = np.diag(theta[kept])
+    coupling = r @ s[cur, :][:, kept]  # (bs, kn)
+    t[kn : kn + bs, :kn] = coupling
+    t[:kn, kn : kn + bs] = coupling.T
+    return kn
