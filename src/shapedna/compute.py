@@ -14,16 +14,18 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from ._options import UNSET, grouped
 from ._version import __version__
 from .fem.boundary import CLOSED_DIRICHLET_NOTE, dirichlet_free_dofs, restricted, with_boundary_zeros
 from .fem.discretize import DiscretizationOptions, discretize
 from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
 from .geometry import Shape, load_shape
-from .geometry.read_options import UNSET, ReadOptions, grouped
+from .geometry.read_options import ReadOptions
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
 from .solve.components import smallest_eigenpairs_by_component
+from .solve.eigen import EigenOptions
 from .solve.memory import check_memory
 from .solve.options import SolverOptions
 from .solve.spectrum import BOUNDARY_CONDITIONS, EigenResult
@@ -168,11 +170,11 @@ def compute_spectrum(
         logger.info(CLOSED_DIRICHLET_NOTE)
     free = dirichlet_free_dofs(dofmap, bc.lower(), shape.has_boundary)
     a, b = restricted(a, b, free)
-    solver_options = {"method": solver.method, "backend": solver.backend, "check": solver.check, "seed": solver.seed}
+    eigen = EigenOptions(method=solver.method, backend=solver.backend, check=solver.check, seed=solver.seed)
 
     def solve(a: sp.sparray, b: sp.sparray, k: int, *, vectors: bool) -> EigenResult:
         factor_bytes = estimate_factor_bytes(a.shape[0], shape.dim)
-        return smallest_eigenpairs(a, b, k, vectors=vectors, factor_bytes=factor_bytes, dim=shape.dim, **solver_options)
+        return smallest_eigenpairs(a, b, k, eigen, vectors=vectors, factor_bytes=factor_bytes, dim=shape.dim)
 
     if shape.n_components > 1:  # one solve per component: no multiplicity beyond one component's
         result = smallest_eigenpairs_by_component(a, b, k, solve, vectors=vectors)

@@ -133,3 +133,14 @@ def test_multiplicity_larger_than_the_block_is_completed():
     res = smallest_eigenpairs(a, b, 40)
     assert res.info.check == "deflation"  # clusters as large as the block trigger the check
     np.testing.assert_allclose(res.eigenvalues, np.repeat(single, 10), rtol=1e-9, atol=1e-9)
+
+
+def test_the_options_object_and_the_keywords_give_the_same_bits(torus_problem):
+    from shapedna.solve import EigenOptions
+
+    a, b = torus_problem
+    flat = smallest_eigenpairs(a, b, 12, tol=1e-8, seed=3, block=6)
+    grouped = smallest_eigenpairs(a, b, 12, EigenOptions(tol=1e-8, seed=3, block=6))
+    assert flat.eigenvalues.tobytes() == grouped.eigenvalues.tobytes()
+    with pytest.raises(TypeError, match="give tol or options=, not both"):
+        smallest_eigenpairs(a, b, 12, EigenOptions(), tol=1e-8)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .._optional import available
+from .._options import UNSET, grouped
 from ..errors import ShapeSpecError, UnsupportedFormatError, UnsupportedShapeError
 from .catalog import SHAPES, shape_from_spec
 from .mesh_files import (
@@ -42,7 +43,7 @@ from .mesh_files import (
 )
 from .parametric.heightfield import IMAGE_SUFFIXES, read_height_field
 from .parametric.nurbs_files import read_nurbs_surface
-from .read_options import UNSET, ReadOptions, grouped
+from .read_options import ReadOptions
 from .shape import Shape
 
 __all__ = [

@@ -12,10 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
+from .._options import UNSET, grouped
 from .mesh.triangle import REPAIRS
 from .mesh.weld import weld_mode
 
-__all__ = ["READ_RECIPE_VERSION", "ReadOptions", "canonical_recipe", "read_recipe", "recipe_weld"]
+__all__ = ["READ_RECIPE_VERSION", "UNSET", "ReadOptions", "canonical_recipe", "grouped", "read_recipe", "recipe_weld"]
 
 #: The version of how files and in-memory meshes are read (welding, checks, quad splits) and of the
 #: recipe's fields; read-v4 records every option below, read-v3 only weld, repair and heal.
@@ -150,42 +151,3 @@ def recipe_weld(recipe: str) -> bool | str:
 
 
 READ_OPTION_NAMES = tuple(f.name for f in fields(ReadOptions))
-
-
-class _Unset:
-    """The default of a flat keyword that also lives in an options group (told apart from any value)."""
-
-    _instance: _Unset | None = None
-
-    def __new__(cls) -> _Unset:
-        if cls._instance is None:
-            cls._instance = super().__new__(cls)
-        return cls._instance
-
-    def __repr__(self) -> str:
-        return "<default>"
-
-    def __reduce__(self) -> str:
-        return "UNSET"
-
-
-#: Default of the flat keywords of ``load_shape`` and ``compute_spectrum`` (the group's value applies).
-UNSET: object = _Unset()
-
-
-def grouped(cls: type, group: object | None, flat: dict[str, object], *, name: str) -> object:
-    """``group`` (an instance of the dataclass ``cls``, or its defaults) with the flat keywords that were given.
-
-    Raises
-    ------
-    TypeError
-        A flat keyword is given together with its group (``name=``), or ``group`` is not a ``cls``.
-    """
-    given = {k: v for k, v in flat.items() if v is not UNSET}
-    if group is None:
-        return cls(**given)
-    if not isinstance(group, cls):
-        raise TypeError(f"{name}= must be a {cls.__name__}, got {type(group).__name__}")
-    if given:
-        raise TypeError(f"give {', '.join(sorted(given))} or {name}=, not both")
-    return group

@@ -1,11 +1,12 @@
 """The eigenproblem: factorization backends, dense/Lanczos/LOBPCG solvers, completeness checks, Spectrum."""
 
 from .backends import available_backends, count_eigenvalues_below, factorize
-from .eigen import smallest_eigenpairs
+from .eigen import EigenOptions, smallest_eigenpairs
 from .options import SolverOptions
 from .spectrum import EigenResult, SolverInfo, Spectrum
 
 __all__ = [
+    "EigenOptions",
     "EigenResult",
     "SolverInfo",
     "SolverOptions",

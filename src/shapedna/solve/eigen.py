@@ -28,10 +28,12 @@ import logging
 import numbers
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
+from .._options import UNSET, grouped
 from ..errors import EigenNoConvergence
 from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
@@ -49,6 +51,7 @@ __all__ = [
     "FACTOR_MEMORY_LIMIT",
     "METHODS",
     "SAFE_BLOCK",
+    "EigenOptions",
     "block_params",
     "check_solver_options",
     "default_shift",
@@ -91,25 +94,50 @@ def default_shift(a: sp.sparray, b: sp.sparray) -> float:
     return -0.01 * scale if scale > 0 else -1e-2
 
 
+@dataclass(frozen=True)
+class EigenOptions:
+    """How :func:`smallest_eigenpairs` solves (each field is also one of its keywords; see there).
+
+    Attributes
+    ----------
+    method, sigma, backend, check, tol, margin, block, seed, blas_threads, max_rounds, maxiter
+        As the keywords of :func:`smallest_eigenpairs`.  Which ones a path uses: the dense path
+        ``tol`` and ``backend``; LOBPCG ``tol``, ``seed`` and ``maxiter``; shift-invert all.
+    """
+
+    method: str = "auto"
+    sigma: float | None = None
+    backend: str = "auto"
+    check: str = "auto"
+    tol: float = 1e-6
+    margin: int | None = None
+    block: int | None = None
+    seed: int = 0
+    blas_threads: int | None = 1
+    max_rounds: int = 10
+    maxiter: int | None = None
+
+
 def smallest_eigenpairs(
     a: sp.sparray,
     b: sp.sparray,
     k: int,
+    options: EigenOptions | None = None,
     *,
-    method: str = "auto",
-    sigma: float | None = None,
-    backend: str = "auto",
-    check: str = "auto",
     vectors: bool = False,
-    tol: float = 1e-6,
-    margin: int | None = None,
-    block: int | None = None,
-    seed: int = 0,
-    blas_threads: int | None = 1,
-    max_rounds: int = 10,
-    maxiter: int | None = None,
     factor_bytes: float | None = None,
     dim: int | None = None,
+    method: str = UNSET,
+    sigma: float | None = UNSET,
+    backend: str = UNSET,
+    check: str = UNSET,
+    tol: float = UNSET,
+    margin: int | None = UNSET,
+    block: int | None = UNSET,
+    seed: int = UNSET,
+    blas_threads: int | None = UNSET,
+    max_rounds: int = UNSET,
+    maxiter: int | None = UNSET,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -122,6 +150,9 @@ def smallest_eigenpairs(
     a, b : sparse (n, n)
     k : int
         Number of eigenpairs, ``1 ≤ k ≤ n``; at most ``n // 3`` for shift-invert Lanczos.
+    options : EigenOptions, optional
+        The solver's options in one object; or give them as the keywords below (not both:
+        ``TypeError``).
     method : {"auto", "block", "arpack", "lobpcg"}
         Block shift-invert Lanczos (faster), ARPACK's, or LOBPCG preconditioned
         by smoothed-aggregation AMG (pyamg, extra ``amg``; no factorization,
@@ -176,38 +207,24 @@ def smallest_eigenpairs(
         The iteration did not converge, the check could not complete the
         spectrum, or the result failed verification; carries what did converge.
     """
+    flat = {"method": method, "sigma": sigma, "backend": backend, "check": check, "tol": tol, "margin": margin}
+    flat.update(block=block, seed=seed, blas_threads=blas_threads, max_rounds=max_rounds, maxiter=maxiter)
+    opts = grouped(EigenOptions, options, flat, name="options")
     n = a.shape[0]
-    _validate(k, n, method, check, backend)
+    _validate(k, n, opts.method, opts.check, opts.backend)
     t0 = time.perf_counter()
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
         import scipy.linalg  # noqa: F401  (its BLAS loaded before the limit, which covers loaded libraries)
 
-        with _blas_threads(blas_threads):
-            return dense_eigenpairs(a, b, k, vectors=vectors, tol=tol, backend=backend, t0=t0)
-    method = _resolve_method(method, factor_bytes)
-    if method == "lobpcg":
+        with _blas_threads(opts.blas_threads):
+            return dense_eigenpairs(a, b, k, vectors=vectors, tol=opts.tol, backend=opts.backend, t0=t0)
+    resolved = _resolve_method(opts.method, factor_bytes)
+    if resolved == "lobpcg":
         return lobpcg_eigenpairs(
-            a, b, k, sigma=default_shift(a, b), tol=tol, seed=seed, vectors=vectors, maxiter=maxiter or 500, t0=t0
-        )
-    return _shift_invert(
-        a,
-        b,
-        k,
-        method=method,
-        sigma=sigma,
-        backend=backend,
-        check=check,
-        vectors=vectors,
-        tol=tol,
-        margin=margin,
-        block=block,
-        seed=seed,
-        blas_threads=blas_threads,
-        max_rounds=max_rounds,
-        maxiter=maxiter,
-        t0=t0,
-        dim=dim,
-    )
+            a, b, k, sigma=default_shift(a, b), tol=opts.tol, seed=opts.seed, vectors=vectors,
+            maxiter=opts.maxiter or 500, t0=t0,
+        )  # fmt: skip
+    return _shift_invert(a, b, k, opts, method=resolved, vectors=vectors, t0=t0, dim=dim)
 
 
 def check_solver_options(*, method: str, check: str, backend: str) -> None:
@@ -247,23 +264,22 @@ def _shift_invert(
     a: sp.sparray,
     b: sp.sparray,
     k: int,
+    opts: EigenOptions,
     *,
     method: str,
-    sigma: float | None,
-    backend: str,
-    check: str,
     vectors: bool,
-    tol: float,
-    margin: int | None,
-    block: int | None,
-    seed: int,
-    blas_threads: int | None,
-    max_rounds: int,
-    maxiter: int | None,
     t0: float,
     dim: int | None = None,
 ) -> EigenResult:
-    """Factorize ``A − σB``, run block Lanczos or ARPACK, then the completeness check (options as above)."""
+    """Factorize ``A − σB``, run block Lanczos or ARPACK, then the completeness check (``method`` resolved)."""
+    sigma, backend, check, tol, margin = opts.sigma, opts.backend, opts.check, opts.tol, opts.margin
+    block, seed, blas_threads, max_rounds, maxiter = (
+        opts.block,
+        opts.seed,
+        opts.blas_threads,
+        opts.max_rounds,
+        opts.maxiter,
+    )
     n = a.shape[0]
     if k > n // 3:
         raise ValueError(
