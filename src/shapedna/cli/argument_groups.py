@@ -10,6 +10,7 @@ from ..geometry.mesh.weld import WELD_MODES
 from ..solve.memory import parse_memory_limit
 from ..solve.options import BACKEND_CHOICES, CHECKS, METHODS
 from ..solve.spectrum import BOUNDARY_CONDITIONS
+from .argument_types import EIGENVALUE_COUNT, ELEMENT_DEGREE, LENGTH, POSITIVE, RESOLUTION, VALUE_COUNT
 
 __all__ = ["add_fingerprint_options", "add_spectrum_options", "set_help"]
 
@@ -19,7 +20,7 @@ def add_fingerprint_options(p: argparse.ArgumentParser, default: str = DEFAULT_N
     p.add_argument("--normalization", choices=NORMALIZATIONS, default=default, help=f"default {default}")
     p.add_argument(
         "-n",
-        type=int,
+        type=VALUE_COUNT,
         default=None,
         help="number of values after dropping zero modes (default: all that each compared pair has in common)",
     )
@@ -28,18 +29,18 @@ def add_fingerprint_options(p: argparse.ArgumentParser, default: str = DEFAULT_N
 
 def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     """The options of every command that computes spectra: degree, k, boundary condition, mesh size, solver."""
-    sp.add_argument("-p", "--degree", type=int, default=1, help="Lagrange element degree p, 1–8 (default 1)")
-    sp.add_argument("-k", type=int, default=50, help="number of eigenvalues (default 50)")
+    sp.add_argument("-p", "--degree", type=ELEMENT_DEGREE, default=1, help="Lagrange element degree p, 1–8 (default 1)")
+    sp.add_argument("-k", type=EIGENVALUE_COUNT, default=50, help="number of eigenvalues (default 50)")
     sp.add_argument("--bc", choices=BOUNDARY_CONDITIONS, default="neumann", help="boundary condition (default neumann)")
     size = sp.add_mutually_exclusive_group()
     size.add_argument(
         "--h",
-        type=float,
+        type=LENGTH,
         help="target edge length of built-in shapes, NURBS lattices, CAD models (gmsh) and --solid (TetGen); "
         "default: each shape's own",
     )
     size.add_argument(
-        "--resolution", type=int, help="mesh resolution of built-in shapes and height fields (divisions/level)"
+        "--resolution", type=RESOLUTION, help="mesh resolution of built-in shapes and height fields (divisions/level)"
     )
     sp.add_argument(
         "--solid",
@@ -49,7 +50,7 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
     sp.add_argument(
         "--height-scale",
-        type=float,
+        type=POSITIVE,
         default=0.1,
         help="for image INPUT: height of the brightest pixel over the unit-width image (default 0.1)",
     )

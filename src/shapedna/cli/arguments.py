@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import glob
 import re
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from ..fem.lagrange import MAX_DEGREE
@@ -70,56 +70,6 @@ def exit_status(command: str) -> str:
     return _COMMAND_STATUS.get(command, f"exit status: 0 success, {_USAGE_AND_ERROR}")
 
 
-def _int_at_least(low: int, what: str) -> Callable[[str], int]:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"{value} is not {what}")
-        return value
-
-    parse.__name__ = "int"
-    return parse
-
-
-def _degree(text: str) -> int:
-    value = _int_at_least(1, f"an element degree 1–{MAX_DEGREE}")(text)
-    if value > MAX_DEGREE:
-        raise argparse.ArgumentTypeError(f"{value} is not an element degree 1–{MAX_DEGREE}")
-    return value
-
-
-def _float_above(low: float, *, strict: bool) -> Callable[[str], float]:
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not (value > low if strict else value >= low) or value != value or value == float("inf"):
-            raise argparse.ArgumentTypeError(f"{text} must be a finite number {'>' if strict else '≥'} {low:g}")
-        return value
-
-    parse.__name__ = "float"
-    return parse
-
-
-_TYPES: dict[str, Callable[[str], object]] = {
-    "k": _int_at_least(1, "a positive number of eigenvalues"),
-    "degree": _degree,
-    "jobs": _int_at_least(1, "a positive number of worker processes"),
-    "top": _int_at_least(1, "a positive number of stored shapes"),
-    "n": _int_at_least(1, "a positive number of values"),
-    "resolution": _int_at_least(1, "a positive resolution"),
-    "index": _int_at_least(0, "an eigenfunction index (0 = the lowest)"),
-    "h": _float_above(0.0, strict=True),
-    "height_scale": _float_above(0.0, strict=True),
-    "threshold": _float_above(0.0, strict=True),
-    "tolerance": _float_above(0.0, strict=False),
-}
-
-
 def _subcommands(parser: argparse.ArgumentParser) -> argparse._SubParsersAction | None:
     return next((a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None)
 
@@ -137,12 +87,10 @@ def _leaves(
 
 
 def tighten(parser: argparse.ArgumentParser) -> None:
-    """Value checks on the numeric options, real defaults in the help, and exit codes under every command's help."""
+    """Real defaults in the help and exit codes under every command's help (value checks are the options' types)."""
     parser.epilog = EXIT_STATUS
     for command, leaf in _leaves(parser):
         for action in leaf._actions:
-            if action.dest in _TYPES and action.type in (int, float, None) and action.nargs is None:
-                action.type = _TYPES[action.dest]
             if action.dest in ("k", "degree") and action.help and action.default is not None:
                 action.help = re.sub(r"\(default [^)%]*\)", "(default %(default)s)", action.help)
         status = exit_status(command)

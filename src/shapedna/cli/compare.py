@@ -28,6 +28,7 @@ from ..geometry.read_options import ReadOptions
 from ..solve.spectrum import problem_kind
 from ..solve.spectrum_io import read_if_spectrum
 from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
+from .argument_types import NON_NEGATIVE, POSITIVE, SHAPE_COUNT
 from .arguments import NEGATIVE_VERDICT, UNDETERMINED_VERDICT
 from .inputs import open_store, spectrum_of
 from .matrix_output import write_matrix
@@ -61,7 +62,7 @@ def add_compare_parser(sub: argparse._SubParsersAction) -> None:
     add_fingerprint_options(cp)
     cp.add_argument(
         "--threshold",
-        type=float,
+        type=POSITIVE,
         default=SAME_SHAPE_THRESHOLD,
         help="mean relative difference below which A and B count as the same shape (default 0.01, i.e. 1 %%)",
     )
@@ -116,11 +117,11 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
     add_fingerprint_options(idf)
     idf.add_argument("--db", default="shapedna.sqlite", help="store file (default shapedna.sqlite)")
     idf.add_argument(
-        "--top", type=int, default=10, help="stored shapes examined at least (more while undecided; default 10)"
+        "--top", type=SHAPE_COUNT, default=10, help="stored shapes examined at least (more while undecided; default 10)"
     )
     idf.add_argument(
         "--tolerance",
-        type=float,
+        type=NON_NEGATIVE,
         default=SAME_SHAPE_TOLERANCE,
         help=f"τ: RMS relative difference of the normalized eigenvalues up to which two shapes are the same "
         f"(default {SAME_SHAPE_TOLERANCE:g})",
@@ -152,7 +153,7 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
     add_fingerprint_options(vf, default="none")
     vf.add_argument(
         "--tolerance",
-        type=float,
+        type=NON_NEGATIVE,
         default=PRESERVED_TOLERANCE,
         help=f"τ: RMS relative change of the eigenvalues up to which the shape is preserved "
         f"(default {PRESERVED_TOLERANCE:g})",

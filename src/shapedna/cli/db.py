@@ -14,6 +14,7 @@ import sys
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
 from ..solve.spectrum import ProblemKind
 from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
+from .argument_types import SHAPE_COUNT, WORKER_COUNT
 from .inputs import open_store, spectrum_of
 from .matrix_output import write_matrix
 from .options import compute_options
@@ -46,7 +47,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "--db", default="shapedna.sqlite", help="store file, or postgresql://USER@HOST/DB (default shapedna.sqlite)"
     )
     da.add_argument("--tags", default="", help="comma-separated tags")
-    da.add_argument("--jobs", type=int, default=1, help="worker processes computing spectra (default 1)")
+    da.add_argument("--jobs", type=WORKER_COUNT, default=1, help="worker processes computing spectra (default 1)")
     da.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -102,7 +103,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     add_spectrum_options(dq)
     add_fingerprint_options(dq)
     dq.add_argument("--db", default="shapedna.sqlite")
-    dq.add_argument("--top", type=int, default=5)
+    dq.add_argument("--top", type=SHAPE_COUNT, default=5)
     dq.add_argument(
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
     )

@@ -16,6 +16,8 @@ import time
 
 import numpy as np
 
+from .argument_types import EIGENVALUE_COUNT, ELEMENT_DEGREE
+
 __all__ = ["add_demo_parser", "cmd_demo"]
 
 #: Built-in exact shapes of the demo collection.
@@ -48,8 +50,10 @@ def add_demo_parser(sub: argparse._SubParsersAction) -> None:
     )
     dm.add_argument("--db", default="shapedna-demo.sqlite", help="store file (default shapedna-demo.sqlite)")
     dm.add_argument("--plot", default="shapedna-demo.png", help="MDS figure (.png/.svg; default shapedna-demo.png)")
-    dm.add_argument("-p", "--degree", type=int, default=2, help="element degree (default 2; errors from p+1)")
-    dm.add_argument("-k", type=int, default=30, help="eigenvalues per shape (default 30)")
+    dm.add_argument(
+        "-p", "--degree", type=ELEMENT_DEGREE, default=2, help="element degree (default 2; errors from p+1)"
+    )
+    dm.add_argument("-k", type=EIGENVALUE_COUNT, default=30, help="eigenvalues per shape (default 30)")
     dm.set_defaults(func=cmd_demo)
 
 

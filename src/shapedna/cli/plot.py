@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .argument_groups import add_spectrum_options
+from .argument_types import EIGENFUNCTION_INDEX
 from .inputs import shape_of, spectrum_of
 
 __all__ = ["add_plot_parser", "cmd_plot_eigenfunction", "cmd_plot_spectrum"]
@@ -28,7 +29,9 @@ def add_plot_parser(sub: argparse._SubParsersAction) -> None:
     )
     pe.add_argument("input", metavar="INPUT")
     add_spectrum_options(pe)
-    pe.add_argument("--index", type=int, default=1, help="which eigenfunction (0 = the lowest; default 1)")
+    pe.add_argument(
+        "--index", type=EIGENFUNCTION_INDEX, default=1, help="which eigenfunction (0 = the lowest; default 1)"
+    )
     pe.add_argument("-o", "--output", required=True, help="figure file (.png, .svg or .pdf)")
     pe.set_defaults(func=cmd_plot_eigenfunction)
 
