@@ -25,7 +25,7 @@ from ..fingerprint import (
 )
 from ..geometry import load_shape
 from ..geometry.read_options import ReadOptions
-from ..solve.spectrum import problem_kind
+from ..solve.spectrum import ProblemKind
 from ..solve.spectrum_io import read_if_spectrum
 from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
 from .argument_types import NON_NEGATIVE, POSITIVE, SHAPE_COUNT
@@ -384,10 +384,11 @@ def _settings_from_store(args: argparse.Namespace, db) -> str | None:
     """
     if args.degree is not None and args.k is not None:
         return None
+    from ..store.identify import suspect_settings
+
     shape = load_shape(args.input, read_options(args))
-    dirichlet, _ = problem_kind(args.bc, shape.has_boundary, shape.n_components)
-    settings = db.settings_of((shape.dim, bool(dirichlet)))
-    degree, k, count = settings[0] if settings else (1, 50, 0)
+    found = suspect_settings(db, ProblemKind.of(shape.dim, args.bc, shape.has_boundary, shape.n_components))
+    degree, k = (found.degree, found.k) if found else (1, 50)
     chosen = []
     if args.degree is None:
         args.degree = degree
@@ -396,10 +397,12 @@ def _settings_from_store(args: argparse.Namespace, db) -> str | None:
         args.k = k
         chosen.append(f"k = {k}")
     what = " and ".join(chosen)
-    if not settings:
+    if found is None:
         return f"{what}: the defaults (the store holds no spectrum of the suspect's kind)"
-    total = sum(c for _, _, c in settings)
-    return f"{what} as {count} of the {total} stored spectra of the suspect's kind (give --degree/-k to choose)"
+    return (
+        f"{what} as {found.count} of the {found.total} stored spectra of the suspect's kind "
+        "(give --degree/-k to choose)"
+    )
 
 
 def cmd_verify(args: argparse.Namespace) -> int:

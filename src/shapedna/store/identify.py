@@ -36,10 +36,11 @@ from ..fingerprint.decision import (
     decide,
 )
 from ..solve import Spectrum
+from ..solve.spectrum import ProblemKind
 from .base import BaseStore
 from .rows import StoredShape
 
-__all__ = ["MIN_VALUES", "Candidate", "Identification", "identify"]
+__all__ = ["MIN_VALUES", "Candidate", "Identification", "StoredSettings", "identify", "suspect_settings"]
 
 logger = logging.getLogger(__name__)
 
@@ -146,6 +147,29 @@ class Identification:
             ),
             "notes": list(self.notes),
         }
+
+
+@dataclass(frozen=True)
+class StoredSettings:
+    """The degree and k most stored spectra of one kind have: ``count`` of the ``total`` of that kind."""
+
+    degree: int
+    k: int
+    count: int
+    total: int
+
+
+def suspect_settings(store: BaseStore, problem: ProblemKind) -> StoredSettings | None:
+    """How to compute a suspect of kind ``problem`` so that it compares with the most stored spectra.
+
+    The commonest (degree, k) among the stored finite-element spectra of that kind (exact ones
+    have no degree to copy); ``None`` when the store holds none of that kind.
+    """
+    settings = store.settings_of(problem)
+    if not settings:
+        return None
+    degree, k, count = settings[0]
+    return StoredSettings(degree, k, count, sum(c for _, _, c in settings))
 
 
 def _shape_key(row: StoredShape) -> str:
