@@ -1,5 +1,7 @@
 """The PostgreSQL store, against a real server: the SQLite store's semantics, exact copies, secrets kept."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -74,6 +76,23 @@ def test_a_newer_schema_is_refused_in_one_line(pg_url):
         assert "store schema 99" in str(err.value) and "upgrade" in str(err.value) and "\n" not in str(err.value)
     with psycopg.connect(pg_url, autocommit=True) as con:
         assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "99"  # untouched
+
+
+def test_a_schema_5_store_is_migrated_to_record_the_facts(pg_url):
+    """Schema 6 adds the shape's facts: an older store gets the column, its rows read "not recorded"."""
+    import psycopg
+
+    with PostgresStore(pg_url) as db:
+        old = db.add(_spectrum("a", 1.0), name="a")
+    with psycopg.connect(pg_url, autocommit=True) as con:  # back to schema 5
+        con.execute("ALTER TABLE spectra DROP COLUMN facts")
+        con.execute("UPDATE meta SET value = '5' WHERE key = 'schema_version'")
+    with PostgresStore(pg_url, readonly=True) as db:  # read as it is: no column, no migration
+        assert db.schema_version == 5 and db.get(old).spectrum.polyhedral is None
+    with PostgresStore(pg_url) as db:
+        assert db.schema_version == 6 and db.get(old).spectrum.polyhedral is None
+        new = db.add(dataclasses.replace(_spectrum("b", 1.0, wobble=0.01), polyhedral=True), name="b")
+        assert db.get(new).spectrum.polyhedral is True
 
 
 def test_the_password_never_shows(pg_url, tmp_path, capsys, monkeypatch):

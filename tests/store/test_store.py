@@ -5,7 +5,7 @@ import multiprocessing as mp
 import numpy as np
 import pytest
 
-from shapedna import compute_spectrum
+from shapedna import compute_spectrum, load_shape
 from shapedna.store import Store
 from tests.helpers import drawn_colours
 
@@ -192,12 +192,13 @@ def test_an_old_store_is_migrated(tmp_path, version):
     with Store(path) as db:
         (row,) = db.all()  # the old row reads back as it was, with no recipe
         assert row.name == "old" and row.tags == ("kept",) and np.array_equal(row.spectrum.eigenvalues, old)
-        assert row.spectrum.errors is None and row.spectrum.recipe == ""
+        assert row.spectrum.errors is None and row.spectrum.recipe == "" and row.spectrum.polyhedral is None
         sid = db.add(spec)
         assert np.array_equal(db.get(sid).spectrum.errors, spec.errors)
+        assert (db.get(sid).spectrum.polyhedral, db.get(sid).spectrum.corner_term) == (False, False)  # the facts
         assert db.fingerprint_matrix(4)[0].tolist() == [row.id, sid]  # the query cache counts writes from here on
     with sqlite3.connect(path) as con:
-        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "5"
+        assert con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()[0] == "6"
 
 
 def test_an_add_killed_midway_is_completed_by_the_next_run(tmp_path):
@@ -280,3 +281,21 @@ def test_query_cache_follows_every_write(tmp_path):
         ids, mat = db.fingerprint_matrix(5, normalization="first")
         assert sorted(ids.tolist()) == sorted([second, third, readded])
         assert np.allclose(mat[ids.tolist().index(readded)], mat[ids.tolist().index(second)], rtol=1e-10)  # same shape
+
+
+def test_the_shapes_facts_are_stored_and_copied(tmp_path):
+    """A mesh's spectrum is polyhedral, a polygon's has a corner term: both survive the store and db copy."""
+    from shapedna.fingerprint.budget import polyhedral_note
+    from shapedna.store import copy_store
+
+    ico = load_shape("icosphere:resolution=2")
+    arrays = compute_spectrum((np.asarray(ico.points), np.asarray(ico.cells)), k=5, degree=2)
+    square = compute_spectrum("square", k=5, degree=2, resolution=4)
+    with Store(tmp_path / "a.sqlite") as a, Store(tmp_path / "b.sqlite") as b:
+        ids = [a.add(arrays), a.add(square)]
+        copy_store(a, b)
+        for store in (a, b):
+            got = [(r.spectrum.polyhedral, r.spectrum.corner_term) for r in store.all()]
+            assert got == [(True, False), (False, False)]
+        stored = a.get(ids[0]).spectrum
+        assert stored.source == "(vertices, faces) arrays" and polyhedral_note(stored, "x")  # told by the fact

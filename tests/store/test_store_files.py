@@ -122,7 +122,7 @@ def test_an_old_store_opened_read_only_is_read_as_it_is(tmp_path):
         assert db.has_source("old", 1, "neumann", 5, recipe="") and db.fingerprint_matrix(3)[0].tolist() == [row.id]
     assert _fingerprint(path) == before
     with Store(path) as db:
-        assert db.schema_version == SCHEMA_VERSION == 5
+        assert db.schema_version == SCHEMA_VERSION == 6
 
 
 def test_a_damaged_row_names_itself_and_the_store(tmp_path, capsys):

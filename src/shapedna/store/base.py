@@ -62,6 +62,7 @@ WRITTEN = (
     "created",
     "errors",
     "recipe",
+    "facts",
 )
 _KEY = "content_hash, degree, boundary, k"
 
@@ -409,4 +410,7 @@ def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> dict
         "created": time.time(),
         "errors": errors,
         "recipe": spectrum.recipe,
+        "facts": json.dumps(
+            {f: getattr(spectrum, f) for f in ("polyhedral", "corner_term") if getattr(spectrum, f) is not None}
+        ),
     }

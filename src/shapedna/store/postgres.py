@@ -56,6 +56,7 @@ CREATE TABLE IF NOT EXISTS spectra (
     created DOUBLE PRECISION NOT NULL,
     errors BYTEA,
     recipe TEXT NOT NULL DEFAULT '',
+    facts TEXT NOT NULL DEFAULT '{}',
     UNIQUE (content_hash, degree, boundary, k)
 );
 CREATE TABLE IF NOT EXISTS failures (
@@ -259,8 +260,11 @@ class PostgresStore(BaseStore):
                     doing="creating its tables",
                 )
                 logger.info("created store %s (schema %d)", self.location, SCHEMA_VERSION)
-            elif version < SCHEMA_VERSION:  # 4 is the first schema a PostgreSQL store has; 5 added the snapshot
-                self._sql(_PACKED, doing="migrating it")
+            elif version < SCHEMA_VERSION:  # 4 is the first schema a PostgreSQL store has; 5 the snapshot, 6 facts
+                if version < 5:
+                    self._sql(_PACKED, doing="migrating it")
+                add = "ALTER TABLE spectra ADD COLUMN IF NOT EXISTS facts TEXT NOT NULL DEFAULT '{}'"
+                self._sql(add, doing="migrating it")
                 self._sql(
                     "UPDATE meta SET value = ? WHERE key = 'schema_version'",
                     (str(SCHEMA_VERSION),),

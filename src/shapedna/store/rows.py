@@ -62,9 +62,10 @@ COLUMNS = (
     "errors",
     "recipe",
     "k",
+    "facts",
 )
 #: What a column missing from an older store (opened read-only, so not migrated) reads as.
-MISSING = {"errors": "NULL", "recipe": "''"}
+MISSING = {"errors": "NULL", "recipe": "''", "facts": "'{}'"}
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,7 @@ def decode_row(r: tuple, path: Path) -> StoredShape:
     """The :class:`StoredShape` of a row selected with :func:`select_list`."""
     row_id, k = int(r[0]), int(r[19])
     try:
-        solver, timings, notes, tags = (json.loads(r[i]) for i in (12, 13, 14, 15))
+        solver, timings, notes, tags, facts = (json.loads(r[i]) for i in (12, 13, 14, 15, 20))
         spectrum = Spectrum(
             eigenvalues=eigenvalue_array(r[11], k, row_id, path),
             degree=None if r[4] == EXACT_DEGREE else r[4],
@@ -130,6 +131,8 @@ def decode_row(r: tuple, path: Path) -> StoredShape:
             version=r[16],
             errors=None if r[17] is None else eigenvalue_array(r[17], k, row_id, path, what="error estimate"),
             recipe=r[18],
+            polyhedral=facts.get("polyhedral"),
+            corner_term=facts.get("corner_term"),
         )
     except (json.JSONDecodeError, TypeError, ValueError) as err:
         raise _damaged(path, row_id, " ".join(str(err).split())) from None

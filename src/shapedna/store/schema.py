@@ -19,8 +19,9 @@ from ..errors import StoreError
 __all__ = ["PACKED_TABLE", "SCHEMA_VERSION", "connect", "spectra_columns", "store_error", "table_names"]
 
 #: 2 added the error estimates, 3 the write counter ('generation' in meta), 4 the reading recipe,
-#: 5 the query snapshot (table 'packed', see :mod:`.snapshot`).
-SCHEMA_VERSION = 5
+#: 5 the query snapshot (table 'packed', see :mod:`.snapshot`), 6 the shape's facts (``facts``: JSON of
+#: ``Spectrum.polyhedral`` and ``corner_term``; ``'{}'`` for rows stored before).
+SCHEMA_VERSION = 6
 
 logger = logging.getLogger(__name__)
 
@@ -51,6 +52,7 @@ CREATE TABLE IF NOT EXISTS spectra (
     created REAL NOT NULL,
     errors BLOB,
     recipe TEXT NOT NULL DEFAULT '',
+    facts TEXT NOT NULL DEFAULT '{{}}',
     UNIQUE (content_hash, degree, boundary, k)
 );
 CREATE TABLE IF NOT EXISTS failures (
@@ -190,6 +192,8 @@ def _create_or_migrate(con: sqlite3.Connection, path: Path) -> None:
         con.execute("ALTER TABLE spectra ADD COLUMN errors BLOB")
     if "recipe" not in columns:  # versions 1–3: rows computed before recipes were recorded read ''
         con.execute("ALTER TABLE spectra ADD COLUMN recipe TEXT NOT NULL DEFAULT ''")
+    if "facts" not in columns:  # versions 1–5: the facts were not recorded ('{}': told from the source)
+        con.execute("ALTER TABLE spectra ADD COLUMN facts TEXT NOT NULL DEFAULT '{}'")
     con.execute(PACKED_TABLE)  # versions 1–4: an empty snapshot (all rows read one by one until a pack)
     con.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
     logger.info("migrated store %s from schema %d to %d", path, version, SCHEMA_VERSION)
