@@ -225,3 +225,26 @@ def test_db_add_and_identify_take_solid(tmp_path, capsys):
     # a stored row without error estimates can be proven different, never the same: undetermined (4)
     assert main(["identify", "icosphere:resolution=2", "--db", db, *common[:-1]]) == 4
     assert "verdict: undetermined" in capsys.readouterr().out
+
+
+def test_every_option_of_every_command_has_a_help_line():
+    import argparse
+
+    from shapedna.cli.arguments import leaf_parser  # noqa: F401  (the commands as the CLI runs them)
+    from shapedna.cli.main import build_parser
+
+    def leaves(parser, path=()):
+        sub = next((a for a in parser._actions if isinstance(a, argparse._SubParsersAction)), None)
+        if sub is None:
+            yield " ".join(path), parser
+            return
+        for name, child in sub.choices.items():
+            yield from leaves(child, (*path, name))
+
+    bare = [
+        (command, action.option_strings[0])
+        for command, leaf in leaves(build_parser())
+        for action in leaf._actions
+        if action.option_strings and not action.help and not isinstance(action, argparse._HelpAction)
+    ]
+    assert bare == []

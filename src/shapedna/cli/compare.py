@@ -134,6 +134,7 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
     )
     idf.add_argument("--json", action="store_true", help="print the verdict and its evidence as JSON")
     idf.set_defaults(func=cmd_identify, estimate_errors=True, degree=None, k=None)
+    set_help(idf, "estimate_errors", "error estimates of the suspect, from degree p+1 (always on: the rule needs them)")
 
 
 def add_verify_parser(sub: argparse._SubParsersAction) -> None:
@@ -165,6 +166,7 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
         help="compare spectra whose recorded length units differ (CAD models; default: refuse)",
     )
     vf.set_defaults(func=cmd_verify, estimate_errors=True, k=30)
+    set_help(vf, "estimate_errors", "error estimates of both, from degree p+1 (always on: the rule needs them)")
 
 
 def cmd_compare(args: argparse.Namespace) -> int:

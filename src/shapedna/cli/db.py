@@ -32,6 +32,9 @@ __all__ = [
     "cmd_db_show",
 ]
 
+#: The help of every ``--db`` of the store commands.
+STORE_HELP = "store file, or postgresql://USER@HOST/DB (default shapedna.sqlite)"
+
 
 def add_db_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``shapedna db`` and its actions."""
@@ -43,9 +46,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "inputs", metavar="INPUT", nargs="+", help="shapes, mesh files, spectrum files (.json, .ev), folders, globs"
     )
     add_spectrum_options(da)
-    da.add_argument(
-        "--db", default="shapedna.sqlite", help="store file, or postgresql://USER@HOST/DB (default shapedna.sqlite)"
-    )
+    da.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     da.add_argument("--tags", default="", help="comma-separated tags")
     da.add_argument("--jobs", type=WORKER_COUNT, default=1, help="worker processes computing spectra (default 1)")
     da.add_argument(
@@ -76,11 +77,11 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     da.set_defaults(func=cmd_db_add, estimate_errors=True)
     dsh = dbs.add_parser("show", help="one stored shape")
     dsh.add_argument("id", type=int)
-    dsh.add_argument("--db", default="shapedna.sqlite")
+    dsh.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     dsh.set_defaults(func=cmd_db_show)
     drm = dbs.add_parser("remove", help="delete stored shapes")
     drm.add_argument("ids", type=int, nargs="+")
-    drm.add_argument("--db", default="shapedna.sqlite")
+    drm.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     drm.set_defaults(func=cmd_db_remove)
     dex = dbs.add_parser(
         "export",
@@ -91,19 +92,19 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
     )
     dex.add_argument("file", metavar="FILE", nargs="?", help="the file to write ('-': standard output)")
     dex.add_argument("-o", "--output", help="the file to write, as FILE (as every other command writes)")
-    dex.add_argument("--db", default="shapedna.sqlite")
+    dex.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     dex.add_argument("--long", action="store_true", help="CSV with one row per eigenvalue (as FILE.long.csv does)")
     dex.add_argument("--format", choices=("json", "csv"), help="format of FILE '-' (default json)")
     dex.set_defaults(func=cmd_db_export)
     dl = dbs.add_parser("list", help="stored shapes")
-    dl.add_argument("--db", default="shapedna.sqlite")
+    dl.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     dl.set_defaults(func=cmd_db_list)
     dq = dbs.add_parser("query", help="rank stored shapes by fingerprint distance to INPUT")
     dq.add_argument("input", metavar="INPUT")
     add_spectrum_options(dq)
     add_fingerprint_options(dq)
-    dq.add_argument("--db", default="shapedna.sqlite")
-    dq.add_argument("--top", type=SHAPE_COUNT, default=5)
+    dq.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
+    dq.add_argument("--top", type=SHAPE_COUNT, default=5, help="nearest stored shapes to list (default 5)")
     dq.add_argument(
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
     )
@@ -116,7 +117,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         description="Fingerprint every stored spectrum of one problem kind (--bc, --dim) alike, embed the "
         "distance matrix by classical MDS and plot it; shapes are grouped by their first tag.",
     )
-    dm.add_argument("--db", default="shapedna.sqlite")
+    dm.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
     add_fingerprint_options(dm)
     dm.add_argument(
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
