@@ -230,7 +230,6 @@ def test_db_add_and_identify_take_solid(tmp_path, capsys):
 def test_every_option_of_every_command_has_a_help_line():
     import argparse
 
-    from shapedna.cli.arguments import leaf_parser  # noqa: F401  (the commands as the CLI runs them)
     from shapedna.cli.main import build_parser
 
     def leaves(parser, path=()):

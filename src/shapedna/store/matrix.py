@@ -161,7 +161,7 @@ class SpectraMatrix:
             measure=measures[rows],
             dim=dims[rows],
         )
-        return np.log(values) if log else values
+        return np.log(values, out=values) if log else values  # in place: values is a fresh array
 
     def fingerprints(
         self,

@@ -56,6 +56,20 @@ def encode_chunks(rows: list[tuple], location: str) -> list[tuple]:
     return chunks
 
 
+def _finite_and_ascending(lam: np.ndarray, rows: int = 8192) -> bool:
+    """Every eigenvalue finite and every row ascending (to 1e-9 of its largest), a block of rows at a time.
+
+    Blocks keep the temporaries in the cache instead of one (n, k) float array of the whole chunk.
+    """
+    for lo in range(0, len(lam), rows):
+        part = lam[lo : lo + rows]
+        if not np.isfinite(part).all():
+            return False
+        if not np.all(np.diff(part, axis=1) >= -1e-9 * np.abs(part).max(axis=1, keepdims=True)):
+            return False
+    return True
+
+
 def decode_chunk(chunk: tuple) -> tuple[np.ndarray, ...] | None:
     """The query-matrix group ``(ids, zeros, dirichlet, dims, measures, eigenvalues)`` of one chunk;
     ``None`` if it is damaged (then the rows are read instead).
@@ -74,16 +88,13 @@ def decode_chunk(chunk: tuple) -> tuple[np.ndarray, ...] | None:
     dim_values = np.frombuffer(dims, dtype="<i4").astype(np.int64)
     measure_values = np.frombuffer(measures, dtype="<f8").astype(np.float64)
     lam = np.frombuffer(eigenvalues, dtype="<f8").reshape(n, k)
-    with np.errstate(invalid="ignore"):
-        ascending = np.all(np.diff(lam, axis=1) >= -1e-9 * np.abs(lam).max(axis=1, keepdims=True))
     if not (
         id_values[0] == first_id
         and id_values[-1] == last_id
         and np.all(np.diff(id_values) > 0)
         and np.all((dim_values == 2) | (dim_values == 3))
         and np.all(measure_values > 0)
-        and np.isfinite(lam).all()
-        and ascending
+        and _finite_and_ascending(lam)
     ):
         return None
     flag = np.frombuffer(flags, dtype="u1")
