@@ -247,3 +247,10 @@ def test_every_option_of_every_command_has_a_help_line():
         if action.option_strings and not action.help and not isinstance(action, argparse._HelpAction)
     ]
     assert bare == []
+
+
+@pytest.mark.parametrize("command", [["db", "add", "part.step"], ["spectrum", "part.step"]])
+def test_a_cad_time_limit_that_is_not_positive_is_a_usage_error(command, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main([*command, "--cad-time-limit", "-1"])
+    assert stop.value.code == 2 and "--cad-time-limit" in capsys.readouterr().err

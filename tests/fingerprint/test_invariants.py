@@ -192,3 +192,14 @@ def test_shortest_periodic_orbit_from_the_spectrum():
     lam = CASES["hemisphere-dirichlet"][0]  # great circles, ℓ = 2π: none shorter
     count, cut = last_gap(lam)
     assert shortest_orbit(lam, count, cut, 5.0) == np.inf
+
+
+def test_a_built_in_shape_is_refined_from_its_spec_not_from_its_pinned_source():
+    """`invariants sphere` without --h: rebuilt from "sphere" at a smaller h (its source pins a resolution)."""
+    from shapedna import load_shape
+    from shapedna.fem.discretize import DOFS_PER_EIGENVALUE, lagrange_dof_count, refine_for_eigenvalues
+
+    shape = load_shape("sphere")
+    refined, how = refine_for_eigenvalues(shape, 300, 1, spec="sphere")
+    assert lagrange_dof_count(refined.cell_geometry().cells, 1) >= DOFS_PER_EIGENVALUE * 300 and how.startswith("h =")
+    assert refine_for_eigenvalues(shape, 300, 1) == (shape, None)  # without the spec: not rebuilt, and said so

@@ -57,7 +57,7 @@ def test_json_gaps_are_filled_as_documented(tmp_path):
     assert spectrum_text(spectrum, "csv").splitlines() == ["index,eigenvalue", "0,1.0", "1,2.0"]
 
 
-def test_exact_spectra_have_no_degree_and_are_stored_as_one_kind(tmp_path):
+def test_exact_spectra_have_no_degree_and_are_stored_as_one_kind(tmp_path, capsys):
     """A spectrum file without a degree (other tools write none) is exact, also after a store round trip."""
     from shapedna.store import Store
 
@@ -73,3 +73,7 @@ def test_exact_spectra_have_no_degree_and_are_stored_as_one_kind(tmp_path):
         assert created and not created_again and first == again  # "exact" is one value of the unique key
         assert store.get(first).spectrum.degree is None
         assert store.settings_of((2, False)) == []  # no FEM settings to copy from exact rows
+    from shapedna.cli.main import main
+
+    assert main(["db", "list", "--db", str(tmp_path / "s.sqlite")]) == 0
+    assert " exact " in capsys.readouterr().out  # not "PNone"

@@ -313,7 +313,7 @@ def add_shapes(
     What is already stored is planned out as ``db add`` does (:func:`~shapedna.batch.plan_additions`);
     failures are recorded in the store and returned as ``(source, error)``.
     """
-    options = _grouped(compute_options)
+    options = _grouped({"estimate_errors": True, **compute_options})  # as db add: estimates unless told not to
     todo, stale = plan_additions(store, sources, options)
     ids, failures = [], []
     for source, spectrum, error in compute_on_cluster(client, todo, options, time_limit=time_limit):
@@ -322,6 +322,7 @@ def add_shapes(
             failures.append((source, error or "unknown error"))
         else:
             ids.append(store.store(spectrum, name=source, tags=tags, replaces=stale.get(source, []))[0])
+    store.pack()  # the new rows into the query snapshot, as db add does
     return ids, failures
 
 

@@ -84,7 +84,7 @@ def add_spectrum_options(sp: argparse.ArgumentParser) -> None:
     )
     sp.add_argument(
         "--cad-time-limit",
-        type=float,
+        type=POSITIVE,
         metavar="SECONDS",
         default=None,
         help="CAD INPUT: seconds OpenCASCADE may take to read, heal and trial-mesh a model in its child process "

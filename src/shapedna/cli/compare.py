@@ -422,8 +422,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"original": args.original, "converted": args.converted, **result.to_dict()}, indent=1))
         return status
-    print(f"# {args.original} (P{orig.degree}, {orig.n_dofs} DOFs)")
-    print(f"# vs {args.converted} (P{conv.degree}, {conv.n_dofs} DOFs)")
+    print(f"# {args.original} ({orig.element}, {orig.n_dofs} DOFs)")
+    print(f"# vs {args.converted} ({conv.element}, {conv.n_dofs} DOFs)")
     print(
         f"# {result.n} values, normalization {result.normalization}; exact eigenvalues within [λ − {SAFETY:g}e, λ − e];"
         f" τ = {result.tolerance:g} (RMS relative)"

@@ -206,7 +206,7 @@ def cmd_db_show(args: argparse.Namespace) -> int:
     s = row.spectrum
     print(f"#{row.id} {row.name} ({s.source}); tags: {' '.join(row.tags) or '-'}")
     print(
-        f"P{s.degree}, {s.n_dofs} DOFs, {s.boundary}, dim {s.dim}, measure {s.measure:.10g}, hash {s.source_hash[:16]}"
+        f"{s.element}, {s.n_dofs} DOFs, {s.boundary}, dim {s.dim}, measure {s.measure:.10g}, hash {s.source_hash[:16]}"
     )
     if s.recipe:
         print(f"read by: {s.recipe}")
@@ -252,7 +252,7 @@ def cmd_db_list(args: argparse.Namespace) -> int:
         for row in db.all():
             s = row.spectrum
             kind = "solid  " if s.dim == 3 else "surface"
-            print(f"#{row.id:<5} {row.name:<40} {kind} P{s.degree} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
+            print(f"#{row.id:<5} {row.name:<40} {kind} {s.element} {s.boundary:<9} k={len(s):<4} {' '.join(row.tags)}")
     return 0
 
 

@@ -214,7 +214,7 @@ def _invariants_shape(args: argparse.Namespace) -> tuple[object, str | None]:
     shape = load_shape(args.input, options)
     if args.h is not None or args.resolution is not None:
         return shape, None
-    return refine_for_eigenvalues(shape, args.k, args.degree, options=options)
+    return refine_for_eigenvalues(shape, args.k, args.degree, options=options, spec=args.input)
 
 
 def cmd_invariants(args: argparse.Namespace) -> int:

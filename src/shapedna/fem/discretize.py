@@ -97,13 +97,15 @@ def refine_for_eigenvalues(
     degree: int,
     *,
     options: ReadOptions | None = None,
+    spec: str | None = None,
     dofs_per_eigenvalue: int = DOFS_PER_EIGENVALUE,
 ) -> tuple[Shape, str | None]:
     """``shape`` with about ``dofs_per_eigenvalue · k`` degree-p DOFs, and what was done.
 
     A mesh is refined by midpoint subdivision (the same polyhedral surface, finer cells; at
-    most 4 times); a built-in shape is rebuilt from its spec with a smaller ``h`` and the other
-    reading ``options`` it was loaded with (see :meth:`~shapedna.geometry.Shape.refinements`).
+    most 4 times); a built-in shape is rebuilt from ``spec`` — the spec it was loaded from, as the
+    user gave it (its ``source`` pins the resolution) — with a smaller ``h`` and the other reading
+    ``options`` (see :meth:`~shapedna.geometry.Shape.refinements`); without ``spec`` it is not rebuilt.
     A shape that is fine enough already, a solid or a shape that cannot be refined comes back
     as it is, with ``None``.
     """
@@ -118,8 +120,9 @@ def refine_for_eigenvalues(
     n = dofs(shape)
     if n >= target:
         return shape, None
-    source = shape.source
-    rebuild = None if Path(source).is_file() else (lambda h: load_shape(source, options.replace(h=h)))
+    rebuild = None
+    if spec is not None and not Path(spec).is_file():
+        rebuild = lambda h: load_shape(spec, options.replace(h=h))  # noqa: E731
     refined = None
     for refined, how in shape.refinements(math.sqrt(n / target), rebuild):  # noqa: B007 (the last one is kept)
         if dofs(refined) >= target:
