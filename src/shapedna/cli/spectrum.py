@@ -144,11 +144,11 @@ def _components(n: int) -> str:
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file (``-o -``: the file on stdout, the table on stderr)."""
     options = compute_options(args)
+    limit_cad_time(options.pop("cad_time_limit"))
     mesh_out = _writes_mesh(args)
     spectrum = read_if_spectrum(args.input)  # asked once: a spectrum file is printed as it is
     shape = None
     if spectrum is None:
-        limit_cad_time(options.pop("cad_time_limit"))
         shape = load_shape(args.input, options["read"]) if mesh_out else args.input
         if mesh_out:
             check_eigenfunction_path(args.output, dim=shape.dim)  # before computing
