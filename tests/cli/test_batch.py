@@ -172,3 +172,16 @@ def test_db_add_resumes_only_inputs_read_the_same_way(tmp_path, capsys):
     add = ["db", "add", str(mesh), "--db", db, "-k", "4", "--no-estimate-errors"]
     assert main(add) == 0 and main([*add, "--h", "0.1"]) == 0
     assert "0 stored, 0 failed, 1 already there" in capsys.readouterr().out.splitlines()[-1]
+
+
+def test_the_worker_refuses_a_cad_time_limit_that_is_not_positive_in_one_line():
+    from shapedna.batch import compute_one
+    from shapedna.geometry.cad import session
+
+    before = session.PROBE_TIME_LIMIT
+    source, spectrum, error = compute_one("sphere", cad_time_limit=0, k=3, resolution=3)
+    assert (source, spectrum) == ("sphere", None) and error == "the CAD time limit must be positive seconds, got 0"
+    assert session.PROBE_TIME_LIMIT == before  # nothing set
+    assert compute_one("sphere", cad_time_limit=120, k=3, resolution=3)[1] is not None
+    assert session.PROBE_TIME_LIMIT == 120.0
+    session.set_probe_time_limit(before)

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from .._optional import require
+from .._options import grouped
 from ..errors import ClusterError
 from ..geometry.read_options import READ_OPTION_NAMES, ReadOptions
 from ..solve import Spectrum
@@ -330,8 +331,5 @@ def _grouped(options: dict[str, Any]) -> dict[str, Any]:
     """``options`` with the flat reading keywords gathered into ``read=ReadOptions(...)`` (for the planner)."""
     flat = {key: options[key] for key in READ_OPTION_NAMES if key in options}
     rest = {key: value for key, value in options.items() if key not in flat}
-    if flat and "read" in rest:
-        raise TypeError(f"give {', '.join(sorted(flat))} or read=, not both")
-    if "read" not in rest:
-        rest["read"] = ReadOptions(**flat)
+    rest["read"] = grouped(ReadOptions, rest.get("read"), flat, name="read")  # the rule of compute_spectrum
     return rest

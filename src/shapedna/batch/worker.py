@@ -43,9 +43,7 @@ def compute_one(
         if cad_time_limit is not None:
             from ..geometry.cad import session
 
-            if not float(cad_time_limit) > 0:
-                raise ValueError(f"the CAD time limit must be positive seconds, got {cad_time_limit!r}")
-            session.PROBE_TIME_LIMIT = float(cad_time_limit)
+            session.set_probe_time_limit(cad_time_limit)
         spectrum = read_if_spectrum(source)
         return source, spectrum if spectrum is not None else compute_spectrum(source, **options), None
     except (Exception, SystemExit) as err:

@@ -27,11 +27,9 @@ def _cad_time_limit(args: argparse.Namespace) -> None:
 def limit_cad_time(limit: float | None) -> None:
     """The CAD probe's time limit for this process (``--cad-time-limit``; ``None``: the default)."""
     if limit is not None:
-        if not limit > 0:
-            raise ValueError(f"--cad-time-limit must be positive, got {limit}")
         from ..geometry.cad import session
 
-        session.PROBE_TIME_LIMIT = float(limit)
+        session.set_probe_time_limit(limit)
 
 
 def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool = False) -> Spectrum:

@@ -34,7 +34,7 @@ from types import ModuleType
 
 from ...errors import CadFileError, CadLibraryError, MissingDependencyError
 
-__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model", "probe_readable"]
+__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model", "probe_readable", "set_probe_time_limit"]
 
 logger = logging.getLogger(__name__)
 
@@ -161,6 +161,18 @@ os._exit(0)
 """
 #: Seconds the probe may take before the file counts as one OpenCASCADE cannot read (CLI: --cad-time-limit).
 PROBE_TIME_LIMIT = 300.0
+
+
+def set_probe_time_limit(seconds: float | None) -> None:
+    """The probe's time limit for this process (``--cad-time-limit``); ``None`` keeps it; not positive: ValueError."""
+    global PROBE_TIME_LIMIT
+    if seconds is None:
+        return
+    if not float(seconds) > 0:
+        raise ValueError(f"the CAD time limit must be positive seconds, got {seconds!r}")
+    PROBE_TIME_LIMIT = float(seconds)
+
+
 #: A step of the probe running longer than this is reported as still running (once).
 PROBE_PROGRESS_AFTER = 15.0
 
