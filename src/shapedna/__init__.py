@@ -19,7 +19,7 @@ _logging.getLogger(__name__).addHandler(_logging.NullHandler())
 _LAZY = {
     "compute_spectrum": ".compute",
     "DegenerateMeshError": ".errors",
-    "EigenNoConvergence": ".errors",
+    "EigenNoConvergence": ".solve.convergence",
     "MeshError": ".errors",
     "MeshFormatError": ".errors",
     "MissingDependencyError": ".errors",

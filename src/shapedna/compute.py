@@ -61,6 +61,7 @@ def compute_spectrum(
     memory_limit: float | str | None = UNSET,
     unit: str | None = UNSET,
     heal: float | bool | None = UNSET,
+    cad_time_limit: float | None = UNSET,
 ) -> Spectrum:
     """The ``k`` lowest Laplace–Beltrami eigenvalues of a surface or solid by FEM of degree ``degree``.
 
@@ -73,7 +74,7 @@ def compute_spectrum(
     read, discretization, solver : optional
         The options in three groups: how to read (:class:`~shapedna.geometry.ReadOptions`: ``h``,
         ``resolution``, ``repair``, ``height_scale``, ``weld``, ``unit``, ``heal``, ``solid``,
-        ``allow_nonmanifold``), how to discretize (:class:`~shapedna.fem.DiscretizationOptions`:
+        ``allow_nonmanifold``, ``cad_time_limit``), how to discretize (:class:`~shapedna.fem.DiscretizationOptions`:
         ``quadrature_degree``) and how to solve (:class:`~shapedna.solve.SolverOptions`: ``method``,
         ``backend``, ``check``, ``seed``, ``memory_limit``).  Each field is also a keyword of its own,
         described below; giving a keyword together with its group is a ``TypeError``.
@@ -126,6 +127,9 @@ def compute_spectrum(
         recorded in ``Spectrum.notes``) and a healing/sewing tolerance (see
         :func:`shapedna.geometry.cad.read_cad`).  With ``solid=True`` a CAD model's volumes are
         meshed by gmsh with their boundary on the exact faces.
+    cad_time_limit : float, optional
+        CAD models: seconds OpenCASCADE may take to read the file in its child process (default
+        300 s) before it counts as unreadable (:class:`~shapedna.errors.CadFileError`).
 
     Raises
     ------
@@ -137,7 +141,7 @@ def compute_spectrum(
     read = grouped(
         ReadOptions,
         read,
-        _flat(h, resolution, repair, height_scale, weld, unit, heal, solid, allow_nonmanifold),
+        _flat(h, resolution, repair, height_scale, weld, unit, heal, solid, allow_nonmanifold, cad_time_limit),
         name="read",
     )
     discretization = grouped(
@@ -234,6 +238,7 @@ def _flat(
     heal: object,
     solid: object,
     allow_nonmanifold: object,
+    cad_time_limit: object,
 ) -> dict[str, object]:
     """The flat reading keywords of :func:`compute_spectrum` by their :class:`ReadOptions` names."""
     return {
@@ -246,6 +251,7 @@ def _flat(
         "heal": heal,
         "solid": solid,
         "allow_nonmanifold": allow_nonmanifold,
+        "cad_time_limit": cad_time_limit,
     }
 
 

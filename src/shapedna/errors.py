@@ -2,6 +2,8 @@
 
 Every exception subclasses a builtin so that callers can catch broadly
 (``except ValueError``) or precisely (``except DegenerateMeshError``).
+The eigensolver's own failure, which carries the pairs that did converge, lives with the solver:
+:class:`shapedna.solve.convergence.EigenNoConvergence` (also ``shapedna.EigenNoConvergence``).
 """
 
 from __future__ import annotations
@@ -15,7 +17,6 @@ __all__ = [
     "ClusterError",
     "DegenerateMeshError",
     "DuplicateCellError",
-    "EigenNoConvergence",
     "EmptyMeshError",
     "InsufficientMemoryError",
     "MeshError",
@@ -178,23 +179,6 @@ class NurbsError(ShapeDNAError, ValueError):
 
 class SpectrumFormatError(ShapeDNAError, ValueError):
     """A spectrum file cannot be written or parsed."""
-
-
-class EigenNoConvergence(ShapeDNAError, RuntimeError):
-    """The eigensolver did not deliver all requested eigenpairs.
-
-    Attributes
-    ----------
-    eigenvalues : numpy.ndarray
-        The eigenvalues that did converge (ascending), possibly empty.
-    eigenvectors : numpy.ndarray or None
-        Their eigenvectors, if they were requested.
-    """
-
-    def __init__(self, message: str, eigenvalues: Any = None, eigenvectors: Any = None) -> None:
-        super().__init__(message)
-        self.eigenvalues = eigenvalues
-        self.eigenvectors = eigenvectors
 
 
 class InsufficientMemoryError(ShapeDNAError, MemoryError):

@@ -177,11 +177,10 @@ def test_db_add_resumes_only_inputs_read_the_same_way(tmp_path, capsys):
 def test_the_worker_refuses_a_cad_time_limit_that_is_not_positive_in_one_line():
     from shapedna.batch import compute_one
     from shapedna.geometry.cad import session
+    from shapedna.geometry.read_options import ReadOptions
 
-    before = session.PROBE_TIME_LIMIT
+    source, spectrum, error = compute_one("sphere", read=ReadOptions(cad_time_limit=120, resolution=3), k=3)
+    assert spectrum is not None and error is None
+    assert session.PROBE_TIME_LIMIT == 300.0  # a read option, not a setting of the process
     source, spectrum, error = compute_one("sphere", cad_time_limit=0, k=3, resolution=3)
     assert (source, spectrum) == ("sphere", None) and error == "the CAD time limit must be positive seconds, got 0"
-    assert session.PROBE_TIME_LIMIT == before  # nothing set
-    assert compute_one("sphere", cad_time_limit=120, k=3, resolution=3)[1] is not None
-    assert session.PROBE_TIME_LIMIT == 120.0
-    session.set_probe_time_limit(before)

@@ -15,18 +15,13 @@ from ..solve import Spectrum
 __all__ = ["compute_one"]
 
 
-def compute_one(
-    source: str, *, cad_time_limit: float | None = None, **options: Any
-) -> tuple[str, Spectrum | None, str | None]:
+def compute_one(source: str, **options: Any) -> tuple[str, Spectrum | None, str | None]:
     """``(source, spectrum, None)`` or ``(source, None, error)``: a spectrum file read, anything else computed.
 
     Parameters
     ----------
     source : str
         A path or a shape spec.
-    cad_time_limit : float, optional
-        Seconds OpenCASCADE may take to read a CAD model in its child process (this process's
-        ``shapedna.geometry.cad.session.PROBE_TIME_LIMIT``).
     **options
         Keyword arguments of :func:`shapedna.compute_spectrum` (``k``, ``degree``, ``bc``,
         ``estimate_errors``, ``read=ReadOptions(...)``, ``solver=SolverOptions(...)`` or their
@@ -40,10 +35,6 @@ def compute_one(
     from ..solve.spectrum_io import read_if_spectrum
 
     try:
-        if cad_time_limit is not None:
-            from ..geometry.cad import session
-
-            session.set_probe_time_limit(cad_time_limit)
         spectrum = read_if_spectrum(source)
         return source, spectrum if spectrum is not None else compute_spectrum(source, **options), None
     except (Exception, SystemExit) as err:

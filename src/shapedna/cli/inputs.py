@@ -16,25 +16,11 @@ from .options import read_options, solver_options
 if TYPE_CHECKING:
     from ..store import BaseStore
 
-__all__ = ["limit_cad_time", "open_store", "shape_of", "spectrum_of"]
-
-
-def _cad_time_limit(args: argparse.Namespace) -> None:
-    """``--cad-time-limit``: the CAD probe's time limit for this process."""
-    limit_cad_time(getattr(args, "cad_time_limit", None))
-
-
-def limit_cad_time(limit: float | None) -> None:
-    """The CAD probe's time limit for this process (``--cad-time-limit``; ``None``: the default)."""
-    if limit is not None:
-        from ..geometry.cad import session
-
-        session.set_probe_time_limit(limit)
+__all__ = ["open_store", "shape_of", "spectrum_of"]
 
 
 def spectrum_of(source: str | object, args: argparse.Namespace, *, vectors: bool = False) -> Spectrum:
     """A spectrum JSON file is read; anything else (a path, a spec or a loaded shape) is computed with ``args``."""
-    _cad_time_limit(args)
     spectrum = read_if_spectrum(source)
     if spectrum is not None:
         return spectrum

@@ -23,6 +23,7 @@ def read_options(args: argparse.Namespace) -> ReadOptions:
         heal=get("heal"),
         solid=bool(get("solid", False)),
         allow_nonmanifold=bool(get("allow_nonmanifold", False)),
+        cad_time_limit=get("cad_time_limit"),
     )
 
 
@@ -47,5 +48,4 @@ def compute_options(args: argparse.Namespace) -> dict:
         "estimate_errors": bool(get("estimate_errors", False)),
         "read": read_options(args),
         "solver": solver_options(args),
-        "cad_time_limit": get("cad_time_limit"),
     }

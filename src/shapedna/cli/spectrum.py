@@ -31,7 +31,7 @@ from ..solve.spectrum_io import (
     write_spectrum,
 )
 from .argument_groups import add_fingerprint_options, add_spectrum_options
-from .inputs import limit_cad_time, spectrum_of
+from .inputs import spectrum_of
 from .options import compute_options, read_options
 
 __all__ = [
@@ -144,7 +144,6 @@ def _components(n: int) -> str:
 def cmd_spectrum(args: argparse.Namespace) -> int:
     """``shapedna spectrum``: print a table or write a file (``-o -``: the file on stdout, the table on stderr)."""
     options = compute_options(args)
-    limit_cad_time(options.pop("cad_time_limit"))
     mesh_out = _writes_mesh(args)
     spectrum = read_if_spectrum(args.input)  # asked once: a spectrum file is printed as it is
     shape = None

@@ -91,8 +91,10 @@ def _image_reader(path: Path, options: ReadOptions) -> Shape:
 
 def _cad_reader(path: Path, options: ReadOptions) -> Shape:
     from .cad import read_cad  # gmsh is imported only here, when a CAD file is read
+    from .cad.session import probe_time_limit
 
-    return read_cad(path, h=options.h, unit=options.unit, heal=options.heal)
+    with probe_time_limit(options.cad_time_limit):
+        return read_cad(path, h=options.h, unit=options.unit, heal=options.heal)
 
 
 def _point_cloud_refusal(path: Path, options: ReadOptions) -> Shape:

@@ -48,6 +48,9 @@ class ReadOptions:
         The solid a closed surface encloses (CAD: gmsh's volume mesh; meshes: TetGen, extra ``solid``).
     allow_nonmanifold : bool
         Accept a non-manifold surface (a check, not a change: not in the recipe).
+    cad_time_limit : float or None
+        CAD models: seconds OpenCASCADE may take to read the file in its child process before the
+        file counts as unreadable (``None``: 300 s; a limit, not a change: not in the recipe).
     """
 
     h: float | None = None
@@ -59,8 +62,11 @@ class ReadOptions:
     heal: float | bool | None = None
     solid: bool = False
     allow_nonmanifold: bool = False
+    cad_time_limit: float | None = None
 
     def __post_init__(self) -> None:
+        if self.cad_time_limit is not None and not float(self.cad_time_limit) > 0:
+            raise ValueError(f"the CAD time limit must be positive seconds, got {self.cad_time_limit!r}")
         if self.repair is not None and self.repair not in REPAIRS:
             raise ValueError(f"unknown repair {self.repair!r}; available: {', '.join(REPAIRS)}")
         object.__setattr__(self, "weld", weld_mode(self.weld))  # one spelling: "manifold", "all" or "none"

@@ -39,8 +39,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import EigenNoConvergence
 from .backends import count_eigenvalues_below
+from .convergence import EigenNoConvergence
 from .lanczos import block_lanczos
 
 __all__ = [

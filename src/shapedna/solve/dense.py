@@ -19,8 +19,8 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import EigenNoConvergence
 from .backends import factorize
+from .convergence import EigenNoConvergence
 from .pairs import fix_signs, verify_pairs
 from .spectrum import EigenResult, SolverInfo
 

@@ -18,7 +18,7 @@
 The dense and the shift-invert results are verified explicitly before they
 are returned (:func:`shapedna.solve.pairs.verify_pairs`: residuals of the
 shift-inverted problem, B-orthonormality); a result that fails raises
-:class:`~shapedna.errors.EigenNoConvergence`.
+:class:`~shapedna.solve.convergence.EigenNoConvergence`.
 """
 
 from __future__ import annotations
@@ -34,9 +34,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._options import UNSET, grouped
-from ..errors import EigenNoConvergence
 from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
+from .convergence import EigenNoConvergence
 from .dense import dense_eigenpairs
 from .lanczos import BasisMemory, basis_capacity, block_lanczos
 from .lobpcg import lobpcg_eigenpairs

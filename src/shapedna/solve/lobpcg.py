@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._optional import require
-from ..errors import EigenNoConvergence
+from .convergence import EigenNoConvergence
 from .pairs import backward_errors, fix_signs
 from .spectrum import EigenResult, SolverInfo
 

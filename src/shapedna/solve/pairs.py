@@ -15,7 +15,7 @@ from collections.abc import Callable
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import EigenNoConvergence
+from .convergence import EigenNoConvergence
 
 __all__ = [
     "PROBES",

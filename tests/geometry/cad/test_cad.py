@@ -492,6 +492,19 @@ def test_a_probe_that_never_ends_is_stopped_with_one_line(tmp_path, monkeypatch)
         session.probe_readable(tmp_path / "any.step")
 
 
+def test_the_time_limit_of_a_read_reaches_the_probe_and_ends_with_it(tmp_path, monkeypatch):
+    from shapedna.geometry import load_shape
+    from shapedna.geometry.cad import session
+    from shapedna.geometry.read_options import ReadOptions
+
+    monkeypatch.setattr(session, "_PROBE", "import sys, time\nprint('reading', flush=True)\ntime.sleep(60)\n")
+    part = tmp_path / "part.step"
+    part.write_text("ISO-10303-21;\n")
+    with pytest.raises(CadFileError, match=r"took longer than 1\.5 s reading it"):
+        load_shape(part, ReadOptions(cad_time_limit=1.5))
+    assert session._time_limit() == session.PROBE_TIME_LIMIT == 300.0
+
+
 def test_a_file_that_passed_the_probe_is_not_probed_again_until_it_changes(parts, monkeypatch):
     import os
 

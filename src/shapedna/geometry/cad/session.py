@@ -20,6 +20,7 @@ shared library (no libGLU or X libraries: ``OSError`` on import) is a
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import importlib
 import logging
 import os
@@ -34,7 +35,7 @@ from types import ModuleType
 
 from ...errors import CadFileError, CadLibraryError, MissingDependencyError
 
-__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model", "probe_readable", "set_probe_time_limit"]
+__all__ = ["DEBIAN_PACKAGES", "gmsh_module", "gmsh_session", "import_model", "probe_readable", "probe_time_limit"]
 
 logger = logging.getLogger(__name__)
 
@@ -159,18 +160,29 @@ except Exception:
 step("done")
 os._exit(0)
 """
-#: Seconds the probe may take before the file counts as one OpenCASCADE cannot read (CLI: --cad-time-limit).
+#: Seconds the probe may take before the file counts as one OpenCASCADE cannot read, unless a read
+#: asks for another limit (``ReadOptions.cad_time_limit``, CLI ``--cad-time-limit``).
 PROBE_TIME_LIMIT = 300.0
 
+#: The limit of the read in progress in this thread or task (``None``: :data:`PROBE_TIME_LIMIT`).
+_TIME_LIMIT: contextvars.ContextVar[float | None] = contextvars.ContextVar("cad_probe_time_limit", default=None)
 
-def set_probe_time_limit(seconds: float | None) -> None:
-    """The probe's time limit for this process (``--cad-time-limit``); ``None`` keeps it; not positive: ValueError."""
-    global PROBE_TIME_LIMIT
-    if seconds is None:
-        return
-    if not float(seconds) > 0:
+
+@contextmanager
+def probe_time_limit(seconds: float | None) -> Iterator[None]:
+    """Probes started inside the block may take ``seconds`` (``None``: the default); not positive: ValueError."""
+    if seconds is not None and not float(seconds) > 0:
         raise ValueError(f"the CAD time limit must be positive seconds, got {seconds!r}")
-    PROBE_TIME_LIMIT = float(seconds)
+    token = _TIME_LIMIT.set(None if seconds is None else float(seconds))
+    try:
+        yield
+    finally:
+        _TIME_LIMIT.reset(token)
+
+
+def _time_limit() -> float:
+    limit = _TIME_LIMIT.get()
+    return PROBE_TIME_LIMIT if limit is None else limit
 
 
 #: A step of the probe running longer than this is reported as still running (once).
@@ -187,7 +199,7 @@ def probe_readable(path: Path, *, heal: float | None = None) -> None:
     The child imports, synchronizes, heals (with ``heal``) and meshes the faces coarsely, announcing
     each step, which is logged as it starts (and again if it runs past :data:`PROBE_PROGRESS_AFTER`).
     Only a child ended by a signal counts (a segfault, an abort, or the kernel's out-of-memory
-    killer) or one running past :data:`PROBE_TIME_LIMIT`; read errors are left to the real import,
+    killer) or one running past the time limit (:func:`probe_time_limit`); read errors are left to the real import,
     which reports them with gmsh's message.  A file that passed is not probed again while its size
     and modification time (and the healing asked for) stay the same.
     """
@@ -200,10 +212,11 @@ def probe_readable(path: Path, *, heal: float | None = None) -> None:
         key = None
     if key is not None and key in _PROBED:
         return
-    returncode, phase = _run_probe(path, heal)
+    limit = _time_limit()
+    returncode, phase = _run_probe(path, heal, limit)
     if returncode is None:
         raise CadFileError(
-            f"{path}: OpenCASCADE took longer than {PROBE_TIME_LIMIT:g} s {phase or 'reading'} it (with a coarse trial "
+            f"{path}: OpenCASCADE took longer than {limit:g} s {phase or 'reading'} it (with a coarse trial "
             "mesh): the model is too large or damaged; export it again, simplify it, or allow more time "
             "(--cad-time-limit SECONDS)"
         )
@@ -224,7 +237,7 @@ def probe_readable(path: Path, *, heal: float | None = None) -> None:
     )
 
 
-def _run_probe(path: Path, heal: float | None) -> tuple[int | None, str]:
+def _run_probe(path: Path, heal: float | None, limit: float) -> tuple[int | None, str]:
     """Run the probe child, logging its steps as they start; ``(return code or None on time-out, last step)``."""
     import selectors
     import time
@@ -238,7 +251,7 @@ def _run_probe(path: Path, heal: float | None) -> tuple[int | None, str]:
         sel.register(child.stdout, selectors.EVENT_READ)
         while True:
             now = time.monotonic()
-            if now - start > PROBE_TIME_LIMIT:
+            if now - start > limit:
                 child.kill()
                 child.wait()
                 return None, phase
