@@ -22,6 +22,7 @@ from .fem.dofmap import DofMap
 from .fem.lagrange import MAX_DEGREE
 from .geometry import Shape, load_shape
 from .geometry.read_options import ReadOptions
+from .progress import prefixed, report
 from .solve import Spectrum, smallest_eigenpairs
 from .solve.backends import estimate_factor_bytes
 from .solve.components import smallest_eigenpairs_by_component
@@ -153,6 +154,7 @@ def compute_spectrum(
         k=k, degree=degree, bc=bc, estimate_errors=estimate_errors, solver=solver, discretization=discretization
     )
     t0 = time.perf_counter()
+    report("reading")
     shape = load_shape(shape, read)
     notes = [*shape.notes, *shape.validate(allow_nonmanifold=read.allow_nonmanifold)]
     check_memory(
@@ -165,6 +167,7 @@ def compute_spectrum(
         limit=solver.memory_limit,
     )
     t1 = time.perf_counter()
+    report("assembling")
     a, b, dofmap = discretize(shape, degree, quadrature_degree=discretization.quadrature_degree)
     measure = float(b.sum())
     t2 = time.perf_counter()
@@ -192,15 +195,17 @@ def compute_spectrum(
     errors = None
     if estimate_errors:  # the same problem with degree p + 1 on the same cells
         t3 = time.perf_counter()
-        finer = compute_spectrum(
-            shape,
-            k=k,
-            degree=degree + 1,
-            bc=bc,
-            read=ReadOptions(allow_nonmanifold=True),
-            discretization=discretization,
-            solver=solver,
-        )
+        report("error estimate")
+        with prefixed("error estimate"):
+            finer = compute_spectrum(
+                shape,
+                k=k,
+                degree=degree + 1,
+                bc=bc,
+                read=ReadOptions(allow_nonmanifold=True),
+                discretization=discretization,
+                solver=solver,
+            )
         errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
         timings["error_estimate"] = time.perf_counter() - t3
         notes.append(f"error estimate: λ(P{degree}) − λ(P{degree + 1}) on the same cells")

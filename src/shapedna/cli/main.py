@@ -24,6 +24,7 @@ from .compare import add_compare_parser, add_identify_parser, add_mds_parser, ad
 from .db import add_db_parser
 from .demo import add_demo_parser
 from .plot import add_plot_parser
+from .serve import add_serve_parser
 from .spectrum import add_fingerprint_parser, add_invariants_parser, add_spectrum_parser
 
 __all__ = ["build_parser", "main"]
@@ -40,6 +41,7 @@ _SUBCOMMANDS = (
     add_verify_parser,
     add_demo_parser,
     add_plot_parser,
+    add_serve_parser,
 )
 
 

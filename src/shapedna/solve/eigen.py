@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._options import UNSET, grouped
+from ..progress import report
 from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
 from .convergence import EigenNoConvergence
@@ -216,10 +217,12 @@ def smallest_eigenpairs(
     if n <= DENSE_LIMIT or (k >= n // 4 and n <= DENSE_FALLBACK_LIMIT):
         import scipy.linalg  # noqa: F401  (its BLAS loaded before the limit, which covers loaded libraries)
 
+        report("eigensolve")
         with _blas_threads(opts.blas_threads):
             return dense_eigenpairs(a, b, k, vectors=vectors, tol=opts.tol, backend=opts.backend, t0=t0)
     resolved = _resolve_method(opts.method, factor_bytes)
     if resolved == "lobpcg":
+        report("eigensolve")
         return lobpcg_eigenpairs(
             a, b, k, sigma=default_shift(a, b), tol=opts.tol, seed=opts.seed, vectors=vectors,
             maxiter=opts.maxiter or 500, t0=t0,
@@ -300,8 +303,10 @@ def _shift_invert(
     if method == "arpack":
         import scipy.sparse.linalg  # noqa: F401  (the same: scipy's BLAS)
     with _blas_threads(blas_threads):  # the factorization's BLAS too: the same digits whatever the thread count
+        report("factorizing")
         fac = factorize(shifted, backend, dim=dim)
         t_fac = time.perf_counter() - t0
+        report("eigensolve")
 
         def counted(x: np.ndarray) -> np.ndarray:
             solves[0] += 1 if x.ndim == 1 else x.shape[1]

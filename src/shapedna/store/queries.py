@@ -168,6 +168,13 @@ class QueryMixin:
         """The fewest non-zero eigenvalues a stored spectrum (of kind ``problem``) has; 0 if there is none."""
         return self._matrix().min_nonzero_count(problem)
 
+    def count_sizes(self, problem: ProblemKind) -> dict[int, int]:
+        """How many comparable stored spectra of kind ``problem`` have each number of non-zero eigenvalues."""
+        return {
+            int(c): len(self.fingerprint_matrix(1, normalization="none", problem=problem, count=int(c))[0])
+            for c in self._matrix().nonzero_counts(problem)
+        }
+
     def uncomparable(self, problem: ProblemKind | None = None) -> list[int]:
         """Ids of the stored spectra (of kind ``problem``) that queries skip: missed zero modes, non-finite values."""
         return [int(i) for i in self._matrix().uncomparable(problem)]
