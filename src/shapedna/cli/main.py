@@ -1,8 +1,8 @@
 """``shapedna`` command line: the parser skeleton and ``main(argv) -> int``.
 
 Each group of subcommands lives in its own module — :mod:`.spectrum`
-(spectrum, fingerprint, invariants), :mod:`.compare` (compare, mds, identify,
-verify), :mod:`.db`, :mod:`.demo`, :mod:`.plot` — which registers its parsers
+(spectrum, fingerprint, invariants), :mod:`.compare` (compare, identify, verify),
+:mod:`.mds`, :mod:`.db`, :mod:`.demo`, :mod:`.plot` — which registers its parsers
 and holds one function per subcommand: parse, call the library, print, return
 the exit code.  Here the arguments are checked before any work
 (:mod:`.arguments`) and every error becomes one line ``shapedna: error: …`` and
@@ -20,9 +20,10 @@ from collections.abc import Sequence
 from .._version import __version__
 from ..errors import ShapeDNAError, failure_text
 from .arguments import EXIT_STATUS, check_arguments, leaf_parser, prepare, tighten
-from .compare import add_compare_parser, add_identify_parser, add_mds_parser, add_verify_parser
+from .compare import add_compare_parser, add_identify_parser, add_verify_parser
 from .db import add_db_parser
 from .demo import add_demo_parser
+from .mds import add_mds_parser
 from .plot import add_plot_parser
 from .serve import add_serve_parser
 from .spectrum import add_fingerprint_parser, add_invariants_parser, add_spectrum_parser

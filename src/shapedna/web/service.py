@@ -300,7 +300,10 @@ class Service:
     def shape(self, shape_id: int) -> dict:
         """One stored shape's record and spectrum (KeyError if there is none)."""
         row = self.on_store(lambda store: store.get(shape_id))
-        return plain({**self._summary(row), "spectrum": row.spectrum.to_dict(), "tags": list(row.tags)})
+        has_view = self._view_path(f"shape-{shape_id}").is_file()
+        return plain(
+            {**self._summary(row), "spectrum": row.spectrum.to_dict(), "tags": list(row.tags), "view": has_view}
+        )
 
     def nearest(self, shape_id: int, n: int) -> dict:
         """The ``n`` stored shapes nearest to stored shape ``shape_id`` (itself excluded), with their distances."""

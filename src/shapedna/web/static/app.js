@@ -152,14 +152,18 @@ function unpack(buffer) {
   return out;
 }
 
+function noView(text) {
+  $("view-note").textContent = text;
+  Plotly.purge("view");
+  $("mode").replaceChildren();
+  state.view = null;
+}
+
 async function loadView(url) {
   const response = await fetch(url);
   if (!response.ok) {
     const body = await response.json().catch(() => ({}));
-    $("view-note").textContent = body.error || "no mesh kept for this shape";
-    Plotly.purge("view");
-    $("mode").replaceChildren();
-    state.view = null;
+    noView(body.error || "no mesh is kept for this shape");
     return;
   }
   const v = unpack(await response.arrayBuffer());
@@ -236,7 +240,8 @@ async function openShape(id) {
       cell(tr, fmt(h.distance), "num");
       body.appendChild(tr);
     }
-    await loadView(`/api/v1/shapes/${id}/view`);
+    if (s.view) await loadView(`/api/v1/shapes/${id}/view`);
+    else noView("no mesh is kept for this shape (it was stored by `db add`: the store keeps spectra only)");
   } catch (err) {
     setStatus(`shape #${id}: ${err.message}`, true);
   }
