@@ -30,7 +30,12 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     sv.add_argument("--db", required=True, help="the store: a SQLite file or a postgresql:// URL")
     sv.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     sv.add_argument("--port", type=PORT, default=8000, help="port (default 8000; 0: any free port, printed)")
-    sv.add_argument("--jobs", type=WORKER_COUNT, default=1, help="worker processes computing jobs (default 1)")
+    where = sv.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=WORKER_COUNT, default=1, help="worker processes computing jobs (default 1)")
+    where.add_argument(
+        "--scheduler",
+        help="compute on this Dask cluster instead (tcp://HOST:8786; extra cluster): workers get the uploads' bytes",
+    )
     sv.add_argument("--queue", type=QUEUE, default=16, help="jobs that may wait; more get 429 (default 16)")
     sv.add_argument(
         "--token-file", help="file holding the token that lets a submission be stored (without it: read-only)"
@@ -63,6 +68,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         queue_size=args.queue,
         max_upload=args.max_upload,
         time_limit=args.job_time_limit,
+        scheduler=args.scheduler,
     )
     app = create_app(config, Service(config))  # a bad store or token file: one line, before serving
     sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)

@@ -56,6 +56,7 @@ class ServiceConfig:
     time_limit: float = 600.0
     view_ttl: float = 3600.0
     max_k: int = 500
+    scheduler: str | None = None
 
     def state(self) -> Path:
         """The state folder (created): given, or ``STORE.web`` beside a SQLite store, or a cache folder for a URL."""
@@ -149,9 +150,17 @@ class Service:
         self._map_lock = threading.Lock()
         self._map_cache: tuple[Any, dict] | None = None
         self.board = JobBoard(self.state / "jobs.sqlite")
-        self.pool = WorkerPool(
-            self.board, self._finish, jobs=config.jobs, queue_size=config.queue_size, time_limit=config.time_limit
-        )
+        if config.scheduler:  # the Dask cluster computes; the tasks carry the uploads' bytes
+            from .cluster_pool import ClusterPool
+
+            self.pool: WorkerPool | ClusterPool = ClusterPool(
+                self.board, self._finish, scheduler=config.scheduler, queue_size=config.queue_size,
+                time_limit=config.time_limit,
+            )  # fmt: skip
+        else:
+            self.pool = WorkerPool(
+                self.board, self._finish, jobs=config.jobs, queue_size=config.queue_size, time_limit=config.time_limit
+            )
         self._wants_store: dict[str, str | None] = {}
         self._modes: dict[str, str] = {}
 
