@@ -71,7 +71,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
     )
     app = create_app(config, Service(config))  # a bad store or token file: one line, before serving
-    sock = socket.socket(socket.AF_INET6 if ":" in args.host else socket.AF_INET)
+    # IPPROTO_TCP named: asyncio sets TCP_NODELAY only on sockets that say so (else Nagle and the client's delayed
+    # ACK hold every keep-alive response 40 ms)
+    family = socket.AF_INET6 if ":" in args.host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind((args.host, args.port))
     host, port = sock.getsockname()[:2]

@@ -63,6 +63,40 @@ class _TooLarge(Exception):
     pass
 
 
+_HEADERS = [
+    (b"content-security-policy", CONTENT_SECURITY_POLICY.encode()),
+    (b"x-content-type-options", b"nosniff"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"x-frame-options", b"DENY"),
+]
+
+
+class _Guard:
+    """Pure ASGI middleware: refuse a body announced larger than the limit (413, before reading it) and add the
+    security headers to every response (a pure one: no extra task and stream per request)."""
+
+    def __init__(self, app: Any, limit: int) -> None:
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        length = dict(scope["headers"]).get(b"content-length", b"")
+        if length.isdigit() and int(length) > self.limit + 64 * 1024:
+            body = json.dumps({"error": f"the upload is larger than the service's limit ({self.limit / 2**20:g} MiB)"})
+            await send({"type": "http.response.start", "status": 413,
+                        "headers": [(b"content-type", b"application/json"), *_HEADERS]})  # fmt: skip
+            await send({"type": "http.response.body", "body": body.encode()})
+            return None
+
+        async def guarded(message: dict) -> None:
+            if message["type"] == "http.response.start":
+                message = {**message, "headers": [*message.get("headers", []), *_HEADERS]}
+            await send(message)
+
+        return await self.app(scope, receive, guarded)
+
+
 def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
     """The ASGI application of ``shapedna serve`` (FastAPI; extra ``web``)."""
     fastapi = require("fastapi", extra="web", purpose="the web service")
@@ -97,17 +131,7 @@ def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
     def error(status: int, text: str, **headers: str) -> JSONResponse:
         return JSONResponse({"error": text}, status_code=status, headers=headers or None)
 
-    @app.middleware("http")
-    async def headers_and_limits(request: Request, call_next: Any) -> Any:
-        length = request.headers.get("content-length")
-        if length is not None and length.isdigit() and int(length) > limit + 64 * 1024:
-            return error(413, f"the upload is larger than the service's limit ({limit / 2**20:g} MiB)")
-        response = await call_next(request)
-        response.headers["Content-Security-Policy"] = CONTENT_SECURITY_POLICY
-        response.headers["X-Content-Type-Options"] = "nosniff"
-        response.headers["Referrer-Policy"] = "no-referrer"
-        response.headers["X-Frame-Options"] = "DENY"
-        return response
+    app.add_middleware(_Guard, limit=limit)
 
     @app.exception_handler(_TooLarge)
     async def too_large(request: Request, exc: Exception) -> JSONResponse:

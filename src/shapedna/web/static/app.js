@@ -5,6 +5,22 @@
 const $ = (id) => document.getElementById(id);
 const state = { view: null, viewUrl: null, mapIds: [] };
 
+// plotly.js (4.8 MB) is loaded after the page is up, so that the page shows and takes an upload at once;
+// every plot waits for it
+let plotlyLoading = null;
+function plotly() {
+  if (!plotlyLoading) {
+    plotlyLoading = new Promise((resolve, reject) => {
+      const script = document.createElement("script");
+      script.src = "/static/plotly.min.js";
+      script.onload = () => resolve(window.Plotly);
+      script.onerror = () => reject(new Error("plotly.js did not load"));
+      document.head.appendChild(script);
+    });
+  }
+  return plotlyLoading;
+}
+
 async function api(path, options) {
   const response = await fetch(path, options);
   const body = await response.json().catch(() => ({ error: `HTTP ${response.status}` }));
@@ -116,7 +132,7 @@ async function showJob(job) {
   const r = job.result;
   showVerdict(r.identification);
   showMatches(r.identification);
-  showSpectrum(job.label, r.spectrum);
+  await showSpectrum(job.label, r.spectrum);
   $("nearest").querySelector("tbody").replaceChildren();
   if (r.view) await loadView(`/api/v1/jobs/${job.id}/view`);
   await loadMap();
@@ -125,7 +141,8 @@ async function showJob(job) {
 
 // -- the spectrum ----------------------------------------------------------------------------------------------
 
-function showSpectrum(name, spectrum) {
+async function showSpectrum(name, spectrum) {
+  const Plotly = await plotly();
   $("shape-name").textContent = name;
   const lam = spectrum.eigenvalues;
   const trace = { x: lam.map((_, i) => i), y: lam, mode: "markers", type: "scatter", name: "λ" };
@@ -152,9 +169,9 @@ function unpack(buffer) {
   return out;
 }
 
-function noView(text) {
+async function noView(text) {
   $("view-note").textContent = text;
-  Plotly.purge("view");
+  (await plotly()).purge("view");
   $("mode").replaceChildren();
   state.view = null;
 }
@@ -163,7 +180,7 @@ async function loadView(url) {
   const response = await fetch(url);
   if (!response.ok) {
     const body = await response.json().catch(() => ({}));
-    noView(body.error || "no mesh is kept for this shape");
+    await noView(body.error || "no mesh is kept for this shape");
     return;
   }
   const v = unpack(await response.arrayBuffer());
@@ -183,11 +200,12 @@ async function loadView(url) {
   }
   select.value = String(Math.min(1, modes - 1));
   $("view-note").textContent = `${nv} vertices, ${nt} triangles`;
-  drawMode();
+  await drawMode();
 }
 
-function drawMode() {
+async function drawMode() {
   if (!state.view) return;
+  const Plotly = await plotly();
   const { v, xyz, ijk, nv } = state.view;
   const j = Number($("mode").value);
   const values = Array.from(v.values.data.subarray(j * nv, (j + 1) * nv));
@@ -212,11 +230,14 @@ async function loadMap() {
   }
   $("map-note").textContent =
     `${m.ids.length} shapes, ${m.method}, ${(100 * m.explained).toFixed(1)} % of the variance in 2-D`;
+  const labelled = m.ids.length <= 60;  // names beside the points of a small collection; on hover otherwise
   const trace = {
-    type: "scatter", mode: "markers+text", x: m.x, y: m.y, text: m.names.map(short), customdata: m.ids,
-    textposition: "top center", marker: { size: 11, color: "#23395b" }, hoverinfo: "text",
+    type: m.ids.length > 2000 ? "scattergl" : "scatter", mode: labelled ? "markers+text" : "markers",
+    x: m.x, y: m.y, text: m.names.map(short), customdata: m.ids, textposition: "top center",
+    marker: { size: labelled ? 11 : 6, color: "#23395b" }, hoverinfo: "text",
   };
   const gd = $("map");
+  const Plotly = await plotly();
   await Plotly.react(gd, [trace], {
     margin: { t: 10, r: 10, b: 30, l: 40 }, hovermode: "closest", showlegend: false,
   }, { displaylogo: false, responsive: true });
@@ -229,7 +250,7 @@ async function loadMap() {
 async function openShape(id) {
   try {
     const s = await api(`/api/v1/shapes/${id}`);
-    showSpectrum(short(s.name || s.source), s.spectrum);
+    await showSpectrum(short(s.name || s.source), s.spectrum);
     $("shape-name").dataset.id = String(id);
     const near = await api(`/api/v1/shapes/${id}/nearest?n=5`);
     const body = $("nearest").querySelector("tbody");
@@ -241,7 +262,7 @@ async function openShape(id) {
       body.appendChild(tr);
     }
     if (s.view) await loadView(`/api/v1/shapes/${id}/view`);
-    else noView("no mesh is kept for this shape (it was stored by `db add`: the store keeps spectra only)");
+    else await noView("no mesh is kept for this shape (it was stored by `db add`: the store keeps spectra only)");
   } catch (err) {
     setStatus(`shape #${id}: ${err.message}`, true);
   }
@@ -266,7 +287,8 @@ function wire() {
   $("file").addEventListener("change", (e) => { if (e.target.files.length) submit(e.target.files[0]); });
   $("mode").addEventListener("change", drawMode);
   loadCollection().catch((err) => setStatus(err.message, true));
-  loadMap().catch((err) => { $("map-note").textContent = err.message; });
+  $("map-note").textContent = "drawing the map …";
+  loadMap().catch((err) => { $("map-note").textContent = err.message; });  // waits for plotly.js
 }
 
 document.addEventListener("DOMContentLoaded", wire);
