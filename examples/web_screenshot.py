@@ -38,7 +38,7 @@ def main() -> None:
     db = folder / "parts.sqlite"
     assert cli(["db", "add", *(str(DATA / f"{m}.off") for m in MESHES), "--db", str(db), "-k", "20", "-p", "2"]) == 0
     mesh = read_mesh(DATA / "cow.off")
-    copy = write_off(folder / "suspect.off", *disguised(mesh.vertices, mesh.faces))
+    copy = write_off(folder / "suspect.off", *disguised(mesh.points, mesh.cells))
     token = folder / "token"
     token.write_text(secrets.token_hex(24))
     server = Server(db, folder / "state", token=token)
@@ -51,7 +51,7 @@ def main() -> None:
     options = webdriver.ChromeOptions()
     options.binary_location = "/usr/bin/chromium"
     for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--enable-unsafe-swiftshader",
-                "--window-size=1400,1250"):  # fmt: skip
+                "--window-size=1400,1560"):  # fmt: skip
         options.add_argument(arg)
     driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
     try:
