@@ -134,3 +134,14 @@ def test_copy_between_sqlite_and_postgres_is_exact(pg_url, tmp_path, capsys):
         assert rows_a == rows_p == rows_b  # every column, eigenvalue bytes and creation times included
         assert b.failures() == [("bad", "why")]
         assert copy_store(a, p) == (0, 5)
+
+
+@pytest.mark.parametrize("backend", ["sqlite", "postgres"])
+def test_a_page_of_the_listing_is_that_slice_of_all(backend, request, tmp_path):
+    url = str(tmp_path / "s.sqlite") if backend == "sqlite" else request.getfixturevalue("pg_url")
+    with open_store(url) as db:
+        for i in range(7):
+            db.add(_spectrum(f"s{i}", 1.0 + i, wobble=0.01 * i), name=f"s{i}")
+        every = [r.id for r in db.all()]
+        assert [r.id for r in db.page(2, 3)] == every[2:5] and [r.id for r in db.page(6, 10)] == every[6:]
+        assert db.page(7, 5) == []

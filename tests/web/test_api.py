@@ -95,11 +95,14 @@ def test_storing_needs_the_token(server, shapes, seeded_store, tmp_path):
     for token in (None, "wrong-token-of-some-length"):
         r = server.submit(upload(shapes["torus-a"]), store=True, token=token)
         assert r.status_code == 403 and "token" in r.json()["error"]
-    readonly = Server(seeded_store, tmp_path / "state", token=None)
+    readonly = Server(seeded_store, tmp_path / "state", token=None, args=("--job-time-limit", "1"))
     try:
         r = readonly.submit(upload(shapes["torus-a"]), store=True, token=server.token)
         assert r.status_code == 403 and "read-only" in r.json()["error"]
         assert readonly.client.get("/api/v1/health").json()["stores"] is False
+        late = readonly.wait(readonly.submit(**SLOW).json()["id"])  # past --job-time-limit: its worker killed
+        assert late["state"] == "failed" and "time limit (1 s)" in late["error"]
+        assert readonly.wait(readonly.submit(upload(shapes["torus-a"])).json()["id"])["state"] == "done"
     finally:
         readonly.stop()
 

@@ -381,6 +381,11 @@ class BaseStore(QueryMixin):
             for r in self._rows(f"SELECT {self._select} FROM spectra ORDER BY id")
         ]
 
+    def page(self, offset: int, limit: int) -> list[StoredShape]:
+        """``limit`` stored shapes by id after the first ``offset`` (one page of a listing; read alone)."""
+        rows = self._rows(f"SELECT {self._select} FROM spectra ORDER BY id LIMIT ? OFFSET ?", (int(limit), int(offset)))
+        return [decode_row(plain_row(r), self.location) for r in rows]
+
     def failures(self) -> list[tuple[str, str]]:
         """``(source, error)`` of every recorded failure."""
         return [(s, e) for s, e in self._rows("SELECT source, error FROM failures ORDER BY id")]

@@ -28,7 +28,7 @@ from ..geometry.read_options import ReadOptions
 from ..solve.options import SolverOptions
 from ..store.urls import is_postgres_url
 from .jobs import JobBoard, JobRecord, WorkerPool
-from .uploads import check_spec, check_upload, upload_label
+from .uploads import check_resolution, check_spec, check_upload, upload_label
 from .worker import Task, TaskResult
 
 __all__ = ["Forbidden", "Service", "ServiceConfig", "plain"]
@@ -115,6 +115,7 @@ def _options(form: dict[str, str], max_k: int) -> dict[str, Any]:
     )
     if read.h is not None and not read.h > 0:
         raise ValueError(f"h must be positive, got {read.h}")
+    check_resolution(read.resolution)
     return {
         "k": k,
         "degree": degree,
@@ -295,9 +296,8 @@ class Service:
 
     def shapes(self, offset: int, limit: int) -> dict:
         """A page of stored shapes (id, name, source, element, k)."""
-        rows = self.on_store(lambda store: store.all())
-        page = rows[offset : offset + limit]
-        return {"total": len(rows), "offset": offset, "shapes": [self._summary(r) for r in page]}
+        total, page = self.on_store(lambda store: (len(store), store.page(offset, limit)))
+        return {"total": total, "offset": offset, "shapes": [self._summary(r) for r in page]}
 
     @staticmethod
     def _summary(row: Any) -> dict:

@@ -18,8 +18,10 @@ from ..geometry.io import SHAPE_FILE_SUFFIXES
 from ..geometry.parametric.heightfield import IMAGE_SUFFIXES
 
 __all__ = [
+    "MAX_RESOLUTION",
     "UPLOAD_SUFFIXES",
     "UploadError",
+    "check_resolution",
     "check_spec",
     "check_upload",
     "private_folder",
@@ -109,8 +111,20 @@ def check_spec(spec: str) -> str:
         raise ShapeSpecError("a shape spec is a built-in shape's name with parameters, e.g. 'torus:R=2,r=0.5'")
     if text.lower().startswith("polygon:"):
         raise ShapeSpecError("polygon:FILE reads a file on the server; upload the shape instead")
-    parse_shape_spec(text)  # raises ShapeSpecError for anything but a built-in shape
+    _, params = parse_shape_spec(text)  # raises ShapeSpecError for anything but a built-in shape
+    check_resolution(params.get("resolution"))
     return text
+
+
+#: The finest resolution a client may ask for (the sphere at 400 has 3.2M triangles): beyond it the mesh alone
+#: would take the worker's memory before the memory estimate could refuse the job.
+MAX_RESOLUTION = 400
+
+
+def check_resolution(resolution: object) -> None:
+    """Refuse a resolution above :data:`MAX_RESOLUTION` (ShapeSpecError)."""
+    if resolution is not None and float(resolution) > MAX_RESOLUTION:  # type: ignore[arg-type]
+        raise ShapeSpecError(f"resolution {resolution} is finer than the service allows ({MAX_RESOLUTION})")
 
 
 def private_folder(parent: str | Path | None = None) -> Path:
