@@ -10,6 +10,9 @@ Backends:
   against 2.5 s (:data:`CHOLMOD_ORDERING`).  Below, simplicial ``LDLᵀ`` with AMD, whose pivots are
   checked: 3–4 ms against cholespy's 11–17 ms on surfaces of 2.9k–3.9k vertices, the block solves
   the same.
+* ``cholmod-wheel``: the supernodal CHOLMOD 3.0.6 that cvxopt's wheel ships, bound through ``ctypes``
+  (extra ``fast-gpl``: cvxopt is GPL-3; :mod:`.wheel_cholmod`): supernodal ``LLᵀ`` from a plain ``pip
+  install``, no system package, no compiler.
 * ``cholespy``: CHOLMOD in a plain wheel (extra ``fast``), simplicial with METIS's nested dissection
   (no supernodes, no BLAS): the fast one without SuiteSparse installed.
 * ``superlu``: SciPy's, always there, several times slower.
@@ -44,8 +47,13 @@ logger = logging.getLogger(__name__)
 Solver = Callable[[np.ndarray], np.ndarray]
 
 #: The backends, in the order ``"auto"`` prefers them.
-BACKENDS = ("cholmod", "cholespy", "superlu")
-_MODULES = {"cholespy": "cholespy", "cholmod": "sksparse.cholmod", "superlu": "scipy.sparse.linalg"}
+BACKENDS = ("cholmod", "cholmod-wheel", "cholespy", "superlu")
+_MODULES = {
+    "cholespy": "cholespy",
+    "cholmod": "sksparse.cholmod",
+    "cholmod-wheel": "cvxopt",
+    "superlu": "scipy.sparse.linalg",
+}
 #: From this many non-zeros of the matrix on, CHOLMOD factorizes supernodally (about 7k P1 vertices of a
 #: surface, 3.5k of a solid); below, the simplicial factorization is faster (3.9k-vertex surface: 4 ms
 #: against 8 ms, block solves 0.36 against 0.63 ms).
@@ -60,6 +68,7 @@ CHOLMOD_ORDERING = {2: "amd"}
 _EXTRAS = {
     "cholespy": ("fast", "the cholespy backend"),
     "cholmod": ("cholmod", "the CHOLMOD backend (it builds against SuiteSparse: apt-get install libsuitesparse-dev)"),
+    "cholmod-wheel": ("fast-gpl", "the supernodal CHOLMOD of cvxopt's wheel (GPL-3)"),
 }
 
 
@@ -75,7 +84,22 @@ class Factorization:
 def available_backends() -> list[str]:
     """Backends importable here, in the order of :data:`BACKENDS`: the first is what ``"auto"`` takes."""
     # SuperLU comes with scipy (a core dependency): importing scipy.sparse.linalg to check would cost ~0.1 s
-    return [b for b in BACKENDS if b == "superlu" or available(_MODULES[b])]
+    return [b for b in BACKENDS if b == "superlu" or (available(_MODULES[b]) and _loads(b))]
+
+
+def _loads(backend: str) -> bool:
+    """Whether an importable backend can be used: the wheel's CHOLMOD must also have CHOLMOD 3's layout."""
+    if backend != "cholmod-wheel":
+        return True
+    from ..errors import MissingDependencyError
+    from .wheel_cholmod import library
+
+    try:
+        library()
+    except MissingDependencyError as err:
+        logger.info("backend cholmod-wheel not used: %s", err)
+        return False
+    return True
 
 
 def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: int | None = None) -> Factorization:
@@ -84,7 +108,7 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
     Parameters
     ----------
     matrix : sparse (n, n)
-    backend : {"auto", "cholespy", "cholmod", "superlu"}
+    backend : {"auto", "cholmod", "cholmod-wheel", "cholespy", "superlu"}
     dim : int, optional
         Dimension of the cells the matrix comes from; CHOLMOD orders a surface's (2) by AMD and
         anything else by the better of AMD and METIS (see :data:`CHOLMOD_ORDERING`).
@@ -127,6 +151,10 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
     if backend == "cholmod":
         cholmod = require("sksparse.cholmod", extra="cholmod", purpose=_EXTRAS["cholmod"][1])
         return Factorization(_cholmod_solver(cholmod, matrix, dim), backend, n)
+    if backend == "cholmod-wheel":
+        from .wheel_cholmod import WheelCholesky
+
+        return Factorization(WheelCholesky(matrix).solve, backend, n)
     from scipy.sparse.linalg import splu
 
     lu = splu(

@@ -22,7 +22,7 @@ class SolverOptions:
     ----------
     method : {"auto", "block", "arpack", "lobpcg"}
         Eigensolver (see :func:`~shapedna.solve.smallest_eigenpairs`).
-    backend : {"auto", "cholmod", "cholespy", "superlu"}
+    backend : {"auto", "cholmod", "cholmod-wheel", "cholespy", "superlu"}
         Sparse factorization; ``"auto"`` is the fastest installed.
     check : {"auto", "deflation", "inertia", "none"}
         Completeness check of the computed eigenvalues.
