@@ -129,6 +129,24 @@ def test_no_string_from_a_client_is_opened_as_a_path(server, spec):
     assert r.status_code == 400 and "Traceback" not in r.text, r.text
 
 
+def test_an_upload_without_a_length_is_counted_while_it_streams(server):
+    boundary = "shapedna-test-boundary"
+    head = (
+        f'--{boundary}\r\nContent-Disposition: form-data; name="file"; filename="big.off"\r\n'
+        "Content-Type: application/octet-stream\r\n\r\nOFF\n"
+    ).encode()
+
+    def body():  # chunked: no Content-Length for the server to refuse up front
+        yield head
+        for _ in range(20):
+            yield b"0 " * 65536
+        yield f"\r\n--{boundary}--\r\n".encode()
+
+    headers = {"Content-Type": f"multipart/form-data; boundary={boundary}"}
+    r = server.client.post("/api/v1/jobs", content=body(), headers=headers)
+    assert r.status_code == 413 and "larger than the service's limit (1 MiB)" in r.json()["error"]
+
+
 def test_a_client_file_name_is_only_a_label(server, shapes, tmp_path):
     r = server.submit({"file": ("../../../evil.off", shapes["torus-b"].read_bytes(), "text/plain")})
     job = server.wait(r.json()["id"])
@@ -222,8 +240,11 @@ def test_twenty_concurrent_uploads_all_finish_or_get_429_and_each_shape_is_store
         assert r.status_code == 202, r.text
         return path, server.wait(r.json()["id"]), r
 
+    before = server.client.get("/api/v1/map").json()
     with ThreadPoolExecutor(20) as pool:
         results = list(pool.map(one, uploads))
+    after = server.client.get("/api/v1/map").json()  # the store changed: the cached map is not served
+    assert after["cached"] is False and len(after["ids"]) == len(before["ids"]) + 10
     assert all(job["state"] == "done" for _, job, _ in results), [j["error"] for _, j, _ in results]
     assert refused and "jobs are waiting" in refused[0]  # the queue of 4 was full at times: 429, then a retry
     for path in distinct:
