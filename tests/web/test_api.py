@@ -241,12 +241,21 @@ def test_twenty_concurrent_uploads_all_finish_or_get_429_and_each_shape_is_store
         return path, server.wait(r.json()["id"]), r
 
     before = server.client.get("/api/v1/map").json()
+    busy = [server.submit(**SLOW).json()["id"] for _ in range(2)]  # both workers busy: the queue of 4 must fill
+    for job_id in busy:
+        server.wait(job_id, until=("running",))
     with ThreadPoolExecutor(20) as pool:
-        results = list(pool.map(one, uploads))
+        pending = [pool.submit(one, path) for path in uploads]
+        deadline = time.monotonic() + 30
+        while len(refused) < 5 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        for job_id in busy:  # free the workers (killed and replaced): the queue drains
+            server.client.delete(f"/api/v1/jobs/{job_id}")
+        results = [f.result() for f in pending]
     after = server.client.get("/api/v1/map").json()  # the store changed: the cached map is not served
     assert after["cached"] is False and len(after["ids"]) == len(before["ids"]) + 10
     assert all(job["state"] == "done" for _, job, _ in results), [j["error"] for _, j, _ in results]
-    assert refused and "jobs are waiting" in refused[0]  # the queue of 4 was full at times: 429, then a retry
+    assert len(refused) >= 5 and "jobs are waiting" in refused[0]  # the queue of 4 was full: 429, then a retry
     for path in distinct:
         cli = cli_spectrum(path, tmp_path, "-k", "6")
         for p, job, _ in results:
