@@ -61,6 +61,11 @@ _OVERHEAD = 90e6
 _SURFACE_RESIDENT_PER_DOF = 700.0
 #: SuperLU's (MMD ordering) peak while factorizing, relative to CHOLMOD's: surfaces, solids.
 _SUPERLU_FILL = {2: 1.25, 3: 2.7}
+#: The wheel's supernodal CHOLMOD (backend cholmod-wheel, AMD ordering, dense supernodes) on solids, relative to
+#: the model: peak RSS of P1 cubes of 36k and 104k vertices and a P2 cube of 36k DOFs (k = 50) 0.513, 1.564 and
+#: 0.531 GB, estimated at 1.00, 1.01 and 1.08 of them with this factor (0.85, 0.80, 0.90 without).  Surfaces
+#: need none: 0.91 of the peak at 164k vertices, 1.07 at 1M.
+_WHEEL_FILL = {2: 1.0, 3: 1.5}
 _UNITS = {"": 1, "k": 1024, "m": 1024**2, "g": 1024**3, "t": 1024**4}
 
 
@@ -283,8 +288,11 @@ def _solve_bytes(n: float, nnz: float, d: int, k: int, method: str, backend: str
     else:
         peak = 70.0 * nnz + 120.0 * n ** (4 / 3)
         kept = 0.85 * peak  # 0.6–0.95
-    if (available_backends()[0] if backend == "auto" else backend) == "superlu":  # measured on P2, 36k–41k DOFs
+    resolved = available_backends()[0] if backend == "auto" else backend
+    if resolved == "superlu":  # measured on P2, 36k–41k DOFs
         peak, kept = peak * _SUPERLU_FILL[d], kept * _SUPERLU_FILL[d]
+    elif resolved == "cholmod-wheel":
+        peak, kept = peak * _WHEEL_FILL[d], kept * _WHEEL_FILL[d]
     # the basis's pages go in while the factorization runs (lanczos.BasisMemory): both are resident at its peak;
     # a surface's loaded mesh and the allocator's retained pages stay beside either
     resident = _SURFACE_RESIDENT_PER_DOF * n if d == 2 else 0.0
