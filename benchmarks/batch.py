@@ -102,8 +102,12 @@ def halves(files: list[Path]) -> tuple[list[Path], list[Path]]:
     return a, b
 
 
-def run_shapedna(files: list[Path], k: int, db: Path) -> tuple[float, float]:
-    """Wall seconds of one ``db add --jobs 2``, and the sum of the stored compute times."""
+def run_shapedna(files: list[Path], k: int, db: Path, estimate_errors: bool = False) -> tuple[float, float]:
+    """Wall seconds of one ``db add --jobs 2``, and the sum of the stored compute times.
+
+    ``db add`` estimates errors by default (a P2 solve beside the P1 one, for ``identify``); LaPy computes P1
+    only, so the like-for-like run passes ``--no-estimate-errors`` unless ``estimate_errors``.
+    """
     db.unlink(missing_ok=True)
     cmd = [
         sys.executable,
@@ -118,6 +122,7 @@ def run_shapedna(files: list[Path], k: int, db: Path) -> tuple[float, float]:
         "2",
         "--db",
         str(db),
+        "--estimate-errors" if estimate_errors else "--no-estimate-errors",
     ]
     t = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True)
@@ -150,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fetch", action="store_true", help="add Debian's libcgal-demo sample meshes")
     parser.add_argument("--cgal", type=Path, help="an unpacked CGAL data/meshes folder to add")
     parser.add_argument("--out", type=Path, default=HERE / "results" / "batch.json")
+    parser.add_argument(
+        "--estimate-errors", action="store_true", help="db add as by default, with P2 error estimates (not LaPy's work)"
+    )
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -165,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
         script.write_text(LAPY_LOOP)
         ours, lapy, compute = [], [], []
         for _ in range(args.repeat):
-            wall, comp = run_shapedna(files, args.k, work / "batch.sqlite")
+            wall, comp = run_shapedna(files, args.k, work / "batch.sqlite", args.estimate_errors)
             ours.append(wall)
             compute.append(comp)
             lapy.append(run_lapy(files, args.k, script))
