@@ -57,3 +57,33 @@ def test_uploads_are_written_privately_under_random_names(tmp_path):
     a, b = write_private(folder, b"OFF", ".off"), write_private(folder, b"OFF", ".off")
     assert a != b and a.parent == b.parent == folder and a.suffix == ".off" and len(a.stem) == 32
     assert stat.S_IMODE(os.stat(a).st_mode) == 0o600
+
+
+def test_the_served_socket_gets_tcp_nodelay_on_every_connection():
+    """Without it, Nagle's algorithm and delayed ACKs held every keep-alive response 40 ms (found measuring)."""
+    import asyncio
+    import socket
+
+    from shapedna.cli.serve import listening_socket
+
+    async def accepted_nodelay() -> int:
+        got: asyncio.Future = asyncio.get_running_loop().create_future()
+
+        class Probe(asyncio.Protocol):
+            def connection_made(self, transport) -> None:
+                sock = transport.get_extra_info("socket")
+                got.set_result(sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY))
+                transport.close()
+
+        listener = listening_socket("127.0.0.1", 0)
+        server = await asyncio.get_running_loop().create_server(Probe, sock=listener)
+        port = listener.getsockname()[1]
+        _, writer = await asyncio.open_connection("127.0.0.1", port)
+        try:
+            return await asyncio.wait_for(got, 10)
+        finally:
+            writer.close()
+            server.close()
+            await server.wait_closed()
+
+    assert asyncio.run(accepted_nodelay()) != 0

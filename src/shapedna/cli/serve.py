@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import socket
 import sys
 from pathlib import Path
 
 from .argument_types import POSITIVE, WORKER_COUNT, _int_at_least
 
-__all__ = ["add_serve_parser", "cmd_serve"]
+__all__ = ["add_serve_parser", "cmd_serve", "listening_socket"]
 
 PORT = _int_at_least(0, "a port number")
 QUEUE = _int_at_least(1, "a positive queue length")
@@ -52,10 +53,21 @@ def add_serve_parser(sub: argparse._SubParsersAction) -> None:
     sv.set_defaults(func=cmd_serve)
 
 
+def listening_socket(host: str, port: int) -> socket.socket:
+    """The bound TCP socket the service listens on (port 0: any free one).
+
+    Made with ``IPPROTO_TCP`` named: asyncio sets ``TCP_NODELAY`` only on sockets that say so, and without
+    it Nagle's algorithm and the client's delayed ACK hold every keep-alive response 40 ms.
+    """
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind((host, port))
+    return sock
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     """``shapedna serve``: run until interrupted."""
-    import socket
-
     from .._optional import require
     from ..web import Service, ServiceConfig, create_app
 
@@ -71,12 +83,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
     )
     app = create_app(config, Service(config))  # a bad store or token file: one line, before serving
-    # IPPROTO_TCP named: asyncio sets TCP_NODELAY only on sockets that say so (else Nagle and the client's delayed
-    # ACK hold every keep-alive response 40 ms)
-    family = socket.AF_INET6 if ":" in args.host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.bind((args.host, args.port))
+    sock = listening_socket(args.host, args.port)
     host, port = sock.getsockname()[:2]
     mode = "stores with the token" if args.token_file else "read-only"
     print(f"shapedna serve: http://{host}:{port}/ (store {args.db}; {mode})", flush=True)
