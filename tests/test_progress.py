@@ -5,16 +5,15 @@ from __future__ import annotations
 import threading
 
 from shapedna import compute_spectrum
-from shapedna.progress import report, reporting
+from shapedna.progress import PHASES, report, reporting
 
 
 def test_a_computation_reports_its_phases_in_order_and_the_error_estimates_as_nested():
     seen: list[str] = []
     with reporting(seen.append):
         compute_spectrum("sphere", k=6, resolution=12, estimate_errors=True, method="block")  # shift-invert
-    phases = ["reading", "assembling", "factorizing", "eigensolve", "error estimate"]
-    assert seen[:5] == phases
-    assert seen[5:] == [f"error estimate: {p}" for p in phases[:4]]
+    assert tuple(seen[:5]) == PHASES
+    assert seen[5:] == [f"error estimate: {p}" for p in PHASES[:4]]
 
 
 def test_the_dense_path_reports_no_factorization_and_nobody_listening_costs_nothing():

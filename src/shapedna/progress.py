@@ -16,7 +16,7 @@ import contextvars
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
-__all__ = ["PHASES", "report", "reporting"]
+__all__ = ["PHASES", "prefixed", "report", "reporting"]
 
 #: The phases a computation reports, in order.
 PHASES = ("reading", "assembling", "factorizing", "eigensolve", "error estimate")

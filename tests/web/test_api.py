@@ -213,12 +213,16 @@ def test_shapes_nearest_and_the_map_agree_with_the_library_and_the_cli(server, s
     near = server.client.get(f"/api/v1/shapes/{first.id}/nearest", params={"n": 3}).json()["nearest"]
     assert [(h["distance"], h["id"]) for h in near] == expected[:3]
     assert server.client.get("/api/v1/shapes/99999").status_code == 404
+    bad = server.client.get("/api/v1/shapes", params={"offset": "abc"})  # FastAPI's own check, in the same form
+    assert bad.status_code == 400 and bad.json() == {"error": "offset: Input should be a valid integer, unable to "
+                                                     "parse string as an integer"}  # fmt: skip
     m = server.client.get("/api/v1/map").json()
     assert m["ids"] == stored_map.ids.tolist() and m["method"] == "classical MDS"
     np.testing.assert_allclose(np.c_[m["x"], m["y"]], stored_map.coords, rtol=0, atol=1e-12)
     assert server.client.get("/api/v1/map").json()["cached"] is True
-    assert main(["mds", "--db", str(seeded_store), "-o", str(tmp_path / "map.png")]) == 0
+    assert main(["db", "mds", "--db", str(seeded_store), "-o", str(tmp_path / "map.png")]) == 0
     lines = [x.split() for x in capsys.readouterr().out.splitlines() if not x.startswith("#")]
+    assert [int(i) for i, *_ in lines] == stored_map.ids.tolist()
     np.testing.assert_allclose([[float(a), float(b)] for *_, a, b in lines], stored_map.coords, atol=1e-5, rtol=1e-5)
 
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import sys
 
-from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds
+from ..fingerprint import DEFAULT_DISTANCE, DISTANCES
 from ..solve.spectrum import ProblemKind
 from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
 from .argument_types import SHAPE_COUNT, WORKER_COUNT
@@ -276,34 +277,41 @@ def cmd_db_query(args: argparse.Namespace) -> int:
 
 
 def cmd_db_mds(args: argparse.Namespace) -> int:
-    """``shapedna db mds``: the store's fingerprints → classical MDS → figure (and the matrix)."""
+    """``shapedna db mds``: the store's map (:func:`shapedna.store.collection_map.collection_map`, what the web
+    service shows) → figure, coordinates (and the matrix)."""
     from ..plot import plot_mds, short_names
+    from ..store.collection_map import EXACT_LIMIT, collection_map
 
     problem = ProblemKind.of(args.dim, args.bc)  # the kind --bc asks for (Spectrum.problem)
     with open_store(args.db, readonly=True) as db:
-        ids, d = db.pairwise_distances(
-            problem=problem, normalization=args.normalization, n=args.n, method=args.distance, reweight=args.reweight
-        )
-        if len(ids) == 0:
-            raise ValueError(f"{db.location} holds no {args.dim}-D {args.bc} spectra (see --bc, --dim)")
-        rows = db.get_many([int(i) for i in ids])
+        try:
+            found = collection_map(
+                db, problem=problem, normalization=args.normalization, n=args.n, distance=args.distance,
+                reweight=args.reweight, exact_limit=math.inf if args.matrix else EXACT_LIMIT,
+            )  # fmt: skip
+        except ValueError as err:
+            if "holds no comparable spectrum" not in str(err):
+                raise
+            raise ValueError(f"{db.location} holds no {args.dim}-D {args.bc} spectra (see --bc, --dim)") from None
+        rows = db.get_many([int(i) for i in found.ids])
         counts = sorted({r.spectrum.n_nonzero for r in rows})
     if len(rows) < 3:
         raise ValueError(f"an MDS map needs at least 3 shapes; {_redacted(args.db)} has {len(rows)} of this kind")
-    n = args.n or (counts[0] if len(counts) == 1 else f"{counts[0]}–{counts[-1]} per pair")
-    coords, explained = classical_mds(d)
+    n = found.length or args.n or (counts[0] if len(counts) == 1 else f"{counts[0]}–{counts[-1]} per pair")
     labels = short_names([r.name for r in rows])  # file names, not their folders
     groups = [r.tags[0] if r.tags else "untagged" for r in rows]
-    path, _ = plot_mds(coords, labels, args.output, explained=explained, groups=groups)
+    path, _ = plot_mds(found.coords, labels, args.output, explained=found.explained, groups=groups)
     out = sys.stderr if args.matrix == "-" else sys.stdout
     print(
-        f"# {len(rows)} stored shapes, n = {n}, {args.normalization}, {args.distance}; "
-        f"{100 * explained:.1f} % of the variance in 2-D",
+        f"# {len(rows)} stored shapes, n = {n}, {args.normalization}, {args.distance}, {found.method}; "
+        f"{100 * found.explained:.1f} % of the variance in 2-D",
         file=out,
     )
+    for row, label, (x, y) in zip(rows, labels, found.coords, strict=True):
+        print(f"{row.id:>6} {label:<30} {x:>12.6g} {y:>12.6g}", file=out)
     print(f"# wrote {path}", file=out)
     if args.matrix:
-        written = write_matrix(d, labels, args.matrix)
+        written = write_matrix(found.distances, labels, args.matrix)
         if written is not None:
             print(f"# wrote {written}", file=out)
     return 0

@@ -1,4 +1,4 @@
-"""``shapedna mds``: a 2-D map of shapes — of the INPUTs given, or of a whole store (``--db``)."""
+"""``shapedna mds``: a 2-D map of the shapes given (a store's: ``shapedna db mds``)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES, classical_mds, compared_length, distance_matrix, fingerprint
 from .argument_groups import add_fingerprint_options, add_spectrum_options
-from .inputs import open_store, spectrum_of
+from .inputs import spectrum_of
 from .matrix_output import write_matrix
 
 __all__ = ["add_mds_parser", "cmd_mds"]
@@ -24,14 +24,7 @@ def add_mds_parser(sub: argparse._SubParsersAction) -> None:
         description="Fingerprint every INPUT (same options for all), embed the distance matrix in the plane by "
         "classical MDS and plot it.",
     )
-    md.add_argument(
-        "inputs", metavar="INPUT", nargs="*", help="shapes, spectrum files (.json, .ev), folders, globs (or --db)"
-    )
-    md.add_argument(
-        "--db",
-        help="map every stored shape of the commonest kind instead (classical MDS; PCA above 2,000 shapes: "
-        "shapedna.store.collection_map, what the web service's map shows)",
-    )
+    md.add_argument("inputs", metavar="INPUT", nargs="+", help="shapes, spectrum files (.json, .ev), folders, globs")
     add_spectrum_options(md)
     add_fingerprint_options(md)
     md.add_argument(
@@ -67,12 +60,6 @@ def cmd_mds(args: argparse.Namespace) -> int:
     """``shapedna mds``: fingerprints → distance matrix → classical MDS → figure (and the matrix)."""
     from ..plot import plot_mds
 
-    if args.db:
-        if args.inputs:
-            raise ValueError("give INPUTs or --db, not both")
-        return _store_map(args)
-    if not args.inputs:
-        raise ValueError("give the shapes to map (INPUT ...) or a store (--db STORE)")
     spectra = [spectrum_of(x, args) for x in args.inputs]
     d, lengths = _pairwise(spectra, args)
     coords, explained = classical_mds(d)
@@ -97,26 +84,4 @@ def cmd_mds(args: argparse.Namespace) -> int:
         written = write_matrix(d, labels, args.matrix)
         if written is not None:
             print(f"# wrote {written}", file=out)
-    return 0
-
-
-def _store_map(args: argparse.Namespace) -> int:
-    """``mds --db``: the store's map by :func:`shapedna.store.collection_map.collection_map`."""
-    from ..plot import plot_mds
-    from ..store.collection_map import collection_map
-
-    with open_store(args.db, readonly=True) as db:
-        found = collection_map(db, normalization=args.normalization, n=args.n)
-        rows = db.get_many([int(i) for i in found.ids])
-    labels = [Path(r.name or r.spectrum.source).name or f"#{r.id}" for r in rows]
-    path, _ = plot_mds(found.coords, labels, args.output, explained=found.explained)
-    kind = f"{found.problem.dim}-D, {'Dirichlet' if found.problem.dirichlet else 'Neumann or closed'}"
-    length = f", n = {found.length}" if found.length else ""
-    print(
-        f"# {len(rows)} stored shapes ({kind}), {found.method}{length}, {args.normalization}, log-rms; "
-        f"{100 * found.explained:.1f} % of the variance in 2-D"
-    )
-    for row, label, (x, y) in zip(rows, labels, found.coords, strict=True):
-        print(f"{row.id:>6} {label:<30} {x:>12.6g} {y:>12.6g}")
-    print(f"# wrote {path}")
     return 0

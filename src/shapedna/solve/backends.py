@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 from types import ModuleType
 
 import numpy as np
@@ -87,8 +88,10 @@ def available_backends() -> list[str]:
     return [b for b in BACKENDS if b == "superlu" or (available(_MODULES[b]) and _loads(b))]
 
 
+@cache
 def _loads(backend: str) -> bool:
-    """Whether an importable backend can be used: the wheel's CHOLMOD must also have CHOLMOD 3's layout."""
+    """Whether an importable backend can be used: the wheel's CHOLMOD must also have CHOLMOD 3's layout (asked
+    once per process: a refusal is not tried again on every ``auto``)."""
     if backend != "cholmod-wheel":
         return True
     from ..errors import MissingDependencyError

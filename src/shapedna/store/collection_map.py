@@ -6,7 +6,7 @@ log-fingerprints divided by √n, so for a collection whose spectra all have the
 maps coincide (up to the axes' signs, fixed here the same way).  Up to :data:`EXACT_LIMIT` shapes the
 map is classical MDS of the pairwise distances, each pair on its own common length (what ``db query``
 ranks on); above it, PCA of the log-fingerprints at one common length, linear in the collection's
-size.  ``shapedna mds --db`` and the web service's map both call :func:`collection_map`.
+size.  ``shapedna db mds`` and the web service's map both call :func:`collection_map`.
 """
 
 from __future__ import annotations
@@ -49,6 +49,8 @@ class CollectionMap:
         The kind of spectra mapped (other kinds are not comparable and left out).
     length : int or None
         PCA: the common number of values each fingerprint was cut to (shapes with fewer are left out).
+    distances : (m, m) array or None
+        Classical MDS: the distance matrix it embedded.
     """
 
     ids: np.ndarray
@@ -57,6 +59,7 @@ class CollectionMap:
     method: str
     problem: ProblemKind
     length: int | None = None
+    distances: np.ndarray | None = None
 
 
 def _signs(coords: np.ndarray) -> np.ndarray:
@@ -92,9 +95,14 @@ def collection_map(
     problem: ProblemKind | None = None,
     normalization: str = DEFAULT_NORMALIZATION,
     n: int | None = None,
-    exact_limit: int = EXACT_LIMIT,
+    distance: str = "log-rms",
+    reweight: bool = False,
+    exact_limit: float = EXACT_LIMIT,
 ) -> CollectionMap:
     """The map of every comparable stored spectrum of kind ``problem`` (default: the commonest kind).
+
+    ``distance`` is any of :data:`shapedna.fingerprint.DISTANCES`; above ``exact_limit`` shapes and for
+    ``"log-rms"`` or ``"euclidean"`` (the distances PCA reproduces) the map is PCA, otherwise classical MDS.
 
     Raises
     ------
@@ -107,18 +115,20 @@ def collection_map(
     m = sum(sizes[problem].values())
     if m == 0:
         raise ValueError(f"store {store.location} holds no comparable spectrum to map; add shapes with `db add`")
-    if m <= exact_limit:
-        ids, d = store.pairwise_distances(problem=problem, normalization=normalization, n=n)
+    if m <= exact_limit or distance not in ("log-rms", "euclidean"):
+        ids, d = store.pairwise_distances(
+            problem=problem, normalization=normalization, n=n, method=distance, reweight=reweight
+        )
         coords, explained = classical_mds(d)
-        return CollectionMap(ids, coords, explained, "classical MDS", problem)
+        return CollectionMap(ids, coords, explained, "classical MDS", problem, distances=d)
     # PCA at the longest length that at least 95 % of the shapes have (the others are left out, and said so)
     length = max(c for c in sizes[problem] if sum(v for k, v in sizes[problem].items() if k >= c) >= 0.95 * m)
     if n is not None:
         length = min(length, int(n))
-    ids, f = store.fingerprint_matrix(length, normalization=normalization, problem=problem)
+    ids, f = store.fingerprint_matrix(length, normalization=normalization, reweight=reweight, problem=problem)
     left = m - len(ids)
     if left:
         logger.warning("map of %s: %d shapes with fewer than %d values left out", store.location, left, length)
-    coords, explained = pca_map(np.log(f) / np.sqrt(length))
+    coords, explained = pca_map(np.log(f) / np.sqrt(length) if distance == "log-rms" else f)
     order = np.argsort(ids)
     return CollectionMap(np.asarray(ids)[order], coords[order], explained, "PCA", problem, length)

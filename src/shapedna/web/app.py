@@ -72,35 +72,60 @@ _HEADERS = [
 
 
 class _Guard:
-    """Pure ASGI middleware: refuse a body announced larger than the limit (413, before reading it) and add the
-    security headers to every response (a pure one: no extra task and stream per request)."""
+    """Pure ASGI middleware: the body size limit — refused by its announced length before it is read, and
+    counted while it streams in (a chunked upload has no length) — and the security headers on every response."""
 
     def __init__(self, app: Any, limit: int) -> None:
-        self.app, self.limit = app, limit
+        self.app, self.limit = app, limit + 64 * 1024  # room for the multipart framing and the form's fields
 
     async def __call__(self, scope: dict, receive: Any, send: Any) -> None:
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
+        started = False
+        seen = 0
+
+        async def guarded(message: dict) -> None:
+            nonlocal started
+            if message["type"] == "http.response.start":
+                started = True
+                message = {**message, "headers": [*message.get("headers", []), *_HEADERS]}
+            await send(message)
+
+        async def counted() -> dict:
+            nonlocal seen
+            message = await receive()
+            seen += len(message.get("body", b""))
+            if seen > self.limit:
+                raise _TooLarge
+            return message
+
         length = dict(scope["headers"]).get(b"content-length", b"")
-        if length.isdigit() and int(length) > self.limit + 64 * 1024:
-            body = json.dumps({"error": f"the upload is larger than the service's limit ({self.limit / 2**20:g} MiB)"})
+        try:
+            if length.isdigit() and int(length) > self.limit:
+                raise _TooLarge
+            return await self.app(scope, counted, guarded)
+        except _TooLarge:
+            if started:  # the response is under way: nothing left to say
+                raise
+            megabytes = (self.limit - 64 * 1024) / 2**20
+            body = json.dumps({"error": f"the upload is larger than the service's limit ({megabytes:g} MiB)"})
             await send({"type": "http.response.start", "status": 413,
                         "headers": [(b"content-type", b"application/json"), *_HEADERS]})  # fmt: skip
             await send({"type": "http.response.body", "body": body.encode()})
             return None
 
-        async def guarded(message: dict) -> None:
-            if message["type"] == "http.response.start":
-                message = {**message, "headers": [*message.get("headers", []), *_HEADERS]}
-            await send(message)
 
-        return await self.app(scope, receive, guarded)
+def _validation_text(exc: Any) -> str:
+    """FastAPI's validation errors as one line: ``offset: Input should be a valid integer``."""
+    parts = [f"{'.'.join(str(x) for x in e.get('loc', ())[1:])}: {e.get('msg', '')}" for e in exc.errors()]
+    return "; ".join(parts) or "bad request"
 
 
 def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
     """The ASGI application of ``shapedna serve`` (FastAPI; extra ``web``)."""
-    fastapi = require("fastapi", extra="web", purpose="the web service")
+    require("fastapi", extra="web", purpose="the web service")  # a clear line when the extra is missing
     from fastapi import FastAPI, Request
+    from fastapi.exceptions import RequestValidationError
     from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
     from starlette.exceptions import HTTPException
 
@@ -133,10 +158,6 @@ def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
 
     app.add_middleware(_Guard, limit=limit)
 
-    @app.exception_handler(_TooLarge)
-    async def too_large(request: Request, exc: Exception) -> JSONResponse:
-        return error(413, f"the upload is larger than the service's limit ({limit / 2**20:g} MiB)")
-
     @app.exception_handler(HTTPException)
     async def http_error(request: Request, exc: HTTPException) -> JSONResponse:
         return error(exc.status_code, str(exc.detail))
@@ -152,7 +173,7 @@ def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
     handle(KeyError, 404, lambda exc: str(exc).strip("'\""))  # NotInStoreError too
     handle(StoreError, 503)
     handle(ValueError, 400)
-    handle(ArithmeticError, 400)
+    handle(RequestValidationError, 400, _validation_text)  # a bad query parameter: one line, like the rest
 
     @app.exception_handler(Exception)
     async def any_error(request: Request, exc: Exception) -> JSONResponse:
@@ -160,29 +181,14 @@ def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
         return error(500, f"internal error ({type(exc).__name__}); the server's log has the details")
 
     async def read_form(request: Request) -> tuple[dict[str, str], list[tuple[str | None, bytes]]]:
-        """The submission's fields and files, the body counted while it streams in (413 past the limit)."""
-        seen = 0
-        receive = request._receive
-
-        async def counted() -> dict:
-            nonlocal seen
-            message = await receive()
-            seen += len(message.get("body", b""))
-            if seen > limit + 64 * 1024:
-                raise _TooLarge
-            return message
-
-        request._receive = counted
+        """The submission's fields and files (the body's size is the guard's: 413 past the limit)."""
         form = await request.form(max_files=2, max_fields=32)
         fields, files = {}, []
         for key, value in form.multi_items():
             if isinstance(value, str):
                 fields[key] = value
             else:
-                data = await value.read()
-                if len(data) > limit:
-                    raise _TooLarge
-                files.append((value.filename, data))
+                files.append((value.filename, await value.read()))
         await form.close()
         return fields, files
 
@@ -303,5 +309,4 @@ def create_app(config: ServiceConfig, service: Service | None = None) -> Any:
         text = resources.files(__package__).joinpath(f"static/{name}").read_text()
         return Response(text, media_type=_STATIC[name])
 
-    del fastapi
     return app

@@ -121,10 +121,6 @@ class ClusterPool:
                     "a lower degree or a smaller k",
                 )
 
-    def worker_pids(self) -> list[int]:
-        """None here: the workers are the cluster's."""
-        return []
-
     def close(self) -> None:
         """Release every future and close the client."""
         self._stop.set()

@@ -182,10 +182,6 @@ class WorkerPool:
         self.board.update(job_id, state="cancelled", phase="cancelled", error="cancelled by the client")
         return True
 
-    def worker_pids(self) -> list[int]:
-        """Process ids of the live workers (for tests and monitoring)."""
-        return [w.process.pid for w in self._workers if w is not None and w.process.is_alive()]
-
     def close(self) -> None:
         """Stop the dispatchers and their workers."""
         for _ in self._threads:

@@ -162,8 +162,8 @@ class Service:
             self.pool = WorkerPool(
                 self.board, self._finish, jobs=config.jobs, queue_size=config.queue_size, time_limit=config.time_limit
             )
-        self._wants_store: dict[str, str | None] = {}
-        self._modes: dict[str, str] = {}
+        # what to do with a job's result, by job id: (mode, store it?, the stored name)
+        self._after: dict[str, tuple[str, bool, str | None]] = {}
 
     def on_store(self, fn: Callable[[Any], T]) -> T:
         """``fn(store)`` in the thread that owns the store (one at a time)."""
@@ -203,7 +203,8 @@ class Service:
             tasks.append(dict(label=upload_label(name), data=data, suffix=suffix))
         spec = form.get("spec")
         if spec:
-            tasks.append(dict(label=check_spec(spec), spec=check_spec(spec)))
+            spec = check_spec(spec)
+            tasks.append(dict(label=spec, spec=spec))
         mode = form.get("mode") or "identify"
         if mode not in ("identify", "verify", "compare"):
             raise ValueError(f"mode must be identify, verify or compare, got {mode!r}")
@@ -215,21 +216,18 @@ class Service:
         main = Task(job_id=record.id, options=options, view=not verify, **tasks[0])
         if verify:
             main = replace(main, pair=Task(job_id=record.id, options=options, view=False, **tasks[1]))
-        self._wants_store[record.id] = (form.get("name") or None) if store_it else False
-        self._modes[record.id] = mode
+        self._after[record.id] = (mode, store_it, form.get("name") or None)
         try:
             self.pool.submit(main)
         except Exception:
             self.board.update(record.id, state="failed", phase="failed", error="the queue is full")
-            self._wants_store.pop(record.id, None)
-            self._modes.pop(record.id, None)
+            self._after.pop(record.id, None)
             raise
         return record
 
     def _finish(self, job_id: str, result: TaskResult) -> None:
         """A worker's result → the job's final record (stored and identified when asked); dispatcher thread."""
-        wants = self._wants_store.pop(job_id, False)
-        mode = self._modes.pop(job_id, "identify")
+        mode, store_it, name = self._after.pop(job_id, ("identify", False, None))
         if result.error is not None:
             self.board.update(job_id, state="failed", phase="failed", error=result.error)
             return
@@ -246,9 +244,9 @@ class Service:
         else:
             self.board.update(job_id, phase="identifying", persist=False)
             out["identification"] = self._identify(spectrum)
-        if wants is not False:
+        if store_it:
             self.board.update(job_id, phase="storing", persist=False)
-            shape_id, written = self.on_store(lambda store: store.store(spectrum, name=wants))
+            shape_id, written = self.on_store(lambda store: store.store(spectrum, name=name))
             out["shape_id"], out["stored"] = shape_id, written
             if result.view is not None and (written or not self._view_path(f"shape-{shape_id}").exists()):
                 self._save_view(f"shape-{shape_id}", result.view)
@@ -316,8 +314,7 @@ class Service:
 
     def nearest(self, shape_id: int, n: int) -> dict:
         """The ``n`` stored shapes nearest to stored shape ``shape_id`` (itself excluded), with their distances."""
-        row = self.on_store(lambda store: store.get(shape_id))
-        hits = self.on_store(lambda store: store.query(row.spectrum, top=n + 1))
+        hits = self.on_store(lambda store: store.query(store.get(shape_id).spectrum, top=n + 1))
         found = [{"distance": d, **self._summary(r)} for d, r in hits if r.id != shape_id][:n]
         return plain({"id": shape_id, "normalization": "first", "distance": "log-rms", "nearest": found})
 

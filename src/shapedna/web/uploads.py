@@ -72,15 +72,15 @@ def check_upload(filename: str | None, head: bytes, size: int) -> str:
         No or an unknown suffix, an empty file, or content that cannot be that format (a binary file
         named ``.off``, a PNG that does not start as one, an STL of the wrong size …).
     """
-    suffix = Path(upload_label(filename)).suffix.lower()
+    label = upload_label(filename)
+    suffix = Path(label).suffix.lower()
     if suffix not in UPLOAD_SUFFIXES:
         raise UploadError(
-            f"{upload_label(filename)}: not a file the service reads (suffix {suffix or 'none'}); "
+            f"{label}: not a file the service reads (suffix {suffix or 'none'}); "
             f"send one of {', '.join(UPLOAD_SUFFIXES)}"
         )
     if size == 0:
-        raise UploadError(f"{upload_label(filename)} is empty")
-    label = upload_label(filename)
+        raise UploadError(f"{label} is empty")
     if suffix in _MAGIC and not any(head.startswith(m) or head.lstrip().startswith(m) for m in _MAGIC[suffix]):
         raise UploadError(f"{label}: its content does not start as a {suffix} file does; send the file itself")
     if suffix in _TEXT_SUFFIXES and b"\x00" in head:
