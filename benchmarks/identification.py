@@ -212,9 +212,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--same", default="", help="files that are one surface: A=B;C=D=E (see the docstring)")
     ap.add_argument("--json", help="write every outcome to this file")
+    ap.add_argument(
+        "--no-map",
+        action="store_true",
+        help="do not look for cell-for-cell mesh maps (as identify --no-map): the spectral bounds alone",
+    )
     args = ap.parse_args(argv)
     _quiet()
-    from shapedna.fingerprint import REFINE_DOF_LIMIT, decide, refinement_steps
+    from shapedna.fingerprint import REFINE_DOF_LIMIT, RatioBound, decide, refinement_steps
+    from shapedna.geometry import TriangleMesh
     from shapedna.store import Store, identify
 
     t0 = time.perf_counter()
@@ -254,7 +260,35 @@ def main(argv: list[str] | None = None) -> int:
         for x in names:
             groups[x] = set(names)
     records, lines = [], []  # lines: the suspects that were not proven right, printed at the end
-    tables, refined_tables, ranked = {}, {}, {}
+    tables, refined_tables, ranked, by_map = {}, {}, {}, {}
+    meshes: dict[tuple[str, str], object] = {}
+    maps: dict[tuple[str, str, str], object] = {}
+
+    def seed_of(f: str, kind: str) -> int:
+        return int(hashlib.sha1(f"{Path(f).name}{kind}".encode()).hexdigest()[:8], 16)
+
+    def mesh_of(f: str, kind: str):
+        """The suspect's (or stored shape's) mesh, as ``identify`` reads it for a mesh map."""
+        if (f, kind) not in meshes:
+            points, faces, why = load(f)
+            if not why and kind != "original":
+                points, faces = disguise(points, faces, kind, seed_of(f, kind))
+            meshes[f, kind] = None if why else TriangleMesh(points, faces, source=f"{Path(f).name} {kind}")
+        return meshes[f, kind]
+
+    def ratios_of(f: str, kind: str, result) -> dict:
+        """``identify``'s mesh maps: the suspect's mesh against each undecided stored shape's (at most 10)."""
+        if args.no_map or result.verdict != "undetermined":
+            return {}
+        out = {}
+        for c in result.undecided[:10]:
+            key = (f, kind, c.name)
+            if key not in maps:
+                a, b = mesh_of(f, kind), mesh_of(str(Path(args.folder) / c.name), "original")
+                maps[key] = None if a is None or b is None else RatioBound.between(a, b)
+            if maps[key] is not None:
+                out[c.id] = maps[key]
+        return out
 
     def key(f: str, kind: str, degree: int, levels: int = 0) -> str:
         return f"{f}|{kind}|{degree}|{args.k}" + (f"|L{levels}" if levels else "")
@@ -271,7 +305,7 @@ def main(argv: list[str] | None = None) -> int:
         pending = []
         table = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
         refined = {c: dict.fromkeys(OUTCOMES, 0) for c in CLASSES}
-        first_right = [0, 0]
+        first_right, mapped = [0, 0], [0]
         for split in range(args.splits):
             rng = np.random.default_rng(args.seed + split)
             ok = [f for f, _ in usable if spectrum_of(f, "original", degree) is not None]
@@ -294,6 +328,10 @@ def main(argv: list[str] | None = None) -> int:
                     if kind == "original":
                         cls = "stored alias" if truth & stored_names else "non-member"
                     result = identify(s, db)
+                    ratios = ratios_of(f, kind, result)
+                    if ratios:
+                        result = identify(s, db, ratios=ratios)
+                        mapped[0] += result.match is not None and result.match.mesh_map is not None
                     outcome = _outcome(result, truth)
                     table[cls][outcome] += 1
                     if cls in SAME_SURFACE:
@@ -315,7 +353,7 @@ def main(argv: list[str] | None = None) -> int:
                             for c in result_after.undecided
                         }
                         swap = {i: x for i, x in swap.items() if x is not None}
-                        result_after = identify(finer, db, replacements=swap)
+                        result_after = identify(finer, db, replacements=swap, ratios=ratios)
                         after, taken = _outcome(result_after, truth), taken + 1
                     if after == "undetermined":
                         pending.append((f, kind, [c.name for c in result_after.undecided], taken))
@@ -342,7 +380,7 @@ def main(argv: list[str] | None = None) -> int:
                             + (f" {c.name} at {c.distance:.3g}{bounds}" if c else "")
                             + (f"; after --refine: {after}" if after != outcome else "")
                         )
-        tables[degree], refined_tables[degree], ranked[degree] = table, refined, first_right
+        tables[degree], refined_tables[degree], ranked[degree], by_map[degree] = table, refined, first_right, mapped[0]
         return pending
 
     for i, degree in enumerate(degrees):
@@ -391,6 +429,7 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"| {c} | " + " | ".join(str(t[c][o]) for o in OUTCOMES) + " |")
         right, total = ranked[degree]
         print(f"\n`db query` at P{degree}: the original first for {right} of {total} same-surface copies")
+        print(f"copies proven by a mesh map at P{degree} (before --refine): {by_map[degree]}")
     if args.pairs:
         print("\n## Pairs of files (decided directly)\n")
         print("| pair | degree | verdict | distance | bounds | n |")
@@ -411,7 +450,14 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"| {pair} | P{degree} | different problems {sa.problem} {sb.problem} | | | |")
                     continue
                 d = decide(sa, sb)
-                print(f"| {pair} | P{degree} | {d.verdict} | {d.distance:.3g} | {d.low:.3g}–{d.high:.3g} | {d.n} |")
+                if d.verdict == "undetermined" and not args.no_map:
+                    ma, mb = mesh_of(a, "original"), mesh_of(b, "original")
+                    ratio = None if ma is None or mb is None else RatioBound.between(ma, mb)
+                    d = decide(sa, sb, ratio=ratio) if ratio is not None else d
+                how = " (mesh map)" if d.mesh_map else ""
+                print(
+                    f"| {pair} | P{degree} | {d.verdict}{how} | {d.distance:.3g} | {d.low:.3g}–{d.high:.3g} | {d.n} |"
+                )
                 records.append({"pair": pair, "degree": degree, **d.to_dict()})
     if args.json:
         Path(args.json).write_text(json.dumps({"tables": tables, "records": records}, indent=1, default=str))

@@ -170,3 +170,37 @@ def test_compare_reports_the_rule_beside_its_threshold_when_estimates_exist():
     c = compare_spectra(a, b)
     assert c.rule is not None and c.rule.verdict == "same" and c.to_dict()["rule"]["verdict"] == "same"
     assert compare_spectra(_spectrum(EXACT), b).rule is None
+
+
+def test_a_mesh_map_decides_what_the_spectral_bounds_leave_open():
+    """A RatioBound is a proof on the exact eigenvalues: intersected with the spectral interval."""
+    from shapedna.fingerprint import RatioBound
+
+    wide = 0.05  # coarse meshes: undetermined by their spectra alone
+    suspect = _with_errors(EXACT * 4.0, wide * EXACT * 4.0, 1.0)  # the stored shape at half the size
+    stored = _with_errors(EXACT, wide * EXACT, 1.0)
+    assert decide(suspect, stored).verdict == "undetermined"
+    exact_copy = RatioBound(4.0 * (1 - 1e-9), 4.0 * (1 + 1e-9), "a map")
+    d = decide(suspect, stored, ratio=exact_copy)
+    assert d.verdict == "same" and d.high < 1e-8 and d.mesh_map == "a map" and "a map" in d.reason
+    # a stored row without estimates: same by the proof, which does not rest on its spectrum
+    assert decide(suspect, _spectrum(EXACT), ratio=exact_copy).verdict == "same"
+    # under "none" the size counts: the same proof says different
+    assert decide(suspect, stored, ratio=exact_copy, normalization="none").verdict == "different"
+    # a map of a distorted copy allows |δ_i| ≤ log(c_hi/c_lo): at 2τ it leaves the pair open, never "same"
+    loose = RatioBound(4.0, 4.0 * np.exp(2 * TAU))
+    assert decide(suspect, stored, ratio=loose).verdict == "undetermined"
+    # at 0.5τ every δ_i is within τ/2 for "first": same
+    assert decide(suspect, stored, ratio=RatioBound(4.0, 4.0 * np.exp(0.5 * TAU))).verdict == "same"
+
+
+def test_spectral_bounds_that_contradict_a_mesh_map_give_way_with_a_note(caplog):
+    from shapedna.fingerprint import RatioBound
+
+    far = _with_errors(_moved(5 * TAU), 1e-6 * EXACT, 1.0)  # tight estimates, 5τ away
+    stored = _with_errors(EXACT, 1e-6 * EXACT, 1.0)
+    assert decide(far, stored).verdict == "different"
+    with caplog.at_level("WARNING"):
+        d = decide(far, stored, ratio=RatioBound(1 - 1e-9, 1 + 1e-9, "the map"))
+    assert d.verdict == "same" and d.notes and "contradict the map" in d.notes[0]
+    assert "contradict" in caplog.text

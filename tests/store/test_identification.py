@@ -204,7 +204,7 @@ def test_identify_refine_subdivides_a_coarse_mesh_when_a_degree_up_is_not_enough
     db = str(tmp_path / "coarse.sqlite")
     assert main(["db", "add", "icosphere:resolution=1", "torus-mesh", "--db", db, "-p", "1", "-k", "12"]) == 0
     capsys.readouterr()
-    assert main(["identify", "icosphere:resolution=1", "--db", db, "--refine"]) == 0
+    assert main(["identify", "icosphere:resolution=1", "--db", db, "--refine", "--no-map"]) == 0
     out = capsys.readouterr().out
     assert "recomputed at P2 (162 DOFs" in out  # 42 + 120 edges: the same cells
     assert "recomputed at P2 on meshes subdivided ×1 (642 DOFs" in out  # 162 + 480 edges
@@ -239,3 +239,46 @@ def test_the_polyhedral_note_is_told_by_the_shape_not_by_its_source_string():
 
     old = Spectrum.from_dict({**arrays.to_dict(), "polyhedral": None, "source": "part.stl"})
     assert old.polyhedral is None and polyhedral_note(old, "x")  # an older file: told from its source
+
+
+def _write_off(path, points, cells) -> str:
+    import meshio
+
+    meshio.write(str(path), meshio.Mesh(np.asarray(points), [("triangle", np.asarray(cells))]))
+    return str(path)
+
+
+def test_identify_and_verify_prove_a_disguised_copy_by_its_mesh_map(tmp_path, capsys):
+    """A coarse P1 mesh: its spectral bounds leave a moved, mirrored, renumbered, subdivided copy undetermined
+    (exit 4); the map between the meshes proves the copy (exit 0) without a finer spectrum."""
+    from shapedna.cli.main import main
+    from shapedna.geometry.meshing.polyhedra import torus_mesh
+
+    t = torus_mesh(resolution=10)
+    p = np.asarray(t.points)
+    original = _write_off(tmp_path / "bumpy.off", p * (1 + 0.1 * np.sin(3 * p[:, :1])), t.cells)
+    sub = load_shape(original).subdivided(1)
+    rng = np.random.default_rng(4)
+    perm = rng.permutation(sub.n_points)
+    inverse = np.empty_like(perm)
+    inverse[perm] = np.arange(len(perm))
+    matrix = 1.7 * Rotation.random(random_state=4).as_matrix() @ np.diag([-1.0, 1, 1])
+    points = (np.asarray(sub.points) @ matrix.T + 3.0)[perm]
+    copy = _write_off(tmp_path / "copy.off", points, inverse[np.asarray(sub.cells)][rng.permutation(sub.n_cells)])
+    db = str(tmp_path / "s.sqlite")
+    assert main(["db", "add", original, "torus-mesh", "--db", db, "-p", "1", "-k", "12"]) == 0
+    capsys.readouterr()
+    assert main(["identify", copy, "--db", db, "--no-map"]) == 4
+    assert "verdict: undetermined" in capsys.readouterr().out
+    assert main(["identify", copy, "--db", db]) == 0
+    out = capsys.readouterr().out
+    assert "mesh map: #1" in out and "midpoint subdivision ×1" in out and "mirrored" in out
+    assert f"verdict: copy of #1 {original}" in out
+    assert main(["identify", copy, "--db", db, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["match"]["mesh_map"].startswith("a cell-for-cell map") and data["decision"]["mesh_map"]
+    # verify: the same shape at another size, proven by the map (under "none" a change; "first" preserved)
+    assert main(["verify", original, copy, "-k", "12"]) == 3
+    assert "uniform scale" in capsys.readouterr().out
+    assert main(["verify", original, copy, "-k", "12", "--normalization", "first"]) == 0
+    assert "cell-for-cell map" in capsys.readouterr().out

@@ -10,11 +10,12 @@ from ..fingerprint import (
     SAFETY,
     SAME_SHAPE_THRESHOLD,
     SAME_SHAPE_TOLERANCE,
+    RatioBound,
     compare_spectra,
     verify,
 )
+from ..fingerprint.budget import is_polyhedral_source
 from ..geometry import load_shape
-from ..geometry.read_options import ReadOptions
 from ..solve.spectrum import ProblemKind
 from ..solve.spectrum_io import read_if_spectrum
 from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
@@ -53,6 +54,12 @@ def add_compare_parser(sub: argparse._SubParsersAction) -> None:
         default=SAME_SHAPE_THRESHOLD,
         help="mean relative difference below which A and B count as the same shape (default 0.01, i.e. 1 %%)",
     )
+    cp.add_argument(
+        "--no-map",
+        action="store_true",
+        help="do not look for a cell-for-cell map between the two meshes (a moved, renumbered or "
+        "subdivided copy, which proves the eigenvalue ratio: see identify)",
+    )
     cp.add_argument("--json", action="store_true", help="print the result as JSON")
     cp.set_defaults(func=cmd_compare)
 
@@ -64,7 +71,8 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
         help="is SUSPECT a copy of a stored shape? (copy / no copy / undetermined, with evidence)",
         description="Compute the suspect's spectrum with error estimates (degree p and p+1 on the same cells), "
         "rank the stored shapes by the RMS log-difference of their fingerprints and put the nearest to the "
-        "same-shape rule: every exact eigenvalue lies in [λ − 2e, λ − e]; the pair is the same shape when the "
+        "same-shape rule: every exact eigenvalue lies in [λ − κe, λ − e] (κ = 2.5 for P1, 5 from P2 on meshes); "
+        "the pair is the same shape when the "
         f"distance is ≤ τ (--tolerance, default {SAME_SHAPE_TOLERANCE:g}) at every end of both bounds, different "
         "when it is > τ at every end. Verdict: copy (a stored shape proven the same), no copy (every examined "
         "one proven different), undetermined (the bounds are too wide: the output says what degree or mesh "
@@ -95,6 +103,14 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
         help="when undetermined: recompute the suspect and the undecided stored shapes (from their sources) at "
         "the degree that would decide, and decide again (nothing is stored)",
     )
+    idf.add_argument(
+        "--no-map",
+        action="store_true",
+        help="when undetermined, do not read the undecided stored meshes to look for a cell-for-cell map "
+        "onto the suspect's (default: look; a mesh that is a stored one moved, mirrored, scaled, "
+        "renumbered or midpoint-subdivided is then a proven copy, its eigenvalue ratio bounded by the "
+        "map's distortion)",
+    )
     idf.add_argument("--json", action="store_true", help="print the verdict and its evidence as JSON")
     idf.set_defaults(func=cmd_identify, estimate_errors=True, degree=None, k=None)
     set_help(idf, "estimate_errors", "error estimates of the suspect, from degree p+1 (always on: the rule needs them)")
@@ -122,6 +138,12 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
         help=f"τ: RMS relative change of the eigenvalues up to which the shape is preserved "
         f"(default {PRESERVED_TOLERANCE:g})",
     )
+    vf.add_argument(
+        "--no-map",
+        action="store_true",
+        help="do not look for a cell-for-cell map between the two meshes (default: look; a renumbered, "
+        "moved or subdivided file is then proven preserved by the map)",
+    )
     vf.add_argument("--json", action="store_true", help="print the per-eigenvalue table and verdict as JSON")
     vf.add_argument(
         "--ignore-units",
@@ -135,8 +157,15 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``shapedna compare``: every distance, and a verdict with its threshold (exit 3 for different shapes)."""
     sa, sb = spectrum_of(args.a, args), spectrum_of(args.b, args)
+    ratio = _ratio_of_files(args.a, args.b, args)
     result = compare_spectra(
-        sa, sb, normalization=args.normalization, n=args.n, reweight=args.reweight, threshold=args.threshold
+        sa,
+        sb,
+        normalization=args.normalization,
+        n=args.n,
+        reweight=args.reweight,
+        threshold=args.threshold,
+        ratio=ratio,
     )
     status = 0 if result.same else NEGATIVE_VERDICT
     if args.json:
@@ -151,7 +180,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     )
     if result.rule is not None:
         r = result.rule
-        print(f"same-shape rule (error bounds of both): {r.verdict} — {r.reason}")
+        how = "error bounds of both" + (" and the mesh map" if ratio is not None else "")
+        print(f"same-shape rule ({how}): {r.verdict} — {r.reason}")
     return status
 
 
@@ -169,10 +199,15 @@ def cmd_identify(args: argparse.Namespace) -> int:
             spectrum = spectrum_of(args.input, args)
         options = {"normalization": args.normalization, "n": args.n, "top": args.top, "tolerance": args.tolerance}
         result = identify(spectrum, db, **options)
+        mapped: list[str] = []
+        if result.verdict == "undetermined" and not args.no_map and read_if_spectrum(args.input) is None:
+            options["ratios"], mapped = _mesh_maps(args, db, result)
+            if options["ratios"]:
+                result = identify(spectrum, db, **options)
         refined = []
         if args.refine and result.verdict == "undetermined" and result.resolution:
             spectrum, result, refined = _refine(args, db, spectrum, result, options)
-    notes = ([chosen] if chosen else []) + refined + list(result.notes)
+    notes = ([chosen] if chosen else []) + mapped + refined + list(result.notes)
     if args.json:
         print(json.dumps({"suspect": args.input, **result.to_dict(), "notes": notes}, indent=1))
         return _STATUS[result.verdict]
@@ -209,6 +244,11 @@ def _verdict_line(result) -> str:
     )
     c = result.match if result.match is not None else result.candidates[0]
     high = "∞" if c.distance_high is None else f"{c.distance_high:.3g}"
+    if result.verdict == "copy" and c.mesh_map:
+        return (
+            f"verdict: copy of #{c.id} {c.name} (proven by the mesh map: the exact spectra are at most {high} "
+            f"apart ≤ τ {dec.tolerance:g}; the computed ones {c.distance:.3g}, their discretization errors{runner})"
+        )
     if result.verdict == "copy":
         return (
             f"verdict: copy of #{c.id} {c.name} (distance {c.distance:.3g}, at most {high} ≤ τ {dec.tolerance:g}; "
@@ -242,6 +282,7 @@ def _refine(args, db, suspect, result, options):
     from ..fingerprint import refinement_steps
     from ..geometry import TriangleMesh
     from ..store import identify
+    from ..store.mesh_maps import load_stored
 
     if suspect.degree is None or read_if_spectrum(args.input) is not None:
         return suspect, result, []
@@ -285,14 +326,28 @@ def _refine(args, db, suspect, result, options):
     return suspect, result, done
 
 
+def _mesh_maps(args, db, result) -> tuple[dict, list[str]]:
+    """:func:`shapedna.store.mesh_maps.mesh_ratios` for a suspect file that is a mesh."""
+    from ..store.mesh_maps import mesh_ratios
+
+    if not is_polyhedral_source(args.input):
+        return {}, []
+    return mesh_ratios(_suspect_shape(args), db, result.undecided)
+
+
+def _ratio_of_files(a: str, b: str, args: argparse.Namespace) -> RatioBound | None:
+    """The mesh map's bound of ``Λ(a)/Λ(b)`` when both inputs are mesh files with a cell-for-cell map."""
+    if getattr(args, "no_map", False) or not (is_polyhedral_source(a) and is_polyhedral_source(b)):
+        return None
+    if read_if_spectrum(a) is not None or read_if_spectrum(b) is not None:
+        return None
+    options = read_options(args)
+    return RatioBound.between(load_shape(a, options), load_shape(b, options))
+
+
 def _suspect_shape(args: argparse.Namespace):
     """The suspect loaded as ``spectrum`` reads it (every reading option)."""
     return load_shape(args.input, read_options(args))
-
-
-def load_stored(row):
-    """A stored shape loaded again from its source, read as it was stored (every option its recipe records)."""
-    return load_shape(row.spectrum.source, ReadOptions.from_recipe(row.spectrum.recipe))
 
 
 def _settings_from_store(args: argparse.Namespace, db) -> str | None:
@@ -333,6 +388,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         n=args.n,
         tolerance=args.tolerance,
         ignore_units=getattr(args, "ignore_units", False),
+        ratio=_ratio_of_files(args.original, args.converted, args),
     )
     status = {"preserved": 0, "changed": NEGATIVE_VERDICT}.get(result.verdict, UNDETERMINED_VERDICT)
     if args.json:

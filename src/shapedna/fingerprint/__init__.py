@@ -15,6 +15,7 @@ from .decision import (
     PRESERVED_TOLERANCE,
     SAME_SHAPE_TOLERANCE,
     Decision,
+    RatioBound,
     compared_length,
     decide,
 )
@@ -48,6 +49,7 @@ __all__ = [
     "Decision",
     "Estimate",
     "Fingerprint",
+    "RatioBound",
     "SolidInvariants",
     "SurfaceInvariants",
     "Verification",

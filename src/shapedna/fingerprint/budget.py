@@ -40,6 +40,7 @@ from .decision import (
     SAFETY,
     SAME_SHAPE_TOLERANCE,
     Decision,
+    RatioBound,
     compared_length,
     decide,
     log_bounds,
@@ -227,6 +228,7 @@ def verify(
     n: int | None = None,
     tolerance: float = PRESERVED_TOLERANCE,
     ignore_units: bool = False,
+    ratio: RatioBound | None = None,
 ) -> Verification:
     """Whether ``converted`` has the spectrum of ``original``: the same-shape rule with τ = ``tolerance``.
 
@@ -245,6 +247,11 @@ def verify(
         (default :data:`~shapedna.fingerprint.decision.PRESERVED_TOLERANCE`).
     ignore_units : bool
         Compare spectra whose recorded length units (CAD models, ``--unit``) differ.
+    ratio : RatioBound, optional
+        Proven bounds of ``Λ_i(original)/Λ_i(converted)`` from a cell-for-cell map of
+        their meshes (:meth:`RatioBound.between`): a renumbered, moved or
+        midpoint-subdivided file is then "preserved" (or, under ``none``, a rescaled
+        one "changed") whatever the error estimates.
 
     Raises
     ------
@@ -273,7 +280,7 @@ def verify(
         )
     if tolerance < 0:
         raise ValueError(f"tolerance must be ≥ 0, got {tolerance}")
-    decision = decide(original, converted, normalization=normalization, n=n, tolerance=tolerance)
+    decision = decide(original, converted, normalization=normalization, n=n, tolerance=tolerance, ratio=ratio)
     n = decision.n
     fo = fingerprint(original, normalization=normalization, n=n).values
     fc = fingerprint(converted, normalization=normalization, n=n).values
@@ -283,7 +290,7 @@ def verify(
     notes = polyhedral_note(original, "the original") + polyhedral_note(converted, "the converted shape")
     scale = None
     if decision.verdict != "same" and normalization in ("none", "area") and n >= 2:
-        shape_only = decide(original, converted, normalization="first", n=n, tolerance=tolerance)
+        shape_only = decide(original, converted, normalization="first", n=n, tolerance=tolerance, ratio=ratio)
         if shape_only.verdict == "same":
             ratio = float(np.exp(np.mean(np.log(fc / fo))))
             scale = ratio**-0.5
@@ -366,6 +373,7 @@ def compare_spectra(
     n: int | None = None,
     reweight: bool = False,
     threshold: float = SAME_SHAPE_THRESHOLD,
+    ratio: RatioBound | None = None,
 ) -> Comparison:
     """Fingerprint ``a`` and ``b`` alike, measure every distance and say whether they are the same shape.
 
@@ -378,15 +386,17 @@ def compare_spectra(
         Values compared (default: all non-zero eigenvalues both have).
     threshold : float
         Mean relative difference of the values below which they are the same shape.
+    ratio : RatioBound, optional
+        Proven bounds of ``Λ_i(a)/Λ_i(b)`` (a mesh map) for the rule's verdict.
     """
     n = compared_length(a.n_nonzero, b.n_nonzero, n=n)
     fa = fingerprint(a, normalization=normalization, n=n, reweight=reweight)
     fb = fingerprint(b, normalization=normalization, n=n, reweight=reweight)
     mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
-    bounded = all(x.errors is not None or x.degree is None for x in (a, b))
+    bounded = ratio is not None or all(x.errors is not None or x.degree is None for x in (a, b))
     rule = None
     if bounded and not reweight and normalization in ("first", "slope", "area", "none") and a.problem == b.problem:
-        rule = decide(a, b, normalization=normalization, n=n, tolerance=SAME_SHAPE_TOLERANCE)
+        rule = decide(a, b, normalization=normalization, n=n, tolerance=SAME_SHAPE_TOLERANCE, ratio=ratio)
     return Comparison(
         n=n,
         normalization=normalization,

@@ -54,6 +54,23 @@ estimates has unknown bounds: ``T_high = ∞`` (never "same"); for ``T_low`` it
 borrows the other spectrum's relative widths (what older stores relied on), so
 a large difference can still say "different".
 
+A proof from the geometry
+-------------------------
+When the two shapes are meshes with a verified cell-for-cell map (a moved,
+mirrored, scaled, renumbered or midpoint-subdivided copy:
+:mod:`shapedna.geometry.mesh.correspondence`), the map's distortion proves
+``c_lo ≤ Λ_i^a/Λ_i^b ≤ c_hi`` for every exact eigenvalue (min–max, no error
+estimate involved) — a :class:`RatioBound`.  In log-fingerprint space that is
+``δ_i ∈ [log c_lo − log c_hi, log c_hi − log c_lo]`` for ``first`` and
+``slope``, ``[log c_lo, log c_hi]`` for ``none`` (plus the exact
+``(2/d)·log(|a|/|b|)`` for ``area``); :func:`decide` intersects it with the
+spectral interval (both are proven, so the truth is in both) and decides on
+the intersection.  For an exact copy ``c_hi/c_lo − 1`` is about 10⁻⁹, so the
+pair is "same" however wide the spectra's error bounds, and a spectrum stored
+without estimates may then be "same" too: the proof does not rest on it.
+Vertex noise distorts the worst cells (slivers) by percents, which leaves the
+spectral bounds to decide.
+
 ``τ`` is :data:`SAME_SHAPE_TOLERANCE` (1 %) for identification of copies — every
 disguise a copier applies without changing the surface (rigid motion, scale,
 renumbering, subdivision, vertex noise of 10⁻³ edge lengths: ``T`` < 10⁻⁴)
@@ -65,6 +82,7 @@ distinct real shapes are tens of percent apart — and
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -72,6 +90,8 @@ import numpy as np
 
 from ..solve import Spectrum
 from .reliability import SAFETY, SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE, safety_factor, smooth_geometry
+
+logger = logging.getLogger(__name__)
 
 __all__ = [
     "DECIDABLE_NORMALIZATIONS",
@@ -84,6 +104,7 @@ __all__ = [
     "SMOOTH_SAFETY_BY_DEGREE",
     "Decision",
     "LogBounds",
+    "RatioBound",
     "compared_length",
     "decide",
     "log_bounds",
@@ -247,6 +268,7 @@ class Decision:
     resolution: dict | None = None
     bounded: tuple[bool, bool] = (True, True)
     notes: tuple[str, ...] = field(default_factory=tuple)
+    mesh_map: str | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
@@ -262,6 +284,7 @@ class Decision:
             "reason": self.reason,
             "resolution": self.resolution,
             "error_bounds": list(self.bounded),
+            "mesh_map": self.mesh_map,
         }
 
 
@@ -269,12 +292,64 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
 
 
-def _spread(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """``dmin``, ``dmax`` per value; the intervals' half-widths scaled by ``scale`` about their centres."""
+def _signed(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of ``δ_i = g_i^a − g_i^b``; the intervals' half-widths scaled by ``scale`` about their centres."""
     ca, wa = (a.lo + a.hi) / 2, (a.hi - a.lo) / 2 * scale
     cb, wb = (b.lo + b.hi) / 2, (b.hi - b.lo) / 2 * scale
-    low, high = (ca - wa) - (cb + wb), (ca + wa) - (cb - wb)
+    return (ca - wa) - (cb + wb), (ca + wa) - (cb - wb)
+
+
+def _magnitude(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dmin``, ``dmax``: bounds of ``|δ_i|`` from bounds of ``δ_i``."""
     return np.maximum(0.0, np.maximum(low, -high)), np.maximum(np.abs(low), np.abs(high))
+
+
+def _spread(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """``dmin``, ``dmax`` per value; the intervals' half-widths scaled by ``scale`` about their centres."""
+    return _magnitude(*_signed(a, b, scale))
+
+
+@dataclass(frozen=True)
+class RatioBound:
+    """``low ≤ Λ_i(a) / Λ_i(b) ≤ high`` for every exact eigenvalue, proven outside the spectra.
+
+    A cell-for-cell map between the two meshes gives one
+    (:class:`~shapedna.geometry.mesh.correspondence.MeshMap`: a moved, mirrored,
+    scaled, renumbered or midpoint-subdivided copy has ``high/low − 1`` of about 1e-9).
+    It needs no error estimate and no saturation assumption, so :func:`decide`
+    intersects it with the spectra's bounds.
+    """
+
+    low: float
+    high: float
+    evidence: str = ""
+
+    @classmethod
+    def between(cls, a: object, b: object) -> RatioBound | None:
+        """The bound a cell-for-cell map between the meshes ``a`` and ``b`` proves, or ``None`` (no map found).
+
+        Either may be the finer (midpoint-subdivided) one; shapes that are not meshes have no map.
+        """
+        from ..geometry.mesh.correspondence import find_map
+
+        forward = find_map(b, a)  # b's cells (subdivided) onto a's: Λ(a)/Λ(b) within its ratio
+        if forward is not None:
+            return cls(forward.ratio_low, forward.ratio_high, forward.describe())
+        backward = find_map(a, b)
+        if backward is not None:
+            return cls(1.0 / backward.ratio_high, 1.0 / backward.ratio_low, backward.describe())
+        return None
+
+    def log_interval(self, normalization: str, n: int, a: Spectrum, b: Spectrum) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of ``δ_i = g_i^a − g_i^b`` for the normalized log-fingerprints (see the module docstring)."""
+        r_lo, r_hi = math.log(self.low), math.log(self.high)
+        if normalization in ("first", "slope"):  # the scale's ratio moves opposite to the eigenvalues'
+            lo, hi = np.full(n, r_lo - r_hi), np.full(n, r_hi - r_lo)
+            if normalization == "first":
+                lo[0] = hi[0] = 0.0
+            return lo, hi
+        shift = (2.0 / a.dim) * (math.log(a.measure) - math.log(b.measure)) if normalization == "area" else 0.0
+        return np.full(n, r_lo + shift), np.full(n, r_hi + shift)
 
 
 def _borrowed(known: LogBounds, unknown: LogBounds) -> LogBounds:
@@ -297,6 +372,7 @@ def decide(
     tolerance: float = SAME_SHAPE_TOLERANCE,
     min_values: int = 1,
     safety: float | None = None,
+    ratio: RatioBound | None = None,
 ) -> Decision:
     """Same shape, different shapes, or undetermined (see the module docstring for the rule and its claims).
 
@@ -314,6 +390,9 @@ def decide(
         Fewest informative values for "same" (with fewer, at most "undetermined").
     safety : float, optional
         κ (default :func:`safety_factor` of each spectrum's degree).
+    ratio : RatioBound, optional
+        Proven bounds of ``Λ_i(a)/Λ_i(b)`` (a mesh map), intersected with the spectra's:
+        with one, a pair can be "same" whatever the spectra's error estimates.
 
     Returns
     -------
@@ -348,6 +427,22 @@ def decide(
             dmin, dmax = _spread(pa, pb)
             dmax = np.full(n, np.inf)
         high = math.inf
+    notes: tuple[str, ...] = ()
+    if ratio is not None:
+        geo_lo, geo_hi = ratio.log_interval(normalization, n, a, b)
+        if all(bounded):
+            lo_s, hi_s = _signed(ga, gb)
+            lo_i, hi_i = np.maximum(lo_s, geo_lo), np.minimum(hi_s, geo_hi)
+            clash = lo_i > hi_i
+            if clash.any():  # the estimates contradict a proof: the proof stands
+                proof = ratio.evidence or "the mesh map"
+                notes = (f"the error bounds of {int(clash.sum())} values contradict {proof}",)
+                logger.warning("%s; the map's bounds are used", notes[0])
+                lo_i, hi_i = np.where(clash, geo_lo, lo_i), np.where(clash, geo_hi, hi_i)
+        else:
+            lo_i, hi_i = geo_lo, geo_hi
+        dmin, dmax = _magnitude(lo_i, hi_i)
+        high = _rms(dmax)
     low = _rms(dmin)
     if low > tolerance:
         verdict, pick = "different", int(np.argmax(dmin))
@@ -355,12 +450,15 @@ def decide(
     elif high <= tolerance and informative >= min_values:
         verdict, pick = "same", int(np.argmax(dmax))
         reason = f"even at the ends of the error bounds the distance is {high:.3g} ≤ τ = {tolerance:g}"
+        if ratio is not None:
+            proof = ratio.evidence or "a proven eigenvalue ratio"
+            reason = f"{proof}: the distance is at most {high:.3g} ≤ τ = {tolerance:g}"
     else:
         verdict = "undetermined"
         pick = int(np.argmax(np.where(np.isfinite(dmax), dmax - dmin, np.inf)))
         if informative < min_values and high <= tolerance:
             reason = f"only {informative} informative values (a copy needs at least {min_values}): compute more"
-        elif not all(bounded):
+        elif not all(bounded) and ratio is None:
             which = " and ".join(x for x, ok in (("the first", bounded[0]), ("the second", bounded[1])) if not ok)
             reason = (
                 f"{which} spectrum has no error estimates: the distance {distance:.3g} cannot be bounded above, "
@@ -379,7 +477,19 @@ def decide(
         "log_difference": float(ga.value[pick] - gb.value[pick]),
     }
     return Decision(
-        verdict, n, normalization, float(tolerance), distance, low, high, worst, reason, resolution, bounded
+        verdict,
+        n,
+        normalization,
+        float(tolerance),
+        distance,
+        low,
+        high,
+        worst,
+        reason,
+        resolution,
+        bounded,
+        notes,
+        ratio.evidence if ratio is not None else None,
     )
 
 

@@ -17,7 +17,10 @@ bounds of both spectra.  The verdict is
 
 Rows with the same content hash, or the same source stored at several k or
 degrees, are one shape: one candidate, decided on its best-bounded row.  A
-stored row without error estimates can be proven different but never the same.
+stored row without error estimates can be proven different but never the same
+by its spectrum; only a proof from the geometry can (``ratios``: a cell-for-cell
+map between the suspect's mesh and the stored one, which ``identify`` looks for
+when the spectra leave a stored shape undecided).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from ..fingerprint.decision import (
     SAFETY,
     SAME_SHAPE_TOLERANCE,
     Decision,
+    RatioBound,
     decide,
 )
 from ..solve import Spectrum
@@ -73,6 +77,7 @@ class Candidate:
     same_shape_rows: tuple[int, ...] = ()
     worst: dict = field(default_factory=dict)
     reason: str = ""
+    mesh_map: str | None = None
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
@@ -193,6 +198,7 @@ def _candidate(row: StoredShape, d: float, decision: Decision, rows: tuple[int, 
         same_shape_rows=rows,
         worst=decision.worst,
         reason=decision.reason,
+        mesh_map=decision.mesh_map,
     )
 
 
@@ -209,6 +215,7 @@ def identify(
     tolerance: float = SAME_SHAPE_TOLERANCE,
     min_values: int = MIN_VALUES,
     replacements: dict[int, Spectrum] | None = None,
+    ratios: dict[int, RatioBound] | None = None,
 ) -> Identification:
     """Whether ``suspect`` is a copy of a shape in ``store`` (see the module docstring).
 
@@ -230,6 +237,10 @@ def identify(
     replacements : dict of int to Spectrum, optional
         Spectra to decide with in place of stored rows (by id): the stored shape
         recomputed finer (``identify --refine``).
+    ratios : dict of int to RatioBound, optional
+        Proven bounds of the suspect's exact eigenvalues over a stored row's (by id):
+        a cell-for-cell map between their meshes (:func:`shapedna.geometry.mesh.correspondence.find_map`),
+        which :func:`~shapedna.fingerprint.decide` intersects with the spectral bounds.
 
     Raises
     ------
@@ -241,7 +252,7 @@ def identify(
             "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
             "(CLI: --estimate-errors is implied by `shapedna identify`)"
         )
-    replacements = replacements or {}
+    replacements, ratios = replacements or {}, ratios or {}
     examined: dict[str, list[tuple[float, StoredShape, Decision]]] = {}
     order: list[str] = []
     want = max(top, 1)
@@ -260,7 +271,13 @@ def identify(
             spectrum = replacements.get(row.id, row.spectrum)
             try:
                 decision = decide(
-                    suspect, spectrum, normalization=normalization, n=n, tolerance=tolerance, min_values=min_values
+                    suspect,
+                    spectrum,
+                    normalization=normalization,
+                    n=n,
+                    tolerance=tolerance,
+                    min_values=min_values,
+                    ratio=ratios.get(row.id),
                 )
             except ValueError as err:  # one bad row: a warning, the rest answer
                 logger.warning("stored shape #%d (%s) cannot be compared: %s; skipped", row.id, row.name, err)

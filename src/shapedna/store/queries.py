@@ -212,6 +212,12 @@ class QueryMixin:
         spectra that cannot be compared (zero modes that are not zero,
         non-finite values) are skipped with a warning naming them.
 
+        When the query spectrum has error estimates (``e_i = λ_i(P_p) − λ_i(P_{p+1})``), the
+        nearest :data:`_RERANKED` by log-RMS are ranked again on the P_{p+1} values ``λ − e``
+        of both sides (rows stored without estimates keep their distance): closer to the
+        exact spectra, so a midpoint-subdivided copy (smaller error than its coarse original)
+        ranks its original first; the distances returned are those.
+
         Euclidean and log-RMS distances (every normalization but
         ``"spectral-area"``) take the fast path of :meth:`SpectraMatrix.nearest`:
         fingerprints prepared once per setting, one vectorized scan, the
@@ -258,9 +264,16 @@ class QueryMixin:
         if not found_ids:
             return []
         ids, d = np.concatenate(found_ids), np.concatenate(found_d)
-        best = np.lexsort((ids, d))[:top]
+        rerank = log and spectrum.errors is not None and normalization != "spectral-area" and not reweight
+        best = np.lexsort((ids, d))[: max(top, _RERANKED) if rerank else top]
         ids, d = ids[best], d[best]
-        return [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
+        hits = [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
+        if rerank:  # the nearest again, by the better estimates of the exact values where both sides have them
+            hits = sorted(
+                ((_estimated_distance(spectrum, row.spectrum, normalization, n, x), row) for x, row in hits),
+                key=lambda h: (h[0], h[1].id),
+            )[:top]
+        return hits
 
     def pairwise_distances(
         self,
@@ -306,3 +319,34 @@ class QueryMixin:
                 d[np.ix_(ib, ia)] = block.T
         np.fill_diagonal(d, 0.0)
         return ids, d
+
+
+#: How many of the nearest by computed values :meth:`query` ranks again by the error-corrected values.
+_RERANKED = 20
+
+
+def _estimated_distance(a: Spectrum, b: Spectrum, normalization: str, n: int | None, computed: float) -> float:
+    """Log-RMS distance of the P_{p+1} values ``λ − e`` of ``a`` and ``b`` (``computed`` if one has no estimates)."""
+    import dataclasses
+
+    from ..fingerprint import compared_length, fingerprint
+
+    if b.errors is None or a.errors is None:
+        return computed
+    length = compared_length(a.n_nonzero, b.n_nonzero, n=n)
+    if length < 1:
+        return computed
+    try:
+        fa, fb = (
+            fingerprint(
+                dataclasses.replace(
+                    x, eigenvalues=np.where(x.eigenvalues > x.errors, x.eigenvalues - x.errors, x.eigenvalues)
+                ),
+                normalization=normalization,
+                n=length,
+            ).values
+            for x in (a, b)
+        )
+    except ValueError:  # a row whose corrected values cannot be normalized: its computed distance stands
+        return computed
+    return float(np.sqrt(np.mean(np.square(np.log(fa) - np.log(fb)))))

@@ -29,7 +29,7 @@ from ..solve.options import SolverOptions
 from ..store.urls import is_postgres_url
 from .jobs import JobBoard, JobRecord, WorkerPool
 from .uploads import check_resolution, check_spec, check_upload, upload_label
-from .worker import Task, TaskResult
+from .worker import Task, TaskResult, mesh_from
 
 __all__ = ["Forbidden", "Service", "ServiceConfig", "plain"]
 
@@ -234,16 +234,18 @@ class Service:
         spectrum = result.spectrum
         out: dict[str, Any] = {"spectrum": spectrum.to_dict(), "view": result.view is not None}
         if result.other is not None:  # verify (the CLI's defaults: no normalization) or compare
-            from ..fingerprint import compare_spectra, verify
+            from ..fingerprint import RatioBound, compare_spectra, verify
 
             out["other"] = result.other.to_dict()
+            meshes = mesh_from(result.mesh), mesh_from(result.other_mesh)
+            ratio = RatioBound.between(*meshes) if None not in meshes else None  # as the CLI: a mesh map
             if mode == "verify":
-                out["verification"] = verify(spectrum, result.other).to_dict()
+                out["verification"] = verify(spectrum, result.other, ratio=ratio).to_dict()
             else:
-                out["comparison"] = compare_spectra(spectrum, result.other).to_dict()
+                out["comparison"] = compare_spectra(spectrum, result.other, ratio=ratio).to_dict()
         else:
             self.board.update(job_id, phase="identifying", persist=False)
-            out["identification"] = self._identify(spectrum)
+            out["identification"] = self._identify(spectrum, mesh_from(result.mesh))
         if store_it:
             self.board.update(job_id, phase="storing", persist=False)
             shape_id, written = self.on_store(lambda store: store.store(spectrum, name=name))
@@ -254,11 +256,24 @@ class Service:
             self._save_view(f"job-{job_id}", result.view)
         self.board.update(job_id, state="done", phase="done", result=plain(out))
 
-    def _identify(self, spectrum: Any) -> dict:
+    def _identify(self, spectrum: Any, mesh: Any = None) -> dict:
+        """The CLI's ``identify``: the rule, and mesh maps of a mesh suspect when the spectra leave it undetermined."""
         from ..store import identify
+        from ..store.mesh_maps import mesh_ratios
+
+        def run(store: Any) -> dict:
+            result = identify(spectrum, store)
+            notes: list[str] = []
+            if result.verdict == "undetermined" and mesh is not None:
+                ratios, notes = mesh_ratios(mesh, store, result.undecided)
+                if ratios:
+                    result = identify(spectrum, store, ratios=ratios)
+            out = result.to_dict()
+            out["notes"] = notes + out["notes"]
+            return out
 
         try:
-            return plain(self.on_store(lambda store: identify(spectrum, store).to_dict()))
+            return plain(self.on_store(run))
         except ValueError as err:  # no error estimates, or nothing of its kind stored
             return {"verdict": None, "candidates": [], "notes": [str(err)]}
 

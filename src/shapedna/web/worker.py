@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import failure_text
 
-__all__ = ["VIEW_MODES", "Task", "TaskResult", "run_task", "view_of", "worker_main"]
+__all__ = ["VIEW_MODES", "Task", "TaskResult", "mesh_from", "run_task", "view_of", "worker_main"]
 
 logger = logging.getLogger(__name__)
 
@@ -55,6 +55,8 @@ class TaskResult:
     view: dict[str, np.ndarray] | None = None
     error: str | None = None
     other: Any = None  # the pair's spectrum (verify)
+    mesh: tuple[np.ndarray, np.ndarray] | None = None  # a mesh input's points and cells, for mesh maps
+    other_mesh: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def view_of(spectrum: Any, shape: Any) -> dict[str, np.ndarray]:
@@ -76,6 +78,25 @@ def view_of(spectrum: Any, shape: Any) -> dict[str, np.ndarray]:
     }
 
 
+def _mesh_of(shape: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    """A triangle or tetrahedral mesh's points and cells (what a mesh map needs); ``None`` for other shapes."""
+    from ..geometry import TetMesh, TriangleMesh
+
+    if type(shape) not in (TriangleMesh, TetMesh):
+        return None
+    return np.asarray(shape.points, dtype=np.float64), np.asarray(shape.cells)
+
+
+def mesh_from(arrays: tuple[np.ndarray, np.ndarray] | None) -> Any:
+    """The mesh of :func:`_mesh_of`'s arrays again (``None`` stays ``None``)."""
+    from ..geometry import TetMesh, TriangleMesh
+
+    if arrays is None:
+        return None
+    points, cells = arrays
+    return (TetMesh if cells.shape[1] == 4 else TriangleMesh)(points, cells)
+
+
 def run_task(task: Task, phase: Callable[[str], None] | None = None) -> TaskResult:
     """Compute ``task`` (and its pair) in this process; every failure is the result's ``error`` (the CLI's line)."""
     result = _run_one(task, phase)
@@ -84,7 +105,7 @@ def run_task(task: Task, phase: Callable[[str], None] | None = None) -> TaskResu
     other = _run_one(task.pair, (lambda p: phase(f"second input: {p}")) if phase else None)
     if other.error is not None:
         return TaskResult(task.job_id, error=f"{task.pair.label}: {other.error}")
-    return replace(result, other=other.spectrum)
+    return replace(result, other=other.spectrum, other_mesh=other.mesh)
 
 
 def _run_one(task: Task, phase: Callable[[str], None] | None) -> TaskResult:
@@ -117,7 +138,7 @@ def _run_one(task: Task, phase: Callable[[str], None] | None) -> TaskResult:
             spectrum = compute_spectrum(shape, vectors=task.view, read=read, **options)
             view = view_of(spectrum, shape) if task.view else None
             spectrum = replace(spectrum, source=task.spec or task.label, eigenvectors=None, vertex_dofs=None)
-            return TaskResult(task.job_id, spectrum=spectrum, view=view)
+            return TaskResult(task.job_id, spectrum=spectrum, view=view, mesh=_mesh_of(shape))
     except (Exception, SystemExit) as err:
         text = failure_text(err)
         if path is not None:  # the client knows its file by its own name, not by the random one
