@@ -28,6 +28,10 @@ table has a second version "after --refine": each undetermined suspect decided a
 spectra of itself and of its undecided candidates, as ``identify --refine`` does.  ``db query``'s
 first hit is scored too (the original, or a file of its group, first).
 
+Every undetermined suspect is then matched against its undecided stored shapes' meshes as
+``identify`` does (:func:`shapedna.fingerprint.RatioBound.between`: a cell-for-cell map proves the
+eigenvalue ratio; ``--no-map`` leaves it out), and the tables count the copies so proven.
+
 The rule's constants (τ, κ, the minimum number of values) are the library's,
 fixed before this runs.  Expected: 0 false copies (a non-member called a copy,
 or a copy called a copy of the wrong shape), every disguised copy "copy of the

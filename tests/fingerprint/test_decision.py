@@ -6,6 +6,7 @@ all known; the rule must say "same" inside its bound, "different" beyond it and
 "undetermined" when the bounds straddle it — at 0.99 and 1.01 of each edge.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -204,3 +205,19 @@ def test_spectral_bounds_that_contradict_a_mesh_map_give_way_with_a_note(caplog)
         d = decide(far, stored, ratio=RatioBound(1 - 1e-9, 1 + 1e-9, "the map"))
     assert d.verdict == "same" and d.notes and "contradict the map" in d.notes[0]
     assert "contradict" in caplog.text
+
+
+def test_db_query_ranks_a_finer_copy_s_original_first_by_the_corrected_values():
+    """Errors that grow with the index bend the computed fingerprint: a coarse original looks farther from its
+    fine copy than an exact decoy at 0.01; on λ − e (both with estimates) the original is at 0 and first."""
+    w = np.r_[0.0, np.arange(1, K) / (K - 1)]
+    original = _spectrum(EXACT * (1 + 0.03 * w), 0.03 * w * EXACT, source="original")
+    suspect = _spectrum(EXACT * (1 + 0.003 * w), 0.003 * w * EXACT, source="suspect")
+    decoy = _exact(EXACT * (1 + 0.003 * w) * np.exp(SIGNS * 0.01))
+    with Store(":memory:") as db:
+        db.add(original, name="original")
+        db.add(dataclasses.replace(decoy, source="decoy", source_hash="decoy"), name="decoy")
+        plain = dataclasses.replace(suspect, errors=None)
+        assert [r.name for _, r in db.query(plain, top=2)] == ["decoy", "original"]  # by the computed values
+        (d, first), *_ = db.query(suspect, top=1)
+        assert first.name == "original" and d < 1e-12

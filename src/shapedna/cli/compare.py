@@ -74,7 +74,10 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
         "same-shape rule: every exact eigenvalue lies in [λ − κe, λ − e] (κ = 2.5 for P1, 5 from P2 on meshes); "
         "the pair is the same shape when the "
         f"distance is ≤ τ (--tolerance, default {SAME_SHAPE_TOLERANCE:g}) at every end of both bounds, different "
-        "when it is > τ at every end. Verdict: copy (a stored shape proven the same), no copy (every examined "
+        "when it is > τ at every end. A suspect mesh that is a stored mesh moved, mirrored, scaled, renumbered "
+        "or midpoint-subdivided is proven the same by a cell-for-cell map between them, whose distortion bounds "
+        "the ratio of the exact eigenvalues (--no-map skips it). "
+        "Verdict: copy (a stored shape proven the same), no copy (every examined "
         "one proven different), undetermined (the bounds are too wide: the output says what degree or mesh "
         "would decide; --refine recomputes). Without --degree or -k the suspect is computed like the stored "
         "spectra of its kind (their commonest degree and k), and the output says so.",

@@ -28,7 +28,7 @@ from ..errors import EmptyMeshError, MeshError, MeshFormatError, ShapeFileNotFou
 from .mesh import quality
 from .mesh.tet import TetMesh
 from .mesh.triangle import DEGENERACY_TOLERANCE, TriangleMesh
-from .mesh.weld import weld_mode, welded_cells
+from .mesh.weld import split_bowties, weld_mode, welded_cells
 from .off_format import POINT_CLOUD_REMEDY, read_off
 
 __all__ = [
@@ -83,6 +83,10 @@ def read_mesh(path: str | Path, *, allow_degenerate: bool = False, weld: bool | 
             if path.suffix.lower() != ".ply":
                 raise
             (points, faces), tets = _own_ply(path, err), None
+    if path.suffix.lower() == ".stl" and weld_mode(weld) == "manifold" and tets is None and len(faces) == 1:
+        # STL repeats every vertex and meshio merged the copies: its bow-ties are welds the rule did not make
+        points, split, n_split = split_bowties(np.asarray(points, dtype=np.float64), faces[0])
+        faces = [split] if n_split else faces
     return mesh_from_faces(points, faces, tets, source=str(path), weld=weld, allow_degenerate=allow_degenerate)
 
 

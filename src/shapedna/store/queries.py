@@ -236,6 +236,8 @@ class QueryMixin:
         classes = [(own, None)] if np.any(counts >= own) else []
         classes += [(int(c), int(c)) for c in counts if c < own]
         log = method == "log-rms"
+        rerank = log and spectrum.errors is not None and normalization != "spectral-area" and not reweight
+        want = max(top, _RERANKED) if rerank else top
         found_ids, found_d = [], []
         for length, count in classes:
             q = fingerprint(spectrum, normalization=normalization, n=length, reweight=reweight).values
@@ -243,7 +245,7 @@ class QueryMixin:
             if fast:
                 ids, d = matrix.nearest(
                     np.log(q) if log else q,
-                    top,
+                    want,
                     normalization=normalization,
                     reweight=reweight,
                     problem=spectrum.problem,
@@ -264,8 +266,7 @@ class QueryMixin:
         if not found_ids:
             return []
         ids, d = np.concatenate(found_ids), np.concatenate(found_d)
-        rerank = log and spectrum.errors is not None and normalization != "spectral-area" and not reweight
-        best = np.lexsort((ids, d))[: max(top, _RERANKED) if rerank else top]
+        best = np.lexsort((ids, d))[:want]
         ids, d = ids[best], d[best]
         hits = [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
         if rerank:  # the nearest again, by the better estimates of the exact values where both sides have them

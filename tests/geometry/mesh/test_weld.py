@@ -100,3 +100,19 @@ def test_valid_real_surfaces_are_read_as_they_are(name):
     everything = compute_spectrum(path, k=10, weld="all")  # the old rule, still there on request
     assert load_shape(path, weld="all").nonmanifold_vertices.size > 0
     assert not np.allclose(everything.eigenvalues, as_read.eigenvalues, rtol=1e-3)
+
+
+def test_an_stl_file_of_sheets_touching_at_a_vertex_reads_as_the_sheets_apart(tmp_path):
+    """meshio merges an STL's repeated vertices before the weld rule decides: the bow-tie it makes is taken
+    apart again (two spheres touching at a point are two surfaces: two zero modes, each sphere's spectrum)."""
+    meshio = pytest.importorskip("meshio")
+    points, cells = _touching_at_a_vertex()
+    path = tmp_path / "two.stl"
+    meshio.write(path, meshio.Mesh(points, [("triangle", cells)]), binary=True)
+    apart = _eigenvalues(points, cells, weld=False)
+    shape = load_shape(path)
+    assert shape.n_components == 2 and len(shape.nonmanifold_vertices) == 0
+    # float32 coordinates in STL: agreement to single precision
+    np.testing.assert_allclose(compute_spectrum(path, k=12).eigenvalues, apart, rtol=1e-5, atol=1e-6)
+    joined = load_shape(path, weld="all")  # the merged file as meshio gives it: one bow-tie
+    assert joined.n_components == 1 and len(joined.nonmanifold_vertices) == 1

@@ -30,6 +30,14 @@ the cells' topology only, so any numbering of the vertices and cells gives the
 same mesh up to that numbering.  ``weld="all"`` welds every group (the rule
 before 0.2: a surface touching itself is then refused as non-manifold or gets
 bow-ties), ``weld=False``/``"none"`` keeps the file's cut.
+
+STL files repeat every vertex and meshio merges the exact copies before this rule
+can decide, so with ``"manifold"`` the bow-ties of a merged STL are taken apart
+afterwards (:func:`split_bowties`), as the rule would have: sheets that touch at a
+point are separate surfaces for the Laplace–Beltrami operator (a point carries no
+H¹ coupling), and finite elements that keep them joined converge to that only
+logarithmically — CGAL's ``pig.stl``, 17 sheets at 421 points, had error
+estimates of 3 % at P3, against 0.004 % taken apart.
 """
 
 from __future__ import annotations
@@ -40,7 +48,15 @@ import numpy as np
 
 from .topology import coincident_labels
 
-__all__ = ["WELD_MODES", "WELD_NOTE_PREFIX", "WELD_TOLERANCE", "weld_cells", "weld_mode", "welded_cells"]
+__all__ = [
+    "WELD_MODES",
+    "WELD_NOTE_PREFIX",
+    "WELD_TOLERANCE",
+    "split_bowties",
+    "weld_cells",
+    "weld_mode",
+    "welded_cells",
+]
 
 #: What ``weld`` may say: close cracks only (default), weld every coincident group, or none.
 WELD_MODES = ("manifold", "all", "none")
@@ -180,6 +196,41 @@ def _split(rep: np.ndarray, cells: np.ndarray, new: np.ndarray, bad: np.ndarray)
         for u in members:
             if int(u) in lonely:
                 rep[u] = u
+
+
+def split_bowties(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Every vertex where several fans of triangles meet (a bow-tie) taken apart into one vertex per fan.
+
+    What the ``manifold`` rule does to the groups it welded, for meshes whose vertices were
+    merged before it could decide (meshio merges an STL file's repeated vertices).  The
+    first fan keeps the vertex; the others get copies appended to ``points``.  Meshes with
+    collapsed triangles are returned unchanged (their error is reported later).
+
+    Returns
+    -------
+    points, cells, n_split
+        ``n_split`` bow-tie vertices were taken apart (0: the arrays as given).
+    """
+    from .topology import corner_fans
+
+    cells = np.asarray(cells)
+    if cells.ndim != 2 or cells.shape[1] != 3 or (np.diff(np.sort(cells, axis=1), axis=1) == 0).any():
+        return points, cells, 0
+    n_fans, fans = corner_fans(cells)
+    vertex_of_fan = np.empty(n_fans, dtype=np.intp)
+    vertex_of_fan[fans] = cells.ravel()
+    counts = np.bincount(vertex_of_fan, minlength=len(points))
+    if counts.max(initial=0) <= 1:
+        return points, cells, 0
+    order = np.argsort(vertex_of_fan, kind="stable")
+    at = vertex_of_fan[order]
+    first = np.r_[True, at[1:] != at[:-1]]
+    new_id = np.empty(n_fans, dtype=np.intp)
+    new_id[order[first]] = at[first]
+    extra = order[~first]
+    new_id[extra] = len(points) + np.arange(len(extra))
+    points = np.vstack([points, np.asarray(points)[vertex_of_fan[extra]]])
+    return points, new_id[fans].reshape(cells.shape), int(np.count_nonzero(counts > 1))
 
 
 def _nonmanifold_vertices(n_points: int, cells: np.ndarray) -> np.ndarray:
