@@ -366,7 +366,13 @@ def find_map(a: TriangleMesh | TetMesh, b: TriangleMesh | TetMesh, *, max_levels
             continue
         if not np.array_equal(_cell_keys(idx[ca], len(pb)), keys_b):
             continue
-        c_low, c_high, stretch = _distortion(pa, ca, pb, idx[ca])
+        try:
+            c_low, c_high, stretch = _distortion(pa, ca, pb, idx[ca])
+        except np.linalg.LinAlgError:  # a cell without area: no bound from this map
+            logger.info("a cell of %s or %s has no area: no map", a.source, b.source)
+            return None
+        if not (np.isfinite(c_low) and np.isfinite(c_high) and c_low > 0):
+            return None
         return MeshMap(levels, mirrored, scale, c_low, c_high, stretch, len(cb))
     logger.info("no cell-for-cell map found from %s onto %s", a.source, b.source)
     return None
