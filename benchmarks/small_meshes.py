@@ -140,6 +140,20 @@ def whole_process(paths: list[Path], k: int, repeat: int, work: Path) -> list[di
     return rows
 
 
+def bytecode() -> bool:
+    """Compile shapedna's modules to bytecode first, as ``pip install`` does for an installed package.
+
+    An editable install under ``PYTHONDONTWRITEBYTECODE=1`` (set on these machines) never
+    writes ``.pyc`` files, so every process would compile ~150 modules (≈100 ms) that an
+    installed wheel — and LaPy, compiled by pip — loads as bytecode.  Returns whether it compiled.
+    """
+    import compileall
+
+    import shapedna
+
+    return bool(compileall.compile_dir(str(Path(shapedna.__file__).parent), quiet=1, force=False))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("-k", type=int, default=50)
@@ -149,6 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument("--idle", action="store_true", help="only without it")
     parser.add_argument("--out", type=Path, default=HERE / "results" / "small_meshes.json")
     args = parser.parse_args(argv)
+    compiled = bytecode()
     arrays = load_arrays(args.k)
     print(f"{len(arrays)} meshes: " + ", ".join(f"{n} ({len(p)} vertices)" for n, p, _ in arrays))
     report = {}
@@ -175,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"({row['lapy_config']})  ratio {row['ratio']:.2f}"
                 )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"date": time.strftime("%Y-%m-%d %H:%M"), "k": args.k, **report}, indent=1))
+    head = {"date": time.strftime("%Y-%m-%d %H:%M"), "k": args.k, "bytecode_compiled_first": compiled}
+    args.out.write_text(json.dumps({**head, **report}, indent=1))
     return 0
 
 

@@ -195,7 +195,8 @@ def test_a_mesh_map_decides_what_the_spectral_bounds_leave_open():
     assert decide(suspect, stored, ratio=RatioBound(4.0, 4.0 * np.exp(0.5 * TAU))).verdict == "same"
 
 
-def test_spectral_bounds_that_contradict_a_mesh_map_give_way_with_a_note(caplog):
+def test_spectral_bounds_that_contradict_a_mesh_map_leave_the_pair_undetermined_with_a_note(caplog):
+    """A map and estimates that do not meet are not about the same spectra: nothing is proven, either way."""
     from shapedna.fingerprint import RatioBound
 
     far = _with_errors(_moved(5 * TAU), 1e-6 * EXACT, 1.0)  # tight estimates, 5τ away
@@ -203,8 +204,8 @@ def test_spectral_bounds_that_contradict_a_mesh_map_give_way_with_a_note(caplog)
     assert decide(far, stored).verdict == "different"
     with caplog.at_level("WARNING"):
         d = decide(far, stored, ratio=RatioBound(1 - 1e-9, 1 + 1e-9, "the map"))
-    assert d.verdict == "same" and d.notes and "contradict the map" in d.notes[0]
-    assert "contradict" in caplog.text
+    assert d.verdict == "undetermined" and d.high == np.inf and "contradict the map" in d.reason
+    assert d.to_dict()["notes"] and "contradict" in caplog.text
 
 
 def test_db_query_ranks_a_finer_copy_s_original_first_by_the_corrected_values():

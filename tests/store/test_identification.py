@@ -272,11 +272,18 @@ def test_identify_and_verify_prove_a_disguised_copy_by_its_mesh_map(tmp_path, ca
     assert "verdict: undetermined" in capsys.readouterr().out
     assert main(["identify", copy, "--db", db]) == 0
     out = capsys.readouterr().out
-    assert "mesh map: #1" in out and "midpoint subdivision ×1" in out and "mirrored" in out
+    assert "mesh map: #1" in out and "midpoint-subdivided ×1" in out and "mirrored" in out
     assert f"verdict: copy of #1 {original}" in out
     assert main(["identify", copy, "--db", db, "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["match"]["mesh_map"].startswith("a cell-for-cell map") and data["decision"]["mesh_map"]
+    # the stored file replaced by another shape with the same cells: its map would prove nothing about the
+    # stored spectrum, so there is none (the content hash differs from the row's)
+    stretched = load_shape(original)
+    _write_off(tmp_path / "bumpy.off", np.asarray(stretched.points) @ np.diag([1.06, 1, 0.95]), stretched.cells)
+    assert main(["identify", copy, "--db", db]) == 4
+    assert "no longer holds the mesh that was stored" in capsys.readouterr().out
+    _write_off(tmp_path / "bumpy.off", stretched.points, stretched.cells)
     # verify: the same shape at another size, proven by the map (under "none" a change; "first" preserved)
     assert main(["verify", original, copy, "-k", "12"]) == 3
     assert "uniform scale" in capsys.readouterr().out

@@ -204,7 +204,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         result = identify(spectrum, db, **options)
         mapped: list[str] = []
         if result.verdict == "undetermined" and not args.no_map and read_if_spectrum(args.input) is None:
-            options["ratios"], mapped = _mesh_maps(args, db, result)
+            options["ratios"], mapped = _mesh_maps(args, db, result, spectrum)
             if options["ratios"]:
                 result = identify(spectrum, db, **options)
         refined = []
@@ -329,13 +329,16 @@ def _refine(args, db, suspect, result, options):
     return suspect, result, done
 
 
-def _mesh_maps(args, db, result) -> tuple[dict, list[str]]:
-    """:func:`shapedna.store.mesh_maps.mesh_ratios` for a suspect file that is a mesh."""
+def _mesh_maps(args, db, result, spectrum) -> tuple[dict, list[str]]:
+    """:func:`shapedna.store.mesh_maps.mesh_ratios` for a suspect file that is a mesh (the one its spectrum is of)."""
     from ..store.mesh_maps import mesh_ratios
 
     if not is_polyhedral_source(args.input):
         return {}, []
-    return mesh_ratios(_suspect_shape(args), db, result.undecided)
+    suspect = _suspect_shape(args)
+    if spectrum.source_hash and suspect.content_hash() != spectrum.source_hash:
+        return {}, [f"mesh map: {args.input} changed while it was read: no map"]
+    return mesh_ratios(suspect, db, result.undecided)
 
 
 def _ratio_of_files(a: str, b: str, args: argparse.Namespace) -> RatioBound | None:

@@ -285,6 +285,7 @@ class Decision:
             "resolution": self.resolution,
             "error_bounds": list(self.bounded),
             "mesh_map": self.mesh_map,
+            "notes": list(self.notes),
         }
 
 
@@ -434,15 +435,21 @@ def decide(
             lo_s, hi_s = _signed(ga, gb)
             lo_i, hi_i = np.maximum(lo_s, geo_lo), np.minimum(hi_s, geo_hi)
             clash = lo_i > hi_i
-            if clash.any():  # the estimates contradict a proof: the proof stands
+            if clash.any():  # a proof and the estimates disagree: one of them is not of these spectra
                 proof = ratio.evidence or "the mesh map"
-                notes = (f"the error bounds of {int(clash.sum())} values contradict {proof}",)
-                logger.warning("%s; the map's bounds are used", notes[0])
-                lo_i, hi_i = np.where(clash, geo_lo, lo_i), np.where(clash, geo_hi, hi_i)
+                notes = (
+                    f"the error bounds of {int(clash.sum())} values contradict {proof}: the map may not be of "
+                    "the meshes these spectra were computed from, or the estimates fail; nothing is proven",
+                )
+                logger.warning("%s", notes[0])
         else:
             lo_i, hi_i = geo_lo, geo_hi
-        dmin, dmax = _magnitude(lo_i, hi_i)
-        high = _rms(dmax)
+            clash = np.zeros(n, dtype=bool)
+        if clash.any():
+            dmin, dmax, high = np.zeros(n), np.full(n, np.inf), math.inf
+        else:
+            dmin, dmax = _magnitude(lo_i, hi_i)
+            high = _rms(dmax)
     low = _rms(dmin)
     if low > tolerance:
         verdict, pick = "different", int(np.argmax(dmin))
@@ -458,6 +465,8 @@ def decide(
         pick = int(np.argmax(np.where(np.isfinite(dmax), dmax - dmin, np.inf)))
         if informative < min_values and high <= tolerance:
             reason = f"only {informative} informative values (a copy needs at least {min_values}): compute more"
+        elif notes:
+            reason = notes[0]
         elif not all(bounded) and ratio is None:
             which = " and ".join(x for x, ok in (("the first", bounded[0]), ("the second", bounded[1])) if not ok)
             reason = (

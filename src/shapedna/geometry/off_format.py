@@ -93,6 +93,7 @@ def read_off(path: str | Path) -> tuple[np.ndarray, list[np.ndarray]]:
     return points, faces
 
 
+_LEADING_BLANK = re.compile(r"(?:[ \t]*\r?\n)*")
 _OFF_HEAD = re.compile(r"\s*OFF\s+(\d+)\s+(\d+)\s+\d+[ \t]*\r?\n")
 
 
@@ -111,12 +112,13 @@ def read_line_triangle_off(text: str) -> tuple[np.ndarray, list[np.ndarray]] | N
     # numpy < 2 reads "1.5" as the integer 1 with only a DeprecationWarning: the token path then
     if not _LOADTXT_STRICT or nv <= 0 or nf <= 0 or text.count("\n", head.end()) + 1 < nv + nf:
         return None
+    start = _LEADING_BLANK.match(text, head.end()).end()  # blank lines between the header and the data
     stream = io.StringIO(text)
-    stream.seek(head.end())
+    stream.seek(start)
     try:  # no warning filters: they are process-wide, and files are read in threads (Dask workers)
         # loadtxt warns on blank lines within max_rows (comments stripped leave them): the token path takes those
-        blank = _BLANK_LINE.search(text, head.end() - 1)
-        if _DATA.search(text, head.end()) is None or (blank is not None and _DATA.search(text, blank.end())):
+        blank = _BLANK_LINE.search(text, start - 1)
+        if _DATA.search(text, start) is None or (blank is not None and _DATA.search(text, blank.end())):
             return None
         points = np.loadtxt(stream, dtype=np.float64, max_rows=nv, ndmin=2, comments=None)
         if _DATA.search(text, stream.tell()) is None:  # no face rows at all

@@ -5,7 +5,8 @@ triangle (or tetrahedral) meshes, a verified cell-for-cell map between them
 (:func:`shapedna.geometry.mesh.correspondence.find_map`) proves the ratio of their
 exact eigenvalues (:class:`~shapedna.fingerprint.RatioBound`).  The stored mesh is
 read again from the row's source, as it was stored (the options its recipe records);
-a source that is gone or is not a mesh file is passed over with a note.
+a source that is gone, is not a mesh file, or no longer holds the stored mesh (its content
+hash differs from the row's) is passed over with a note.
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ def load_stored(row: StoredShape) -> Any:
 def mesh_ratios(suspect: Any, store: Any, undecided: list, *, limit: int = MAP_CANDIDATES) -> tuple[dict, list[str]]:
     """The proven eigenvalue ratios of ``suspect`` over each undecided stored shape with a mesh map.
 
+    A map proves something about the stored *spectrum* only if the mesh read again is the one it
+    was computed from: a source whose content hash is not the row's gives no map.
+
     Parameters
     ----------
     suspect : Shape
@@ -55,11 +59,19 @@ def mesh_ratios(suspect: Any, store: Any, undecided: list, *, limit: int = MAP_C
     for c in undecided[:limit]:
         if not is_polyhedral_source(c.source):
             continue
+        row = store.get(c.id)
         try:
-            ratio = RatioBound.between(suspect, load_stored(store.get(c.id)))
+            stored = load_stored(row)
         except (ValueError, OSError) as err:
             notes.append(f"mesh map: #{c.id} {c.name} could not be read from {c.source!r}: {err}")
             continue
+        if stored.content_hash() != row.spectrum.source_hash:  # edited, moved, or another file of that name
+            notes.append(
+                f"mesh map: #{c.id} {c.name}: {c.source!r} no longer holds the mesh that was stored "
+                "(its content hash differs): no map"
+            )
+            continue
+        ratio = RatioBound.between(suspect, stored)
         if ratio is not None:
             ratios[c.id] = ratio
             notes.append(f"mesh map: #{c.id} {c.name}: {ratio.evidence}")

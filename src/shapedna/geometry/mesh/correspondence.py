@@ -109,10 +109,10 @@ class MeshMap:
 
     def describe(self) -> str:
         """One line: what the map is and what it proves."""
-        how = "itself" if self.levels == 0 else f"its midpoint subdivision ×{self.levels}"
+        how = "" if self.levels == 0 else f", the first midpoint-subdivided ×{self.levels}"
         mirror = ", mirrored" if self.mirrored else ""
         return (
-            f"a cell-for-cell map of {self.n_cells} cells onto {how} (scale {self.scale:.6g}{mirror}, "
+            f"a cell-for-cell map between the meshes ({self.n_cells} cells{how}; scale {self.scale:.6g}{mirror}, "
             f"largest cell distortion σ₁/σ_d = {self.max_stretch:.6g}) proves every exact eigenvalue ratio "
             f"in [{self.ratio_low:.9g}, {self.ratio_high:.9g}]"
         )
@@ -159,8 +159,34 @@ def _cell_keys(cells: np.ndarray, n: int) -> np.ndarray:
     return np.sort(np.ascontiguousarray(s).view([("", np.int64)] * s.shape[1]).ravel())
 
 
-def _distortion(pa: np.ndarray, ca: np.ndarray, pb: np.ndarray, cb: np.ndarray) -> tuple[float, float, float]:
-    """``C_low``, ``C_high`` and the largest ``σ_1/σ_d`` of the affine cell maps ``a → b`` (same numbering)."""
+def _rounding_margin(pa: np.ndarray, ca: np.ndarray, ga: np.ndarray, levels: int) -> float:
+    """Relative error of the computed singular values, bounded generously from floating-point error models.
+
+    Two sources: the Cholesky factorization and eigensolve of the Gram matrices lose about
+    ``eps · cond(G_a)`` (a sliver's condition is its shape ratio squared), and the midpoints of a
+    subdivision are rounded coordinates, which moves a cell's edges by ``eps · |x| / ℓ`` relative
+    to its shortest edge ``ℓ`` (for a mesh far from the origin that dominates).
+    """
+    eps = np.finfo(np.float64).eps
+    g = np.linalg.eigvalsh(ga)  # ascending, per cell
+    cond = g[:, -1] / np.maximum(g[:, 0], 1e-300)
+    margin = 64.0 * eps * cond
+    if levels:
+        ends = pa[ca]
+        shortest = np.sqrt(g[:, 0])  # ≤ the shortest edge: the Gram's smallest eigenvalue
+        size = np.abs(ends).max(axis=(1, 2))
+        margin = margin + 16.0 * levels * eps * (size / np.maximum(shortest, 1e-300)) * np.sqrt(cond)
+    return float(margin.max())
+
+
+def _distortion(
+    pa: np.ndarray, ca: np.ndarray, pb: np.ndarray, cb: np.ndarray, levels: int = 0
+) -> tuple[float, float, float]:
+    """``C_low``, ``C_high`` and the largest ``σ_1/σ_d`` of the affine cell maps ``a → b`` (same numbering).
+
+    ``C_low`` and ``C_high`` are widened by the rounding of the computation (:func:`_rounding_margin`):
+    each is a product of four singular values, so by four times the margin, plus :data:`_ROUNDING`.
+    """
     ea = pa[ca[:, 1:]] - pa[ca[:, :1]]  # (m, d, 3): edge vectors from the first vertex
     eb = pb[cb[:, 1:]] - pb[cb[:, :1]]
     ga = np.einsum("mik,mjk->mij", ea, ea)
@@ -173,8 +199,9 @@ def _distortion(pa: np.ndarray, ca: np.ndarray, pb: np.ndarray, cb: np.ndarray) 
     det = np.sqrt(np.prod(sig2, axis=1))
     grad_high = det / sig2[:, 0]  # det J / σ_d²
     grad_low = det / sig2[:, -1]  # det J / σ_1²
-    c_high = float(grad_high.max() / det.min()) * (1 + _ROUNDING)
-    c_low = float(grad_low.min() / det.max()) * (1 - _ROUNDING)
+    widen = _ROUNDING + 4.0 * _rounding_margin(pa, ca, ga, levels)
+    c_high = float(grad_high.max() / det.min()) * (1 + widen)
+    c_low = float(grad_low.min() / det.max()) * max(1 - widen, 0.0)
     stretch = float(np.sqrt(np.max(sig2[:, -1] / sig2[:, 0])))
     return c_low, c_high, stretch
 
@@ -367,7 +394,7 @@ def find_map(a: TriangleMesh | TetMesh, b: TriangleMesh | TetMesh, *, max_levels
         if not np.array_equal(_cell_keys(idx[ca], len(pb)), keys_b):
             continue
         try:
-            c_low, c_high, stretch = _distortion(pa, ca, pb, idx[ca])
+            c_low, c_high, stretch = _distortion(pa, ca, pb, idx[ca], levels)
         except np.linalg.LinAlgError:  # a cell without area: no bound from this map
             logger.info("a cell of %s or %s has no area: no map", a.source, b.source)
             return None
