@@ -89,6 +89,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..solve import Spectrum
+from .bounds import DECIDABLE_NORMALIZATIONS, DEFAULT_NORMALIZATION, ROUNDOFF, LogBounds, log_bounds
+from .ratio_bound import RatioBound
 from .reliability import SAFETY, SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE, safety_factor, smooth_geometry
 
 logger = logging.getLogger(__name__)
@@ -112,16 +114,10 @@ __all__ = [
     "smooth_geometry",
 ]
 
-#: Relative accuracy of every computed eigenvalue (eigensolver and round-off).
-ROUNDOFF = 1e-9
 #: τ of identification: normalized spectra within 1 % (RMS relative) are the same shape.
 SAME_SHAPE_TOLERANCE = 1e-2
 #: τ of ``verify``: a conversion preserves the shape when its spectrum is within 0.1 % (RMS relative).
 PRESERVED_TOLERANCE = 1e-3
-#: The normalizations with interval bounds (``spectral-area`` goes through a fit and has none).
-DECIDABLE_NORMALIZATIONS = ("first", "slope", "area", "none")
-#: The one default normalization of ``db query``, ``identify``, ``compare`` and ``mds``.
-DEFAULT_NORMALIZATION = "first"
 
 
 def compared_length(*counts: int, n: int | None = None) -> int:
@@ -142,89 +138,6 @@ def compared_length(*counts: int, n: int | None = None) -> int:
     """
     common = min(counts) if counts else 0
     return common if n is None else min(int(n), common)
-
-
-@dataclass(frozen=True)
-class LogBounds:
-    """``log`` of the fingerprint values of one spectrum, with their bounds (see the module docstring).
-
-    Attributes
-    ----------
-    value : (n,) array
-        From the computed eigenvalues.
-    lo, hi : (n,) arrays
-        Bounds of the exact values; ``None`` when the spectrum has no error estimates.
-    eigenvalues, errors : (n,) arrays
-        The non-zero eigenvalues compared and their estimates (zeros if none).
-    """
-
-    value: np.ndarray
-    lo: np.ndarray | None
-    hi: np.ndarray | None
-    eigenvalues: np.ndarray
-    errors: np.ndarray
-
-    @property
-    def bounded(self) -> bool:
-        """Whether the spectrum has bounds (error estimates, or exact eigenvalues)."""
-        return self.lo is not None
-
-
-def _exact(spectrum: Spectrum) -> bool:
-    """A spectrum of exact eigenvalues (no FEM degree)."""
-    return spectrum.degree is None
-
-
-def _log_scale(lam: np.ndarray, normalization: str, spectrum: Spectrum) -> float:
-    """``log s`` of the normalization's scale for eigenvalues ``lam`` (first/slope depend on them)."""
-    if normalization == "first":
-        return -math.log(lam[0])
-    if normalization == "slope":
-        i = np.arange(1, len(lam) + 1, dtype=np.float64)
-        return math.log(i @ i) - math.log(lam @ i)
-    if normalization == "area":
-        return (2.0 / spectrum.dim) * math.log(spectrum.measure)
-    return 0.0
-
-
-def log_bounds(
-    spectrum: Spectrum, n: int, *, normalization: str = DEFAULT_NORMALIZATION, safety: float | None = None
-) -> LogBounds:
-    """The log-fingerprint of ``spectrum`` (``n`` values after the zero modes) and the bounds of its exact values.
-
-    Raises
-    ------
-    ValueError
-        A normalization without bounds, fewer than ``n`` non-zero eigenvalues, or
-        an ``area`` normalization without the measure.
-    """
-    if normalization not in DECIDABLE_NORMALIZATIONS:
-        raise ValueError(
-            f"the same-shape rule needs a normalization with error bounds ({', '.join(DECIDABLE_NORMALIZATIONS)}), "
-            f"not {normalization!r}"
-        )
-    z = spectrum.n_zero_modes
-    lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)[z : z + n]
-    if len(lam) < n or n < 1:
-        raise ValueError(f"cannot compare {n} values: the spectrum has {spectrum.n_nonzero} non-zero eigenvalues")
-    if not np.all(lam > 0) or not np.all(np.isfinite(lam)):
-        raise ValueError("the spectrum's non-zero eigenvalues are not all positive and finite")
-    if normalization == "area" and not (np.isfinite(spectrum.measure) and spectrum.measure > 0):
-        raise ValueError("area normalization needs the spectrum's measure (area or volume)")
-    value = np.log(lam) + _log_scale(lam, normalization, spectrum)
-    if spectrum.errors is None and not _exact(spectrum):
-        return LogBounds(value, None, None, lam, np.zeros(n))
-    e = np.zeros(n) if spectrum.errors is None else np.maximum(np.asarray(spectrum.errors, float)[z : z + n], 0.0)
-    if safety is None:
-        safety = safety_factor(spectrum.degree, smooth_geometry(spectrum))
-    upper = (lam - e) * (1 + ROUNDOFF)
-    lower = np.maximum(lam - safety * e, lam * 1e-300) * (1 - ROUNDOFF)
-    # the scale is monotone (decreasing) in every eigenvalue: its extremes are at the interval's ends
-    lo = np.log(lower) + _log_scale(upper, normalization, spectrum)
-    hi = np.log(upper) + _log_scale(lower, normalization, spectrum)
-    if normalization == "first":  # g_1 = log(Λ_1/Λ_1) = 0 exactly
-        lo[0] = hi[0] = value[0] = 0.0
-    return LogBounds(value, lo, hi, lam, e)
 
 
 @dataclass(frozen=True)
@@ -308,49 +221,6 @@ def _magnitude(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarra
 def _spread(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """``dmin``, ``dmax`` per value; the intervals' half-widths scaled by ``scale`` about their centres."""
     return _magnitude(*_signed(a, b, scale))
-
-
-@dataclass(frozen=True)
-class RatioBound:
-    """``low ≤ Λ_i(a) / Λ_i(b) ≤ high`` for every exact eigenvalue, proven outside the spectra.
-
-    A cell-for-cell map between the two meshes gives one
-    (:class:`~shapedna.geometry.mesh.correspondence.MeshMap`: a moved, mirrored,
-    scaled, renumbered or midpoint-subdivided copy has ``high/low − 1`` of about 1e-9).
-    It needs no error estimate and no saturation assumption, so :func:`decide`
-    intersects it with the spectra's bounds.
-    """
-
-    low: float
-    high: float
-    evidence: str = ""
-
-    @classmethod
-    def between(cls, a: object, b: object) -> RatioBound | None:
-        """The bound a cell-for-cell map between the meshes ``a`` and ``b`` proves, or ``None`` (no map found).
-
-        Either may be the finer (midpoint-subdivided) one; shapes that are not meshes have no map.
-        """
-        from ..geometry.mesh.correspondence import find_map
-
-        forward = find_map(b, a)  # b's cells (subdivided) onto a's: Λ(a)/Λ(b) within its ratio
-        if forward is not None:
-            return cls(forward.ratio_low, forward.ratio_high, forward.describe())
-        backward = find_map(a, b)
-        if backward is not None:
-            return cls(1.0 / backward.ratio_high, 1.0 / backward.ratio_low, backward.describe())
-        return None
-
-    def log_interval(self, normalization: str, n: int, a: Spectrum, b: Spectrum) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds of ``δ_i = g_i^a − g_i^b`` for the normalized log-fingerprints (see the module docstring)."""
-        r_lo, r_hi = math.log(self.low), math.log(self.high)
-        if normalization in ("first", "slope"):  # the scale's ratio moves opposite to the eigenvalues'
-            lo, hi = np.full(n, r_lo - r_hi), np.full(n, r_hi - r_lo)
-            if normalization == "first":
-                lo[0] = hi[0] = 0.0
-            return lo, hi
-        shift = (2.0 / a.dim) * (math.log(a.measure) - math.log(b.measure)) if normalization == "area" else 0.0
-        return np.full(n, r_lo + shift), np.full(n, r_hi + shift)
 
 
 def _borrowed(known: LogBounds, unknown: LogBounds) -> LogBounds:

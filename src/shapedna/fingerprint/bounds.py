@@ -1,0 +1,108 @@
+"""The log-fingerprint of one spectrum and the bounds of its exact values: the same-shape rule's intervals.
+
+Every exact eigenvalue lies in ``[λ − κe, λ − e]`` (see :mod:`shapedna.fingerprint.decision`);
+the normalization's scale is monotone in every eigenvalue, so interval arithmetic on
+``g_i = log F_i`` takes it at the ends of those intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..solve import Spectrum
+from .reliability import safety_factor, smooth_geometry
+
+__all__ = ["DECIDABLE_NORMALIZATIONS", "DEFAULT_NORMALIZATION", "ROUNDOFF", "LogBounds", "log_bounds"]
+
+#: Relative accuracy of every computed eigenvalue (eigensolver and round-off).
+ROUNDOFF = 1e-9
+#: The normalizations with interval bounds (``spectral-area`` goes through a fit and has none).
+DECIDABLE_NORMALIZATIONS = ("first", "slope", "area", "none")
+#: The one default normalization of ``db query``, ``identify``, ``compare`` and ``mds``.
+DEFAULT_NORMALIZATION = "first"
+
+
+@dataclass(frozen=True)
+class LogBounds:
+    """``log`` of the fingerprint values of one spectrum, with their bounds (see the module docstring).
+
+    Attributes
+    ----------
+    value : (n,) array
+        From the computed eigenvalues.
+    lo, hi : (n,) arrays
+        Bounds of the exact values; ``None`` when the spectrum has no error estimates.
+    eigenvalues, errors : (n,) arrays
+        The non-zero eigenvalues compared and their estimates (zeros if none).
+    """
+
+    value: np.ndarray
+    lo: np.ndarray | None
+    hi: np.ndarray | None
+    eigenvalues: np.ndarray
+    errors: np.ndarray
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the spectrum has bounds (error estimates, or exact eigenvalues)."""
+        return self.lo is not None
+
+
+def _exact(spectrum: Spectrum) -> bool:
+    """A spectrum of exact eigenvalues (no FEM degree)."""
+    return spectrum.degree is None
+
+
+def _log_scale(lam: np.ndarray, normalization: str, spectrum: Spectrum) -> float:
+    """``log s`` of the normalization's scale for eigenvalues ``lam`` (first/slope depend on them)."""
+    if normalization == "first":
+        return -math.log(lam[0])
+    if normalization == "slope":
+        i = np.arange(1, len(lam) + 1, dtype=np.float64)
+        return math.log(i @ i) - math.log(lam @ i)
+    if normalization == "area":
+        return (2.0 / spectrum.dim) * math.log(spectrum.measure)
+    return 0.0
+
+
+def log_bounds(
+    spectrum: Spectrum, n: int, *, normalization: str = DEFAULT_NORMALIZATION, safety: float | None = None
+) -> LogBounds:
+    """The log-fingerprint of ``spectrum`` (``n`` values after the zero modes) and the bounds of its exact values.
+
+    Raises
+    ------
+    ValueError
+        A normalization without bounds, fewer than ``n`` non-zero eigenvalues, or
+        an ``area`` normalization without the measure.
+    """
+    if normalization not in DECIDABLE_NORMALIZATIONS:
+        raise ValueError(
+            f"the same-shape rule needs a normalization with error bounds ({', '.join(DECIDABLE_NORMALIZATIONS)}), "
+            f"not {normalization!r}"
+        )
+    z = spectrum.n_zero_modes
+    lam = np.asarray(spectrum.eigenvalues, dtype=np.float64)[z : z + n]
+    if len(lam) < n or n < 1:
+        raise ValueError(f"cannot compare {n} values: the spectrum has {spectrum.n_nonzero} non-zero eigenvalues")
+    if not np.all(lam > 0) or not np.all(np.isfinite(lam)):
+        raise ValueError("the spectrum's non-zero eigenvalues are not all positive and finite")
+    if normalization == "area" and not (np.isfinite(spectrum.measure) and spectrum.measure > 0):
+        raise ValueError("area normalization needs the spectrum's measure (area or volume)")
+    value = np.log(lam) + _log_scale(lam, normalization, spectrum)
+    if spectrum.errors is None and not _exact(spectrum):
+        return LogBounds(value, None, None, lam, np.zeros(n))
+    e = np.zeros(n) if spectrum.errors is None else np.maximum(np.asarray(spectrum.errors, float)[z : z + n], 0.0)
+    if safety is None:
+        safety = safety_factor(spectrum.degree, smooth_geometry(spectrum))
+    upper = (lam - e) * (1 + ROUNDOFF)
+    lower = np.maximum(lam - safety * e, lam * 1e-300) * (1 - ROUNDOFF)
+    # the scale is monotone (decreasing) in every eigenvalue: its extremes are at the interval's ends
+    lo = np.log(lower) + _log_scale(upper, normalization, spectrum)
+    hi = np.log(upper) + _log_scale(lower, normalization, spectrum)
+    if normalization == "first":  # g_1 = log(Λ_1/Λ_1) = 0 exactly
+        lo[0] = hi[0] = value[0] = 0.0
+    return LogBounds(value, lo, hi, lam, e)
