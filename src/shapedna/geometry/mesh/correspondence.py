@@ -159,24 +159,21 @@ def _cell_keys(cells: np.ndarray, n: int) -> np.ndarray:
     return np.sort(np.ascontiguousarray(s).view([("", np.int64)] * s.shape[1]).ravel())
 
 
-def _rounding_margin(pa: np.ndarray, ca: np.ndarray, ga: np.ndarray, levels: int) -> float:
+def _rounding_margin(pa: np.ndarray, ca: np.ndarray, sa: np.ndarray, sig: np.ndarray, levels: int) -> float:
     """Relative error of the computed singular values, bounded generously from floating-point error models.
 
-    Two sources: the Cholesky factorization and eigensolve of the Gram matrices lose about
-    ``eps · cond(G_a)`` (a sliver's condition is its shape ratio squared), and the midpoints of a
-    subdivision are rounded coordinates, which moves a cell's edges by ``eps · |x| / ℓ`` relative
-    to its shortest edge ``ℓ`` (for a mesh far from the origin that dominates).
+    Two sources, each amplified by the condition ``σ_1/σ_d`` of the cell's map ``J`` (``sig``):
+    solving with the triangular factor ``R_a`` of the cell's edge matrix perturbs ``J`` by about
+    ``eps · cond(R_a)`` (``sa``: its singular values; a sliver's condition is its inverse shape
+    ratio), and the midpoints of a subdivision are rounded coordinates, which moves the cell's
+    edges by ``eps · |x|`` against its smallest singular value (far from the origin that dominates).
     """
     eps = np.finfo(np.float64).eps
-    g = np.linalg.eigvalsh(ga)  # ascending, per cell
-    cond = g[:, -1] / np.maximum(g[:, 0], 1e-300)
-    margin = 64.0 * eps * cond
+    small = np.maximum(sa[:, -1], 1e-300)
+    margin = 64.0 * eps * sa[:, 0] / small
     if levels:
-        ends = pa[ca]
-        shortest = np.sqrt(g[:, 0])  # ≤ the shortest edge: the Gram's smallest eigenvalue
-        size = np.abs(ends).max(axis=(1, 2))
-        margin = margin + 16.0 * levels * eps * (size / np.maximum(shortest, 1e-300)) * np.sqrt(cond)
-    return float(margin.max())
+        margin = margin + 16.0 * levels * eps * np.abs(pa[ca]).max(axis=(1, 2)) / small
+    return float(np.max(margin * sig[:, 0] / sig[:, -1]))
 
 
 def _distortion(
@@ -184,25 +181,27 @@ def _distortion(
 ) -> tuple[float, float, float]:
     """``C_low``, ``C_high`` and the largest ``σ_1/σ_d`` of the affine cell maps ``a → b`` (same numbering).
 
-    ``C_low`` and ``C_high`` are widened by the rounding of the computation (:func:`_rounding_margin`):
-    each is a product of four singular values, so by four times the margin, plus :data:`_ROUNDING`.
+    Each cell's map is ``J = R_b R_a⁻¹`` in orthonormal frames of the cells (``E = Q R``, the QR
+    factorizations of the edge matrices; not the Gram matrices, whose condition is squared), and
+    its singular values come from an SVD.  ``C_low`` and ``C_high`` are widened by the rounding
+    (:func:`_rounding_margin`): each is a product of four singular values, so by four margins,
+    plus :data:`_ROUNDING`.
     """
-    ea = pa[ca[:, 1:]] - pa[ca[:, :1]]  # (m, d, 3): edge vectors from the first vertex
-    eb = pb[cb[:, 1:]] - pb[cb[:, :1]]
-    ga = np.einsum("mik,mjk->mij", ea, ea)
-    gb = np.einsum("mik,mjk->mij", eb, eb)
-    low = np.linalg.cholesky(ga)  # G_a = L Lᵀ; σ² are the eigenvalues of L⁻¹ G_b L⁻ᵀ
-    t = np.linalg.solve(low, gb)
-    s = np.linalg.solve(low, np.swapaxes(t, 1, 2))
-    sig2 = np.linalg.eigvalsh((s + np.swapaxes(s, 1, 2)) / 2)  # ascending
-    sig2 = np.maximum(sig2, 1e-300)
-    det = np.sqrt(np.prod(sig2, axis=1))
-    grad_high = det / sig2[:, 0]  # det J / σ_d²
-    grad_low = det / sig2[:, -1]  # det J / σ_1²
-    widen = _ROUNDING + 4.0 * _rounding_margin(pa, ca, ga, levels)
+    ea = np.swapaxes(pa[ca[:, 1:]] - pa[ca[:, :1]], 1, 2)  # (m, 3, d): edge vectors as columns
+    eb = np.swapaxes(pb[cb[:, 1:]] - pb[cb[:, :1]], 1, 2)
+    ra, rb = np.linalg.qr(ea)[1], np.linalg.qr(eb)[1]  # (m, d, d)
+    if np.any(np.abs(np.diagonal(ra, axis1=1, axis2=2)) == 0):
+        raise np.linalg.LinAlgError("a cell without area")
+    jac = np.swapaxes(np.linalg.solve(np.swapaxes(ra, 1, 2), np.swapaxes(rb, 1, 2)), 1, 2)  # R_b R_a⁻¹
+    sig = np.maximum(np.linalg.svd(jac, compute_uv=False), 1e-300)  # descending
+    det = np.prod(sig, axis=1)
+    grad_high = det / sig[:, -1] ** 2  # det J / σ_d²
+    grad_low = det / sig[:, 0] ** 2  # det J / σ_1²
+    sa = np.linalg.svd(ra, compute_uv=False)
+    widen = _ROUNDING + 4.0 * _rounding_margin(pa, ca, sa, sig, levels)
     c_high = float(grad_high.max() / det.min()) * (1 + widen)
     c_low = float(grad_low.min() / det.max()) * max(1 - widen, 0.0)
-    stretch = float(np.sqrt(np.max(sig2[:, -1] / sig2[:, 0])))
+    stretch = float(np.max(sig[:, 0] / sig[:, -1]))
     return c_low, c_high, stretch
 
 
