@@ -325,7 +325,7 @@ def _assign(x: np.ndarray, ca: np.ndarray, pb: np.ndarray, cb: np.ndarray, tree)
     nearest point does not say which of them a vertex is, its neighbours do.  ``None`` when
     too many are ambiguous to resolve.
     """
-    kk = min(2, len(pb))
+    kk = min(6, len(pb))  # up to six coincident copies told apart
     dist, near = tree.query(x, k=kk)
     dist, near = dist.reshape(len(x), kk), near.reshape(len(x), kk)
     tied = dist[:, 1:] <= dist[:, :1] + 1e-9 * max(float(np.ptp(pb, axis=0).max()), 1e-300) if kk > 1 else None
