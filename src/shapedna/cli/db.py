@@ -110,7 +110,19 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
     )
     dq.add_argument("--json", action="store_true", help="machine-readable result")
-    dq.set_defaults(func=cmd_db_query)
+    set_help(
+        dq,
+        "estimate_errors",
+        "also solve INPUT with degree p+1 on the same cells (the default): the nearest are then ranked again on "
+        "the degree-(p+1) values of both sides where the stored rows have estimates, closer to the exact spectra",
+    )
+    dq.add_argument(
+        "--no-estimate-errors",
+        dest="estimate_errors",
+        action="store_false",
+        help="rank on the computed values alone (half the work)",
+    )
+    dq.set_defaults(func=cmd_db_query, estimate_errors=True)
 
     dm = dbs.add_parser(
         "mds",
