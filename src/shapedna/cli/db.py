@@ -37,6 +37,13 @@ __all__ = [
 STORE_HELP = "store file, or postgresql://USER@HOST/DB (default shapedna.sqlite)"
 
 
+def _estimates_by_default(parser: argparse.ArgumentParser, on_help: str, off_help: str) -> None:
+    """``--estimate-errors`` on by default, ``--no-estimate-errors`` to switch it off (``db add``, ``db query``)."""
+    set_help(parser, "estimate_errors", on_help)
+    parser.add_argument("--no-estimate-errors", dest="estimate_errors", action="store_false", help=off_help)
+    parser.set_defaults(estimate_errors=True)
+
+
 def add_db_parser(sub: argparse._SubParsersAction) -> None:
     """Register ``shapedna db`` and its actions."""
     db = sub.add_parser("db", help="the fingerprint store (SQLite or PostgreSQL): add, list, query, copy")
@@ -63,19 +70,13 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="with --scheduler: end a worker whose task runs longer (the task is retried, then recorded as failed)",
     )
-    set_help(
+    _estimates_by_default(
         da,
-        "estimate_errors",
         "also solve with degree p+1 on the same cells (the default of db add: identify proves a copy only "
         "against stored rows with error estimates)",
+        "store without error estimates (half the work; such rows can be proven different, never the same)",
     )
-    da.add_argument(
-        "--no-estimate-errors",
-        dest="estimate_errors",
-        action="store_false",
-        help="store without error estimates (half the work; such rows can be proven different, never the same)",
-    )
-    da.set_defaults(func=cmd_db_add, estimate_errors=True)
+    da.set_defaults(func=cmd_db_add)
     dsh = dbs.add_parser("show", help="one stored shape")
     dsh.add_argument("id", type=int)
     dsh.add_argument("--db", default="shapedna.sqlite", help=STORE_HELP)
@@ -110,19 +111,13 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
     )
     dq.add_argument("--json", action="store_true", help="machine-readable result")
-    set_help(
+    _estimates_by_default(
         dq,
-        "estimate_errors",
         "also solve INPUT with degree p+1 on the same cells (the default): the nearest are then ranked again on "
         "the degree-(p+1) values of both sides where the stored rows have estimates, closer to the exact spectra",
+        "rank on the computed values alone (half the work)",
     )
-    dq.add_argument(
-        "--no-estimate-errors",
-        dest="estimate_errors",
-        action="store_false",
-        help="rank on the computed values alone (half the work)",
-    )
-    dq.set_defaults(func=cmd_db_query, estimate_errors=True)
+    dq.set_defaults(func=cmd_db_query)
 
     dm = dbs.add_parser(
         "mds",

@@ -44,13 +44,14 @@ class RatioBound:
         """
         from ..geometry.mesh.correspondence import find_map
 
-        forward = find_map(b, a)  # b's cells (subdivided) onto a's: Λ(a)/Λ(b) within its ratio
-        if forward is not None:
-            return cls(forward.ratio_low, forward.ratio_high, forward.describe())
-        backward = find_map(a, b)
-        if backward is not None:
-            return cls(1.0 / backward.ratio_high, 1.0 / backward.ratio_low, backward.describe())
-        return None
+        n_a, n_b = getattr(a, "n_cells", None), getattr(b, "n_cells", None)
+        if n_a is None or n_b is None:
+            return None
+        if n_a >= n_b:  # b's cells (subdivided, if fewer) onto a's: Λ(a)/Λ(b) within the map's ratio
+            found = find_map(b, a)
+            return None if found is None else cls(found.ratio_low, found.ratio_high, found.describe())
+        found = find_map(a, b)  # a is the coarser: its map onto b bounds Λ(b)/Λ(a)
+        return None if found is None else cls(1.0 / found.ratio_high, 1.0 / found.ratio_low, found.describe())
 
     def log_interval(self, normalization: str, n: int, a: Spectrum, b: Spectrum) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of ``δ_i = g_i^a − g_i^b`` for the normalized log-fingerprints (see the module docstring)."""

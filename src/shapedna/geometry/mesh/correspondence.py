@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .tet import TetMesh
-from .topology import edge_face_incidence
+from .topology import edge_face_incidence, midpoint_subdivided
 from .triangle import TriangleMesh
 
 __all__ = ["MAX_LEVELS", "MeshMap", "find_map"]
@@ -124,13 +124,14 @@ def _compact(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndar
     return np.asarray(points, dtype=np.float64)[used], inverse.reshape(cells.shape)
 
 
-def _subdivided_counts(cells: np.ndarray, n_points: int, levels: int) -> tuple[int, int]:
-    """Points and triangles after ``levels`` midpoint subdivisions (Euler: V' = V + E, F' = 4F)."""
-    edges, _, _ = edge_face_incidence(cells)
-    v, e, f = n_points, len(edges), len(cells)
-    for _ in range(levels):
+def _subdivided_counts(cells: np.ndarray, n_points: int, max_levels: int) -> list[tuple[int, int]]:
+    """Points and triangles after 0, 1, … ``max_levels`` midpoint subdivisions (V' = V + E, E' = 2E + 3F, F' = 4F)."""
+    v, e, f = n_points, len(edge_face_incidence(cells)[0]), len(cells)
+    counts = [(v, f)]
+    for _ in range(max_levels):
         v, e, f = v + e, 2 * e + 3 * f, 4 * f
-    return v, f
+        counts.append((v, f))
+    return counts
 
 
 def _frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -366,19 +367,14 @@ def find_map(a: TriangleMesh | TetMesh, b: TriangleMesh | TetMesh, *, max_levels
         return None
     pa, ca = _compact(a.points, a.cells)
     pb, cb = _compact(b.points, b.cells)
-    levels = None
-    for lev in range(max_levels + 1 if isinstance(a, TriangleMesh) else 1):
-        nv, nc = _subdivided_counts(ca, len(pa), lev) if lev else (len(pa), len(ca))
-        if (nv, nc) == (len(pb), len(cb)):
-            levels = lev
-            break
-        if nc > len(cb):
-            break
-    if levels is None:
+    if isinstance(a, TriangleMesh):
+        counts = _subdivided_counts(ca, len(pa), max_levels) if len(ca) < len(cb) else [(len(pa), len(ca))]
+    else:
+        counts = [(len(pa), len(ca))]
+    if (len(pb), len(cb)) not in counts:
         return None
-    if levels:
-        sub = TriangleMesh(pa, ca).subdivided(levels)
-        pa, ca = np.asarray(sub.points), np.asarray(sub.cells)
+    levels = counts.index((len(pb), len(cb)))
+    pa, ca = midpoint_subdivided(pa, ca, levels)
     tree = cKDTree(pb)
     rng = np.random.default_rng(0)
     sample = rng.choice(len(pa), size=min(_SAMPLE, len(pa)), replace=False)

@@ -243,6 +243,15 @@ def split_triangles(cells: np.ndarray, tri_edges: np.ndarray, n_points: int) -> 
     return np.vstack([np.column_stack(t) for t in ((a, ab, ac), (ab, b, bc), (ac, bc, c), (ab, bc, ac))])
 
 
+def midpoint_subdivided(points: np.ndarray, cells: np.ndarray, levels: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points and triangles after ``levels`` splits of every triangle into four at its edge midpoints."""
+    for _ in range(levels):
+        edges, tri_edges, _ = edge_face_incidence(cells)
+        cells = split_triangles(cells, tri_edges, len(points))
+        points = np.vstack([points, points[edges].mean(axis=1)])
+    return points, cells
+
+
 def boundary_facets(cells: np.ndarray) -> np.ndarray:
     """Facets (edges of triangles, faces of tetrahedra) that belong to one cell only, as sorted vertex rows."""
     k = cells.shape[1]

@@ -361,11 +361,7 @@ class TriangleMesh(Shape):
 
     def subdivided(self, levels: int = 1) -> TriangleMesh:
         """Each triangle split into four at its edge midpoints, ``levels`` times: the same polyhedral surface, finer."""
-        points, cells = self.points, self.cells
-        for _ in range(levels):
-            edges, tri_edges, _ = topology.edge_face_incidence(cells)
-            cells = topology.split_triangles(cells, tri_edges, len(points))
-            points = np.vstack([points, points[edges].mean(axis=1)])
+        points, cells = topology.midpoint_subdivided(self.points, self.cells, levels)
         return TriangleMesh(
             points,
             cells,
