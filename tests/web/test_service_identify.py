@@ -12,7 +12,6 @@ from shapedna.geometry.mesh_files import write_off
 from shapedna.geometry.meshing.polyhedra import torus_mesh
 from shapedna.store import Store
 from shapedna.web.service import Service
-from shapedna.web.worker import mesh_from
 
 
 def test_the_service_identifies_a_renumbered_subdivided_copy_by_its_mesh_map(tmp_path):
@@ -31,7 +30,7 @@ def test_the_service_identifies_a_renumbered_subdivided_copy_by_its_mesh_map(tmp
         db.add(compute_spectrum("torus-mesh", k=12, estimate_errors=True), name="torus")
         service = SimpleNamespace(on_store=lambda fn: fn(db))  # the dispatcher's store, in-process
         plain = Service._identify(service, suspect)
-        mapped = Service._identify(service, suspect, mesh_from(arrays))
+        mapped = Service._identify(service, suspect, arrays)
     assert plain["verdict"] == "undetermined"
     assert mapped["verdict"] == "copy" and mapped["match"]["name"] == "bumpy"
     assert mapped["match"]["mesh_map"] and any(n.startswith("mesh map: #1") for n in mapped["notes"])

@@ -270,8 +270,9 @@ class QueryMixin:
         ids, d = ids[best], d[best]
         hits = [(float(x), row) for x, row in zip(d, self.get_many([int(i) for i in ids]), strict=True)]
         if rerank:  # the nearest again, by the better estimates of the exact values where both sides have them
+            better = _corrected(spectrum)
             hits = sorted(
-                ((_estimated_distance(spectrum, row.spectrum, normalization, n, x), row) for x, row in hits),
+                ((_estimated_distance(better, row.spectrum, normalization, n, x), row) for x, row in hits),
                 key=lambda h: (h[0], h[1].id),
             )[:top]
         return hits
@@ -326,28 +327,25 @@ class QueryMixin:
 _RERANKED = 20
 
 
-def _estimated_distance(a: Spectrum, b: Spectrum, normalization: str, n: int | None, computed: float) -> float:
-    """Log-RMS distance of the P_{p+1} values ``λ − e`` of ``a`` and ``b`` (``computed`` if one has no estimates)."""
+def _corrected(spectrum: Spectrum) -> Spectrum:
+    """``spectrum`` with its P_{p+1} values ``λ − e`` (where they stay positive) in place of ``λ``."""
     import dataclasses
 
+    lam, e = spectrum.eigenvalues, spectrum.errors
+    return dataclasses.replace(spectrum, eigenvalues=np.where(lam > e, lam - e, lam))
+
+
+def _estimated_distance(a: Spectrum, b: Spectrum, normalization: str, n: int | None, computed: float) -> float:
+    """Log-RMS distance of ``a`` (already :func:`_corrected`) and ``b``'s ``λ − e``; ``computed`` if ``b`` has none."""
     from ..fingerprint import compared_length, fingerprint
 
-    if b.errors is None or a.errors is None:
+    if b.errors is None:
         return computed
     length = compared_length(a.n_nonzero, b.n_nonzero, n=n)
     if length < 1:
         return computed
     try:
-        fa, fb = (
-            fingerprint(
-                dataclasses.replace(
-                    x, eigenvalues=np.where(x.eigenvalues > x.errors, x.eigenvalues - x.errors, x.eigenvalues)
-                ),
-                normalization=normalization,
-                n=length,
-            ).values
-            for x in (a, b)
-        )
+        fa, fb = (fingerprint(x, normalization=normalization, n=length).values for x in (a, _corrected(b)))
     except ValueError:  # a row whose corrected values cannot be normalized: its computed distance stands
         return computed
     return float(np.sqrt(np.mean(np.square(np.log(fa) - np.log(fb)))))

@@ -245,7 +245,7 @@ class Service:
                 out["comparison"] = compare_spectra(spectrum, result.other, ratio=ratio).to_dict()
         else:
             self.board.update(job_id, phase="identifying", persist=False)
-            out["identification"] = self._identify(spectrum, mesh_from(result.mesh))
+            out["identification"] = self._identify(spectrum, result.mesh)
         if store_it:
             self.board.update(job_id, phase="storing", persist=False)
             shape_id, written = self.on_store(lambda store: store.store(spectrum, name=name))
@@ -256,8 +256,9 @@ class Service:
             self._save_view(f"job-{job_id}", result.view)
         self.board.update(job_id, state="done", phase="done", result=plain(out))
 
-    def _identify(self, spectrum: Any, mesh: Any = None) -> dict:
-        """The CLI's ``identify``: the rule, and mesh maps of a mesh suspect when the spectra leave it undetermined."""
+    def _identify(self, spectrum: Any, mesh: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+        """The CLI's ``identify``: the rule, and mesh maps of a mesh suspect (its points and cells, ``mesh``)
+        when the spectra leave it undetermined."""
         from ..store import identify
         from ..store.mesh_maps import mesh_ratios
 
@@ -265,7 +266,7 @@ class Service:
             result = identify(spectrum, store)
             notes: list[str] = []
             if result.verdict == "undetermined" and mesh is not None:
-                ratios, notes = mesh_ratios(mesh, store, result.undecided)
+                ratios, notes = mesh_ratios(mesh_from(mesh), store, result.undecided)
                 if ratios:
                     result = identify(spectrum, store, ratios=ratios)
             out = result.to_dict()
