@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -182,6 +183,7 @@ def block_lanczos(
     max_restarts: int = 200,
     value_tol: float | None = None,
     memory: BasisMemory | None = None,
+    overlap: bool = False,
 ) -> BlockLanczosResult:
     """The ``nev`` largest eigenpairs of ``OP = solve(B ·)`` in the B-inner product.
 
@@ -215,6 +217,12 @@ def block_lanczos(
         vectors returned then carry their residuals).
     memory : BasisMemory, optional
         Preallocated basis arrays of at least :func:`basis_capacity` columns (fresh ones otherwise).
+    overlap : bool
+        Solve for the next block in a helper thread while this thread runs the Rayleigh–Ritz step,
+        whose outcome the solve does not depend on (for a ``solve`` that releases the GIL and may run
+        beside other calls: CHOLMOD through ``ctypes``).  The same operations on the same arrays either
+        way, so the result is bit for bit the same; a solve started for a step that then converges
+        is left to finish in the background, unused and not counted.
     """
     n = b.shape[0]
     rng = np.random.default_rng(seed)
@@ -247,49 +255,58 @@ def block_lanczos(
     # ‖w‖_B² ≈ b_size ‖w‖²: the skip test compares B-inner products with it, whatever the shape's size
     b_size = float(np.abs(b.diagonal()).mean())
     first_ritz = _first_ritz(nev, n, bs)
-    while True:
-        w = project(solve(bv[:, cur]))
-        if w.flags.f_contiguous != tmp.flags.f_contiguous:
-            tmp = np.empty_like(w)
-        n_solves += bs
-        w, c = _orthogonalize(w, v, bv, j, bs, tmp, b_size)
-        t[:j, cur] = c
-        t[cur, :j] = t[:j, cur].T
-        q, bq, r = _b_orthonormalize(w, b, rng, work)
-        if deflate is not None:  # keep the new block out of span(U) to working precision
-            q = project(q)
-            bq = b @ q
-        extend = True  # the new block continues the recurrence (False after a restart)
-        since_ritz += 1
-        # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
-        # and on small problems not at every block step: there the eigh of the projected matrix costs
-        # more than a block step (the interval depends on sizes only, so the result stays deterministic)
-        due = j >= first_ritz and since_ritz >= _ritz_interval(j, n, bs)
-        if due or value_tol is not None or j + bs > cap:
-            since_ritz = 0
-            theta, s, top, want = _rayleigh_ritz(t, j, nev)
-            res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
-            nu = theta[want]
-            done = j >= nev and np.all(res <= tol * np.abs(nu))
-            if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
-                done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
-            previous = nu
-            if done:
-                x = v[:, :j] @ s[:, want]
-                return BlockLanczosResult(nu, x, res / np.abs(nu), True, n_solves, restarts)
-            if j + bs > cap:
-                if restarts >= max_restarts:
+    pool = ThreadPoolExecutor(1, thread_name_prefix="shapedna-solve") if overlap else None
+    ahead: Future | None = None  # the solve of the next block, started before a Rayleigh–Ritz step
+    try:
+        while True:
+            w = project(solve(bv[:, cur]) if ahead is None else ahead.result())
+            ahead = None
+            if w.flags.f_contiguous != tmp.flags.f_contiguous:
+                tmp = np.empty_like(w)
+            n_solves += bs
+            w, c = _orthogonalize(w, v, bv, j, bs, tmp, b_size)
+            t[:j, cur] = c
+            t[cur, :j] = t[:j, cur].T
+            q, bq, r = _b_orthonormalize(w, b, rng, work)
+            if deflate is not None:  # keep the new block out of span(U) to working precision
+                q = project(q)
+                bq = b @ q
+            extend = True  # the new block continues the recurrence (False after a restart)
+            since_ritz += 1
+            # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
+            # and on small problems not at every block step: there the eigh of the projected matrix costs
+            # more than a block step (the interval depends on sizes only, so the result stays deterministic)
+            due = j >= first_ritz and since_ritz >= _ritz_interval(j, n, bs)
+            if due or value_tol is not None or j + bs > cap:
+                since_ritz = 0
+                if pool is not None:  # the next block is q whatever the step decides (a restart keeps it)
+                    ahead = pool.submit(solve, bq)
+                theta, s, top, want = _rayleigh_ritz(t, j, nev)
+                res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
+                nu = theta[want]
+                done = j >= nev and np.all(res <= tol * np.abs(nu))
+                if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
+                    done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
+                previous = nu
+                if done:
                     x = v[:, :j] @ s[:, want]
-                    return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
-                restarts += 1
-                extend = False
-                j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
-        if extend:
-            t[j : j + bs, cur] = r
-            t[cur, j : j + bs] = r.T
-        v[:, j : j + bs], bv[:, j : j + bs] = q, bq
-        cur = slice(j, j + bs)
-        j += bs
+                    return BlockLanczosResult(nu, x, res / np.abs(nu), True, n_solves, restarts)
+                if j + bs > cap:
+                    if restarts >= max_restarts:
+                        x = v[:, :j] @ s[:, want]
+                        return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
+                    restarts += 1
+                    extend = False
+                    j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
+            if extend:
+                t[j : j + bs, cur] = r
+                t[cur, j : j + bs] = r.T
+            v[:, j : j + bs], bv[:, j : j + bs] = q, bq
+            cur = slice(j, j + bs)
+            j += bs
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False)  # an unused solve may still be running: not waited for
 
 
 def _orthogonalize(
