@@ -26,7 +26,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import numbers
-import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -118,7 +117,7 @@ class EigenOptions:
     blas_threads: int | None = 1
     max_rounds: int = 10
     maxiter: int | None = None
-    threads: int | None = None
+    threads: int = 1
 
 
 def smallest_eigenpairs(
@@ -141,7 +140,7 @@ def smallest_eigenpairs(
     blas_threads: int | None = UNSET,
     max_rounds: int = UNSET,
     maxiter: int | None = UNSET,
-    threads: int | None = UNSET,
+    threads: int = UNSET,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -196,10 +195,12 @@ def smallest_eigenpairs(
         Deflation rounds before giving up.
     maxiter : int, optional
         Restart limit (block: thick restarts, default 200; ARPACK: SciPy's default; LOBPCG: 500 iterations).
-    threads : int, optional
+    threads : int
         Threads of the block iteration: with 2 the next block is solved in a helper thread while the
         Rayleigh–Ritz step runs (only for a backend whose solves release the GIL, ``cholmod-wheel``; the
-        result is bit for bit that of 1).  Default: 2 where the process may run on two CPUs or more.
+        result is bit for bit that of 1).  Default 1: on an idle 2-core machine 2 saved 0–9 % of the
+        eigensolve (9.8k vertices: 195 → 177 ms), but with one other process spinning a core it cost
+        2–7 % (44k: 979 → 1014 ms), and a setting that loses under load is not the default.
     factor_bytes : float, optional
         The caller's estimate of the Cholesky factor's size (see
         :func:`shapedna.solve.backends.estimate_factor_bytes`), for ``method="auto"``.
@@ -367,17 +368,11 @@ def _blas_threads(n: int | None) -> Iterator[None]:
         yield
 
 
-def _iteration_threads(threads: int | None) -> int:
-    """``threads``, or by default 2 where this process may run on two CPUs or more (else 1)."""
-    if threads is not None:
-        if not isinstance(threads, numbers.Integral) or threads < 1:
-            raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-        return int(threads)
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
-    return 2 if cpus >= 2 else 1
+def _iteration_threads(threads: int) -> int:
+    """``threads`` checked: a positive integer."""
+    if not isinstance(threads, numbers.Integral) or isinstance(threads, bool) or threads < 1:
+        raise ValueError(f"threads must be a positive integer, got {threads!r}")
+    return int(threads)
 
 
 def block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
