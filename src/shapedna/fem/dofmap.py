@@ -13,7 +13,7 @@ from math import comb
 
 import numpy as np
 
-from ..geometry.mesh.topology import entity_ids, local_entities
+from ..geometry.mesh.topology import entity_ids, local_entities, sorted_rows
 from .lagrange import LagrangeElement
 
 __all__ = ["DofMap", "build_dofmap", "build_dofmap_by_position", "sorted_cells"]
@@ -21,7 +21,7 @@ __all__ = ["DofMap", "build_dofmap", "build_dofmap_by_position", "sorted_cells"]
 
 def sorted_cells(cells: np.ndarray) -> np.ndarray:
     """Cells with their vertex indices sorted ascending (the orientation the DOF map uses)."""
-    return np.sort(np.asarray(cells), axis=1)
+    return sorted_rows(np.asarray(cells))
 
 
 @dataclass(frozen=True, eq=False)

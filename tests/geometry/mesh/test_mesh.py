@@ -209,3 +209,15 @@ def test_fans_of_a_large_bow_tie_mesh_are_counted_without_scipy_and_as_scipy_doe
     np.testing.assert_array_equal(own, theirs)
     assert own[top] == 2 and own[bottom + n] == 0
     assert np.all(np.delete(own, [top, bottom + n]) == 1)
+
+
+@pytest.mark.parametrize("width", [1, 2, 3, 4, 5])
+def test_sorted_rows_and_entity_ids_equal_numpys_sort_and_unique(width):
+    from shapedna.geometry.mesh.topology import entity_ids, sorted_rows
+
+    rows = np.random.default_rng(width).integers(0, 30, (5000, width))  # many repeated rows
+    np.testing.assert_array_equal(sorted_rows(rows), np.sort(rows, axis=1))
+    unique, inverse = entity_ids(rows)
+    ref_unique, ref_inverse = np.unique(np.sort(rows, axis=1), axis=0, return_inverse=True)
+    np.testing.assert_array_equal(unique, ref_unique)
+    np.testing.assert_array_equal(inverse, ref_inverse.ravel())

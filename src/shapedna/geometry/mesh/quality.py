@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import MeshError
-from .topology import entity_ids
+from .topology import entity_ids, sorted_rows
 
 __all__ = [
     "RELATIVE_SIZE_TOLERANCE",
@@ -129,7 +129,7 @@ def relative_size_too_small(points: np.ndarray, cells: np.ndarray, measure_scale
     """
     if len(cells) == 0:
         return np.zeros(0, dtype=bool)
-    srt = np.sort(cells, axis=1)
+    srt = sorted_rows(cells)
     jac = points[srt[:, 1:]] - points[srt[:, :1]]  # (m, d, 3)
     d = cells.shape[1] - 1
     used = np.zeros(len(points), dtype=bool)

@@ -187,6 +187,26 @@ def local_entities(cells: np.ndarray, size: int) -> np.ndarray:
     return cells[:, combos]
 
 
+#: Compare-exchange steps that sort rows of 2, 3 or 4 entries (sorting networks): ``np.sort(axis=1)``
+#: sorts each short row on its own, 3–7× slower on a mesh's edges and faces.
+_NETWORKS = {2: ((0, 1),), 3: ((0, 1), (1, 2), (0, 1)), 4: ((0, 1), (2, 3), (0, 2), (1, 3), (1, 2))}
+
+
+def sorted_rows(rows: np.ndarray) -> np.ndarray:
+    """``np.sort(rows, axis=1)`` (a new array), by a sorting network for rows of 2–4 entries."""
+    rows = np.asarray(rows)
+    steps = _NETWORKS.get(rows.shape[1]) if rows.ndim == 2 else None
+    if steps is None:
+        return np.sort(rows, axis=1)
+    cols = [rows[:, i] for i in range(rows.shape[1])]
+    for i, j in steps:
+        cols[i], cols[j] = np.minimum(cols[i], cols[j]), np.maximum(cols[i], cols[j])
+    out = np.empty(rows.shape, dtype=rows.dtype)
+    for i, col in enumerate(cols):
+        out[:, i] = col
+    return out
+
+
 def entity_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Number the distinct vertex tuples in ``rows``.
 
@@ -203,7 +223,7 @@ def entity_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     inverse : (n,) int array
         ``unique[inverse] == sort(rows, axis=1)``.
     """
-    srt = np.sort(rows, axis=1).astype(np.int64, copy=False)
+    srt = sorted_rows(rows).astype(np.int64, copy=False)
     if srt.size == 0:
         return srt.reshape(0, rows.shape[1]), np.zeros(0, dtype=np.intp)
     base = int(srt.max()) + 1
@@ -211,8 +231,15 @@ def entity_ids(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = np.zeros(srt.shape[0], dtype=np.int64)
         for j in range(srt.shape[1]):
             key = key * base + srt[:, j]
-        _ukey, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-        return srt[first], inverse.ravel()
+        # equal keys are equal rows, so the unstable (faster) sort gives the same numbering as a stable one
+        order = np.argsort(key)
+        ordered = key[order]
+        first = np.empty(len(key), dtype=bool)
+        first[0] = True
+        np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+        inverse = np.empty(len(key), dtype=np.intp)
+        inverse[order] = np.cumsum(first) - 1
+        return srt[order[first]], inverse
     unique, inverse = np.unique(srt, axis=0, return_inverse=True)
     return unique, inverse.ravel()
 

@@ -46,7 +46,7 @@ import logging
 
 import numpy as np
 
-from .topology import coincident_labels
+from .topology import coincident_labels, sorted_rows
 
 __all__ = [
     "WELD_MODES",
@@ -161,7 +161,7 @@ def _split(rep: np.ndarray, cells: np.ndarray, new: np.ndarray, bad: np.ndarray)
         members = np.flatnonzero(np.isin(rep, bad))
         rep[members] = members
         return
-    collapsed = (np.diff(np.sort(new, axis=1), axis=1) == 0).any(axis=1)
+    collapsed = (np.diff(sorted_rows(new), axis=1) == 0).any(axis=1)
     keep = np.flatnonzero(~collapsed)
     _, fans = corner_fans(new[keep])
     at = new[keep].ravel()  # welded vertex of each corner of the kept triangles
@@ -214,7 +214,7 @@ def split_bowties(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np
     from .topology import corner_fans
 
     cells = np.asarray(cells)
-    if cells.ndim != 2 or cells.shape[1] != 3 or (np.diff(np.sort(cells, axis=1), axis=1) == 0).any():
+    if cells.ndim != 2 or cells.shape[1] != 3 or (np.diff(sorted_rows(cells), axis=1) == 0).any():
         return points, cells, 0
     n_fans, fans = corner_fans(cells)
     vertex_of_fan = np.empty(n_fans, dtype=np.intp)
@@ -239,7 +239,7 @@ def _nonmanifold_vertices(n_points: int, cells: np.ndarray) -> np.ndarray:
 
     bad = np.zeros(n_points, dtype=bool)
     k = cells.shape[1]
-    s = np.sort(cells, axis=1)
+    s = sorted_rows(cells)
     collapsed = (np.diff(s, axis=1) == 0).any(axis=1)
     bad[cells[collapsed].ravel()] = True
     good = cells[~collapsed]
