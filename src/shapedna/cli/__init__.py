@@ -2,10 +2,10 @@
 
 A command runs its BLAS on one thread unless ``OPENBLAS_NUM_THREADS`` says otherwise: set here, before
 NumPy loads OpenBLAS.  The library holds one BLAS thread in its solves and assemblies anyway
-(threadpoolctl, ``EigenOptions.blas_threads``); a pool of idle OpenBLAS threads still cost every process
-(2026-12-22, ``shapedna spectrum`` P1 k = 50 on a 2-core machine: femur, 3.9k vertices, 0.50 → 0.455 s
-idle and 0.54 → 0.487 s with one other process spinning a core; ``refined_elephant``, 44k, 1.72–1.86 →
-1.61–1.69 s).
+(threadpoolctl, ``EigenOptions.blas_threads``), and an idle OpenBLAS thread pool spins on the other
+core: ``shapedna spectrum femur.off -k 50`` (3.9k vertices, 2-core machine, 2026-12-22, 9 paired runs)
+used 0.47 s of CPU against 0.60 s with the pool's two threads — 0.472 against 0.480 s wall idle, 0.479
+against 0.520 s with one other process spinning a core.
 """
 
 import os as _os
