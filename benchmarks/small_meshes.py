@@ -107,7 +107,15 @@ def in_process(arrays, k: int, repeat: int) -> dict:
     )
     med = {label: statistics.median(ts) for label, ts in times.items()}
     best = min(("lapy default threads", "lapy 1 BLAS thread"), key=med.get)
-    return {"median": med, "lapy_best": best, "ratio": med["shapedna"] / med[best], "max_rel_diff": diff}
+    paired = [ours / theirs for ours, theirs in zip(times["shapedna"], times[best], strict=True)]
+    return {
+        "median": med,
+        "min_max": {label: [min(ts), max(ts)] for label, ts in times.items()},
+        "lapy_best": best,
+        "ratio": med["shapedna"] / med[best],
+        "paired_ratio_min_max": [min(paired), max(paired)],
+        "max_rel_diff": diff,
+    }
 
 
 def whole_process(paths: list[Path], k: int, repeat: int, work: Path) -> list[dict]:
@@ -134,8 +142,18 @@ def whole_process(paths: list[Path], k: int, repeat: int, work: Path) -> list[di
         med = {label: statistics.median(ts) for label, ts in t_lapy.items()}
         best = min(med, key=med.get)
         ours = statistics.median(t_ours)
+        paired = [a / b for a, b in zip(t_ours, t_lapy[best], strict=True)]
         rows.append(
-            {"mesh": path.name, "shapedna": ours, "lapy": med[best], "lapy_config": best, "ratio": ours / med[best]}
+            {
+                "mesh": path.name,
+                "shapedna": ours,
+                "shapedna_min_max": [min(t_ours), max(t_ours)],
+                "lapy": med[best],
+                "lapy_min_max": [min(t_lapy[best]), max(t_lapy[best])],
+                "lapy_config": best,
+                "ratio": ours / med[best],
+                "paired_ratio_min_max": [min(paired), max(paired)],
+            }
         )
     return rows
 
@@ -163,6 +181,7 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument("--idle", action="store_true", help="only without it")
     parser.add_argument("--out", type=Path, default=HERE / "results" / "small_meshes.json")
     args = parser.parse_args(argv)
+    load_at_start = os.getloadavg()
     compiled = bytecode()
     arrays = load_arrays(args.k)
     print(f"{len(arrays)} meshes: " + ", ".join(f"{n} ({len(p)} vertices)" for n, p, _ in arrays))
@@ -179,18 +198,25 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\n[{label}] in one process, {len(arrays)} meshes per loop (median of {args.repeat}):")
             for name, secs in med.items():
                 print(f"  {name:22s} {secs:6.3f} s")
+            lo, hi = loop["paired_ratio_min_max"]
             print(
-                f"  shapedna / LaPy best ({loop['lapy_best']}): {loop['ratio']:.2f}; "
+                f"  shapedna / LaPy best ({loop['lapy_best']}): {loop['ratio']:.2f} (paired {lo:.2f}–{hi:.2f}); "
                 f"max rel. eigenvalue difference {loop['max_rel_diff']:.1e}"
             )
             print(f"[{label}] whole process (median of {args.repeat}):")
             for row in procs:
+                lo, hi = row["paired_ratio_min_max"]
                 print(
                     f"  {row['mesh']:26s} shapedna {row['shapedna']:.2f} s  LaPy {row['lapy']:.2f} s "
-                    f"({row['lapy_config']})  ratio {row['ratio']:.2f}"
+                    f"({row['lapy_config']})  ratio {row['ratio']:.2f} (paired {lo:.2f}–{hi:.2f})"
                 )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    head = {"date": time.strftime("%Y-%m-%d %H:%M"), "k": args.k, "bytecode_compiled_first": compiled}
+    head = {
+        "date": time.strftime("%Y-%m-%d %H:%M"),
+        "k": args.k,
+        "bytecode_compiled_first": compiled,
+        "load_average_1_5_15_min_at_start": load_at_start,
+    }
     args.out.write_text(json.dumps({**head, **report}, indent=1))
     return 0
 
