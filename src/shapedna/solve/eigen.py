@@ -35,6 +35,7 @@ import scipy.sparse as sp
 
 from .._options import UNSET, grouped
 from ..progress import report
+from .arpack import arpack_eigenpairs
 from .backends import BACKENDS, CONCURRENT_SOLVES, factorize, resolve_backend
 from .completeness import complete, resolve_check
 from .convergence import EigenNoConvergence
@@ -329,7 +330,9 @@ def _shift_invert(
             solves[0] += used
             memory = None  # the basis (2 · 8 n · basis bytes) is not needed by the check: free it first
         else:
-            lam, vec = _run_arpack(counted, a, b, sigma, nev, k, tol, seed, maxiter, vectors)
+            lam, vec = arpack_eigenpairs(
+                counted, a, b, sigma, nev, tol=tol, seed=seed, maxiter=maxiter, vectors=vectors
+            )
         t_lan = time.perf_counter() - t1
         t2 = time.perf_counter()
         check = resolve_check(check, method, lam, k, block_size)
@@ -435,36 +438,3 @@ def _run_block(
             eigenvectors=vec[:, good],
         )
     return lam, vec, res.n_solves
-
-
-def _run_arpack(
-    solve: Solve,
-    a: sp.sparray,
-    b: sp.sparray,
-    sigma: float,
-    nev: int,
-    k: int,
-    tol: float,
-    seed: int,
-    maxiter: int | None,
-    vectors: bool,
-) -> tuple[np.ndarray, np.ndarray]:
-    """``nev`` eigenpairs by ARPACK in shift-invert mode, ascending; raises EigenNoConvergence with the converged."""
-    from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigsh
-
-    n = a.shape[0]
-    op = LinearOperator((n, n), matvec=solve, dtype=np.float64)
-    v0 = np.random.default_rng(seed).uniform(-1.0, 1.0, n)
-    ncv = min(n - 1, max(2 * nev + 1, nev + 20))
-    try:
-        lam, vec = eigsh(a, nev, b, sigma=sigma, which="LM", OPinv=op, v0=v0, tol=tol, ncv=ncv, maxiter=maxiter)
-    except ArpackNoConvergence as err:
-        order = np.argsort(err.eigenvalues)
-        raise EigenNoConvergence(
-            f"ARPACK converged to {len(err.eigenvalues)} of {nev} eigenpairs; try a larger margin, "
-            "a different seed or a looser tolerance",
-            eigenvalues=np.asarray(err.eigenvalues)[order],
-            eigenvectors=np.asarray(err.eigenvectors)[:, order] if vectors else None,
-        ) from err
-    order = np.argsort(lam)
-    return lam[order], vec[:, order]
