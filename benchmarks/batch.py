@@ -9,7 +9,8 @@ reader for both).  P1, k = 50:
 * shapedna: one ``shapedna db add FILES --jobs 2 --db NEW.sqlite`` process (spectra stored);
 * LaPy: two processes at once, each looping over half of the files (balanced by size) with
   ``Solver(TriaMesh.read_off(f), use_cholmod=True).eigs(k=50)``, one BLAS thread each (the faster
-  configuration for two processes on two cores) — and nothing stored.
+  configuration for two processes on two cores) — and nothing stored; also as installed (OpenBLAS on
+  every core in each process), recorded beside it.
 
 The median of ``--repeat`` paired runs is reported, with shapes per second and the per-shape
 overhead of shapedna's batch (its wall time minus the sum of its in-worker compute times over two).
@@ -135,9 +136,13 @@ def run_shapedna(files: list[Path], k: int, db: Path, estimate_errors: bool = Fa
     return wall, compute
 
 
-def run_lapy(files: list[Path], k: int, script: Path) -> float:
-    """Wall seconds of two LaPy processes at once, each over half of the files."""
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+def run_lapy(files: list[Path], k: int, script: Path, *, one_thread: bool = True) -> float:
+    """Wall seconds of two LaPy processes at once, each over half of the files (one BLAS thread each, or as
+    installed: OpenBLAS on every core)."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"} if one_thread else dict(os.environ)
+    if not one_thread:
+        env.pop("OPENBLAS_NUM_THREADS", None)
+        env.pop("OMP_NUM_THREADS", None)
     t = time.perf_counter()
     procs = [
         subprocess.Popen([sys.executable, str(script), str(k), *map(str, half)], env=env, stdout=subprocess.DEVNULL)
@@ -159,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
         "--estimate-errors", action="store_true", help="db add as by default, with P2 error estimates (not LaPy's work)"
     )
     args = parser.parse_args(argv)
+    load_at_start = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         extra = args.cgal
@@ -171,16 +177,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(files)} meshes of 1k–50k vertices")
         script = work / "lapy_loop.py"
         script.write_text(LAPY_LOOP)
-        ours, lapy, compute = [], [], []
+        ours, lapy, lapy_default, compute = [], [], [], []
         for _ in range(args.repeat):
             wall, comp = run_shapedna(files, args.k, work / "batch.sqlite", args.estimate_errors)
             ours.append(wall)
             compute.append(comp)
             lapy.append(run_lapy(files, args.k, script))
+            lapy_default.append(run_lapy(files, args.k, script, one_thread=False))
     t_ours, t_lapy = statistics.median(ours), statistics.median(lapy)
     overhead = (t_ours - statistics.median(compute) / 2) / len(files)
     print(f"shapedna db add --jobs 2: {t_ours:.2f} s ({len(files) / t_ours:.2f} shapes/s)")
     print(f"LaPy, two processes:      {t_lapy:.2f} s ({len(files) / t_lapy:.2f} shapes/s)")
+    t_default = statistics.median(lapy_default)
+    print(f"LaPy as installed (BLAS on every core), two processes: {t_default:.2f} s")
+    paired = [a / b for a, b in zip(ours, lapy, strict=True)]
+    print(
+        f"time shapedna / LaPy: {t_ours / t_lapy:.2f} (paired {min(paired):.2f}–{max(paired):.2f}); "
+        f"against LaPy as installed {t_ours / t_default:.2f}"
+    )
     print(
         f"throughput shapedna / LaPy: {t_lapy / t_ours:.2f}×; shapedna's per-shape overhead ≈ {1e3 * overhead:.0f} ms"
     )
@@ -193,6 +207,8 @@ def main(argv: list[str] | None = None) -> int:
                 "files": [f.name for f in files],
                 "shapedna_s": ours,
                 "lapy_s": lapy,
+                "lapy_default_threads_s": lapy_default,
+                "load_average_1_5_15_min_at_start": load_at_start,
                 "compute_s": compute,
                 "overhead_per_shape_s": overhead,
             },

@@ -11,7 +11,9 @@ latter, ``--idle`` only the former):
    BLAS threads and under ``threadpool_limits(1)``; its faster configuration counts.  The loop is
    repeated; the median of the repeats counts.
 2. **Whole process**: ``shapedna spectrum MESH -k 50`` against a LaPy script (its own OFF reader,
-   cholespy), each in a fresh process, the median of ``--repeat`` paired runs.
+   cholespy), each in a fresh process, the median of ``--repeat`` paired runs.  LaPy runs as installed
+   (its OpenBLAS on every core) and with ``OPENBLAS_NUM_THREADS=1``; the faster counts, and both ratios
+   are recorded.
 
 The eigenvalues of both in-process loops are compared (same arrays, same P1 discretization).
 """
@@ -113,6 +115,7 @@ def in_process(arrays, k: int, repeat: int) -> dict:
         "min_max": {label: [min(ts), max(ts)] for label, ts in times.items()},
         "lapy_best": best,
         "ratio": med["shapedna"] / med[best],
+        "ratio_by_config": {label: med["shapedna"] / med[label] for label in times if label != "shapedna"},
         "paired_ratio_min_max": [min(paired), max(paired)],
         "max_rel_diff": diff,
     }
@@ -153,6 +156,8 @@ def whole_process(paths: list[Path], k: int, repeat: int, work: Path) -> list[di
                 "lapy_config": best,
                 "ratio": ours / med[best],
                 "paired_ratio_min_max": [min(paired), max(paired)],
+                "lapy_by_config": med,
+                "ratio_by_config": {label: ours / secs for label, secs in med.items()},
             }
         )
     return rows
@@ -206,9 +211,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[{label}] whole process (median of {args.repeat}):")
             for row in procs:
                 lo, hi = row["paired_ratio_min_max"]
+                other = ", ".join(f"{label} {r:.2f}" for label, r in row["ratio_by_config"].items())
                 print(
                     f"  {row['mesh']:26s} shapedna {row['shapedna']:.2f} s  LaPy {row['lapy']:.2f} s "
-                    f"({row['lapy_config']})  ratio {row['ratio']:.2f} (paired {lo:.2f}–{hi:.2f})"
+                    f"({row['lapy_config']})  ratio {row['ratio']:.2f} (paired {lo:.2f}–{hi:.2f}; {other})"
                 )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     head = {
