@@ -144,3 +144,20 @@ def test_the_options_object_and_the_keywords_give_the_same_bits(torus_problem):
     assert flat.eigenvalues.tobytes() == grouped.eigenvalues.tobytes()
     with pytest.raises(TypeError, match="give tol or options=, not both"):
         smallest_eigenpairs(a, b, 12, EigenOptions(), tol=1e-8)
+
+
+@pytest.mark.parametrize("resolution", [30, 60])  # 1.8k DOFs (costly Rayleigh–Ritz steps) and 7.2k
+def test_the_rayleigh_ritz_schedule_stops_at_most_one_block_late(resolution, monkeypatch):
+    """Rayleigh–Ritz steps only where the worst residual may have reached the tolerance: against a test at
+    every block step the same eigenvalues (both converged to tol) and at most one block of solves more."""
+    from shapedna.solve import lanczos
+
+    a, b, _ = discretize(torus_mesh(resolution=resolution), 1)
+    scheduled = smallest_eigenpairs(a, b, 50, check="none")
+    monkeypatch.setattr(lanczos, "_first_ritz", lambda nev, n, bs: nev)
+    monkeypatch.setattr(lanczos, "_steps_to_next_ritz", lambda *args: 1)
+    every = smallest_eigenpairs(a, b, 50, check="none")
+    bs = 8
+    assert every.info.n_solves <= scheduled.info.n_solves <= every.info.n_solves + bs
+    # residuals below tol = 1e-6 put both within ~tol² · ν/gap of the exact eigenvalues
+    np.testing.assert_allclose(scheduled.eigenvalues, every.eigenvalues, rtol=0, atol=1e-10 * every.eigenvalues[-1])

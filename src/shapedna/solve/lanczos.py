@@ -154,11 +154,23 @@ def _b_orthonormalize(
     return q, bq, r
 
 
-def _ritz_interval(j: int, n: int, bs: int) -> int:
-    """Block steps between Rayleigh–Ritz steps: the eigh of the ``j × j`` projected matrix (~9 j³
-    flops) against one block step (~``n · bs · (60 + 4 j)``: the solve and the re-orthogonalization),
-    at most 4 — 1 (every step) for problems of more than ~10k DOFs."""
-    return int(min(4, max(1, (9 * j**3) // (n * bs * (60 + 4 * j)))))
+def _steps_to_next_ritz(res: np.ndarray, nu: np.ndarray, tol: float, j: int, n: int, bs: int) -> int:
+    """Block steps until the next Rayleigh–Ritz step, from the decades the worst wanted residual has to go.
+
+    Near convergence the largest ``res / (tol |ν|)`` falls by 0.4–0.96 decades per block step, 0.75 on
+    most (56 meshes of 0.7k–10k vertices, k = 50, a Rayleigh–Ritz step at every block).  Where the eigh of
+    the projected matrix (~9 j³ flops) costs more than a block step (~``n · bs · (60 + 4 j)``: small
+    problems) the next step is where 0.75 decades a step would converge — at most one step late; where it
+    costs less, where even a decade a step would not (never late).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        worst = float(np.max(res / (tol * np.abs(nu)), initial=0.0))
+        decades = np.log10(worst) if worst > 0 else 0.0
+    if not np.isfinite(decades) or decades <= 0:
+        return 1
+    if 9 * j**3 > n * bs * (60 + 4 * j):
+        return int(min(np.ceil(decades / 0.75), 64))
+    return int(min(max(1.0, np.floor(decades)), 64))
 
 
 def _first_ritz(nev: int, n: int, bs: int) -> int:
@@ -251,10 +263,9 @@ def block_lanczos(
     j, cur = bs, slice(0, bs)
     n_solves = restarts = 0
     previous = None
-    since_ritz = 0  # block steps since the last Rayleigh–Ritz step
     # ‖w‖_B² ≈ b_size ‖w‖²: the skip test compares B-inner products with it, whatever the shape's size
     b_size = float(np.abs(b.diagonal()).mean())
-    first_ritz = _first_ritz(nev, n, bs)
+    next_ritz = _first_ritz(nev, n, bs)  # basis size of the next Rayleigh–Ritz step
     pool = ThreadPoolExecutor(1, thread_name_prefix="shapedna-solve") if overlap else None
     ahead: Future | None = None  # the solve of the next block, started before a Rayleigh–Ritz step
     try:
@@ -272,19 +283,16 @@ def block_lanczos(
                 q = project(q)
                 bq = b @ q
             extend = True  # the new block continues the recurrence (False after a restart)
-            since_ritz += 1
             # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
-            # and on small problems not at every block step: there the eigh of the projected matrix costs
-            # more than a block step (the interval depends on sizes only, so the result stays deterministic)
-            due = j >= first_ritz and since_ritz >= _ritz_interval(j, n, bs)
-            if due or value_tol is not None or j + bs > cap:
-                since_ritz = 0
+            # then again when the worst residual may have reached the tolerance (a deterministic schedule)
+            if j >= next_ritz or value_tol is not None or j + bs > cap:
                 if pool is not None:  # the next block is q whatever the step decides (a restart keeps it)
                     ahead = pool.submit(solve, bq)
                 theta, s, top, want = _rayleigh_ritz(t, j, nev)
                 res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
                 nu = theta[want]
                 done = j >= nev and np.all(res <= tol * np.abs(nu))
+                next_ritz = j + bs * _steps_to_next_ritz(res, nu, tol, j, n, bs)
                 if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
                     done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
                 previous = nu
