@@ -136,10 +136,13 @@ def weld_cells(
         new = rep[cells]
         merged = np.zeros(len(points), dtype=bool)
         merged[rep[used[rep[used] != used]]] = True  # representatives of groups of two or more
-        bad = np.flatnonzero(_nonmanifold_vertices(len(points), new) & merged)
+        # what is decided at a merged vertex — its fans, its edges' cells, its collapsed cells — involves the
+        # cells at it only: the rest of the mesh (all of it but a seam, usually) is not looked at again
+        near = np.flatnonzero(merged[new].any(axis=1))
+        bad = np.flatnonzero(_nonmanifold_vertices(len(points), new[near]) & merged)
         if not len(bad):
             break
-        _split(rep, cells, new, bad)
+        _split(rep, cells[near], new[near], bad)
     n_welded = int(np.count_nonzero(rep[used] != used))
     if n_welded == 0:
         return cells, 0, moved
