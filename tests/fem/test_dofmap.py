@@ -49,3 +49,21 @@ def test_unused_vertices_get_no_dof():
     dm = build_dofmap(len(pts), mesh.cells, lagrange_element(2, 1))
     assert dm.n_dofs == mesh.n_points
     assert dm.vertex_dofs[-1] == -1
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3])
+def test_edges_numbered_by_the_mesh_checks_give_the_same_dof_map(degree):
+    """A validated mesh hands its edge numbering to the DOF map (cells in any vertex order): the same map."""
+    from shapedna.geometry.mesh import topology
+
+    mesh = disk_mesh(resolution=8)
+    rng = np.random.default_rng(degree)
+    cells = rng.permuted(mesh.cells, axis=1)  # every triangle's vertices in some order
+    edges, tri_edges, _ = topology.edge_face_incidence(cells)
+    element = lagrange_element(2, degree)
+    plain = build_dofmap(len(mesh.points), cells, element)
+    given = build_dofmap(len(mesh.points), cells, element, edges=(edges, tri_edges))
+    assert plain.n_boundary_facets > 0
+    for field in ("cells", "cell_dofs", "vertex_dofs", "boundary_dofs"):
+        np.testing.assert_array_equal(getattr(given, field), getattr(plain, field))
+    assert (given.n_dofs, given.n_boundary_facets) == (plain.n_dofs, plain.n_boundary_facets)

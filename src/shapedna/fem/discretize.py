@@ -68,7 +68,7 @@ def _dofs_and_cells(geometry: CellGeometry, element: LagrangeElement) -> tuple[D
     if geometry.glue_by_position:
         nodes, _ = geometry.cell_map.evaluate(element.nodes)
         return build_dofmap_by_position(nodes, element, vertex_ids=geometry.cells), geometry.cell_map
-    dofmap = build_dofmap(geometry.n_vertices, geometry.cells, element)
+    dofmap = build_dofmap(geometry.n_vertices, geometry.cells, element, edges=geometry.edges)
     if geometry.cell_map is not None and np.any(np.diff(geometry.cells, axis=1) <= 0):
         raise ValueError(
             "curved cells glued by vertex numbers must list their vertices in ascending order "

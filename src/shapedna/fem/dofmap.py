@@ -52,7 +52,9 @@ class DofMap:
     n_boundary_facets: int
 
 
-def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> DofMap:
+def build_dofmap(
+    n_points: int, cells: np.ndarray, element: LagrangeElement, *, edges: tuple[np.ndarray, np.ndarray] | None = None
+) -> DofMap:
     """Number the DOFs of ``element`` on the mesh ``cells``.
 
     Parameters
@@ -63,8 +65,11 @@ def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> 
         Simplices; their vertex order does not matter.
     element : LagrangeElement
         The reference element; ``element.dim + 1`` must equal ``cells.shape[1]``.
+    edges : ((e, 2), (m, 3)) int arrays, optional
+        Triangles only: their edges, numbered already (see :attr:`shapedna.geometry.CellGeometry.edges`).
     """
     dim, p = element.dim, element.degree
+    given = cells
     cells = sorted_cells(cells)
     m = len(cells)
     if cells.shape[1] != dim + 1:
@@ -79,8 +84,11 @@ def build_dofmap(n_points: int, cells: np.ndarray, element: LagrangeElement) -> 
     offset = len(used)
 
     # facets (entities of dimension dim-1) identify the boundary
-    facet_loc = local_entities(cells, dim)
-    facets, facet_inv = entity_ids(facet_loc.reshape(-1, dim))
+    if edges is not None and dim == 2:
+        facets, facet_inv = edges[0], _sorted_cell_edges(np.asarray(given), edges[1]).ravel()
+    else:
+        facet_loc = local_entities(cells, dim)
+        facets, facet_inv = entity_ids(facet_loc.reshape(-1, dim))
     facet_count = np.bincount(facet_inv, minlength=len(facets))
     boundary_facets = facets[facet_count == 1]
 
@@ -125,6 +133,16 @@ def _lookup_rows(table: np.ndarray, rows: np.ndarray) -> np.ndarray:
     pos = np.empty(len(both), dtype=np.intp)
     pos[inv[: len(table)]] = np.arange(len(table))
     return np.unique(pos[inv[len(table) :]])
+
+
+def _sorted_cell_edges(triangles: np.ndarray, tri_edges: np.ndarray) -> np.ndarray:
+    """Edge ids of the local edges ``(0, 1), (0, 2), (1, 2)`` of the *sorted* triangles, from those of the
+    triangles as given: local edge ``k`` of a sorted triangle is the one opposite its vertex ``2 − k``, and
+    edge ``2 − p`` of a given triangle the one opposite its position ``p``."""
+    rows = np.arange(len(triangles))
+    top, low = triangles.argmax(axis=1), triangles.argmin(axis=1)
+    middle = 3 - top - low
+    return np.stack([tri_edges[rows, 2 - top], tri_edges[rows, 2 - middle], tri_edges[rows, 2 - low]], axis=1)
 
 
 def build_dofmap_by_position(

@@ -55,6 +55,11 @@ class CellGeometry:
     boundary_projection : callable or None
         ``(N, 3) → (N, 3)``: nodes on boundary facets are moved onto the true
         boundary, giving curved (isoparametric) cells of the element's degree.
+    edges : ((e, 2), (m, 3)) int arrays or None
+        Triangles whose edges are already numbered (a validated mesh): the distinct edges as sorted
+        vertex pairs in lexicographic order, and each triangle's edge ids for its local edges
+        ``(0, 1), (0, 2), (1, 2)`` in the vertex order of ``cells``; the DOF map then does not number
+        them again.
     """
 
     cells: np.ndarray
@@ -63,6 +68,7 @@ class CellGeometry:
     cell_map: Any = None
     glue_by_position: bool = False
     boundary_projection: Callable[[np.ndarray], np.ndarray] | None = None
+    edges: tuple[np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if (self.points is None) == (self.cell_map is None):

@@ -307,8 +307,9 @@ class TriangleMesh(Shape):
         return mesh_hash(self.points, self.cells)
 
     def cell_geometry(self) -> CellGeometry:
-        """Straight triangles glued by their vertex numbers."""
-        return CellGeometry(self.cells, self.n_points, points=self.points)
+        """Straight triangles glued by their vertex numbers (with their edges, if the checks numbered them)."""
+        known = self.__dict__.get("_edge_data")
+        return CellGeometry(self.cells, self.n_points, points=self.points, edges=known[:2] if known else None)
 
     def stacked_mesh(self) -> tuple[np.ndarray, np.ndarray]:
         """The points and triangles."""
