@@ -146,16 +146,23 @@ def test_the_options_object_and_the_keywords_give_the_same_bits(torus_problem):
         smallest_eigenpairs(a, b, 12, EigenOptions(), tol=1e-8)
 
 
-@pytest.mark.parametrize("resolution", [30, 60])  # 1.8k DOFs (costly Rayleigh–Ritz steps) and 7.2k
-def test_the_rayleigh_ritz_schedule_stops_at_most_one_block_late(resolution, monkeypatch):
-    """Rayleigh–Ritz steps only where the worst residual may have reached the tolerance: against a test at
-    every block step the same eigenvalues (both converged to tol) and at most one block of solves more."""
-    from shapedna.solve import lanczos
+@pytest.mark.parametrize(
+    ("resolution", "basis"),
+    [(30, None), (60, None), (60, 100)],  # 1.8k DOFs (costly Rayleigh–Ritz steps), 7.2k, 7.2k with restarts
+)
+def test_the_rayleigh_ritz_schedule_stops_at_most_one_block_late(resolution, basis, monkeypatch):
+    """Rayleigh–Ritz steps only where the worst residual may have reached the tolerance (counted again
+    from a restarted basis): against a test at every block step the same eigenvalues (both converged to
+    tol) and at most one block of solves more."""
+    from shapedna.solve import eigen, lanczos
 
+    if basis is not None:  # a basis of 100 vectors: thick restarts before 50 pairs converge
+        real = eigen.block_params
+        monkeypatch.setattr(eigen, "block_params", lambda nev, n, block: (real(nev, n, block)[0], basis))
     a, b, _ = discretize(torus_mesh(resolution=resolution), 1)
     scheduled = smallest_eigenpairs(a, b, 50, check="none")
     monkeypatch.setattr(lanczos, "_first_ritz", lambda nev, n, bs: nev)
-    monkeypatch.setattr(lanczos, "_steps_to_next_ritz", lambda *args: 1)
+    monkeypatch.setattr(lanczos, "_steps_to_next_ritz", lambda *args: -(10**9))  # due at every block, always
     every = smallest_eigenpairs(a, b, 50, check="none")
     bs = 8
     assert every.info.n_solves <= scheduled.info.n_solves <= every.info.n_solves + bs

@@ -292,7 +292,8 @@ def block_lanczos(
                 res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
                 nu = theta[want]
                 done = j >= nev and np.all(res <= tol * np.abs(nu))
-                next_ritz = j + bs * _steps_to_next_ritz(res, nu, tol, j, n, bs)
+                steps = _steps_to_next_ritz(res, nu, tol, j, n, bs)
+                next_ritz = j + bs * steps
                 if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
                     done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
                 previous = nu
@@ -306,6 +307,7 @@ def block_lanczos(
                     restarts += 1
                     extend = False
                     j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
+                    next_ritz = j + bs * steps  # counted from the restarted basis
             if extend:
                 t[j : j + bs, cur] = r
                 t[cur, j : j + bs] = r.T
