@@ -66,28 +66,3 @@ def test_the_spectrum_is_superlus_within_rounding():
     np.testing.assert_allclose(wheel.eigenvalues, ref.eigenvalues, rtol=0, atol=1e-10 * ref.eigenvalues[-1])
     again = compute_spectrum("sphere", k=20, resolution=12, degree=2, backend="cholmod-wheel", method="block")
     np.testing.assert_array_equal(again.eigenvalues, wheel.eigenvalues)  # run to run: bit for bit
-
-
-def test_the_solve_run_beside_the_rayleigh_ritz_step_changes_no_bit(monkeypatch):
-    """threads=2 solves the next block in a helper thread during each Rayleigh–Ritz step: same eigenpairs
-    and the same count of solves as threads=1 (a solve left unused when the step converges is not counted)."""
-    from shapedna import smallest_eigenpairs
-    from shapedna.fem.discretize import discretize
-    from shapedna.geometry.meshing.polyhedra import torus_mesh
-    from shapedna.solve import lanczos
-
-    a, b, _ = discretize(torus_mesh(resolution=40), 1)  # 3,200 DOFs: Rayleigh–Ritz every few steps
-    seen = []
-    real = lanczos.ThreadPoolExecutor.submit
-    monkeypatch.setattr(
-        lanczos.ThreadPoolExecutor, "submit", lambda self, *a, **k: seen.append(1) or real(self, *a, **k)
-    )
-    one = smallest_eigenpairs(a, b, 50, vectors=True, backend="cholmod-wheel", threads=1)
-    assert not seen
-    two = smallest_eigenpairs(a, b, 50, vectors=True, backend="cholmod-wheel", threads=2)
-    assert len(seen) >= 2  # run ahead at each Rayleigh–Ritz step, the last one unused
-    assert np.array_equal(one.eigenvalues, two.eigenvalues)
-    assert np.array_equal(one.eigenvectors, two.eigenvectors)
-    assert one.info.n_solves == two.info.n_solves
-    with pytest.raises(ValueError, match="threads"):
-        smallest_eigenpairs(a, b, 50, backend="cholmod-wheel", threads=0)

@@ -35,7 +35,6 @@ from .._optional import available, require
 
 __all__ = [
     "BACKENDS",
-    "CONCURRENT_SOLVES",
     "Factorization",
     "available_backends",
     "count_eigenvalues_below",
@@ -72,10 +71,6 @@ _EXTRAS = {
     "cholmod": ("cholmod", "the CHOLMOD backend (it builds against SuiteSparse: apt-get install libsuitesparse-dev)"),
     "cholmod-wheel": ("fast-gpl", "the supernodal CHOLMOD of cvxopt's wheel (GPL-3)"),
 }
-
-
-#: Backends whose solves release the GIL and may run beside each other (one CHOLMOD workspace per thread).
-CONCURRENT_SOLVES = frozenset({"cholmod-wheel"})
 
 
 @dataclass(frozen=True)

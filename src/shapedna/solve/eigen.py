@@ -36,7 +36,7 @@ import scipy.sparse as sp
 from .._options import UNSET, grouped
 from ..progress import report
 from .arpack import arpack_eigenpairs
-from .backends import BACKENDS, CONCURRENT_SOLVES, factorize, resolve_backend
+from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
 from .convergence import EigenNoConvergence
 from .dense import dense_eigenpairs
@@ -102,7 +102,7 @@ class EigenOptions:
 
     Attributes
     ----------
-    method, sigma, backend, check, tol, margin, block, seed, blas_threads, max_rounds, maxiter, threads
+    method, sigma, backend, check, tol, margin, block, seed, blas_threads, max_rounds, maxiter
         As the keywords of :func:`smallest_eigenpairs`.  Which ones a path uses: the dense path
         ``tol`` and ``backend``; LOBPCG ``tol``, ``seed`` and ``maxiter``; shift-invert all.
     """
@@ -118,7 +118,6 @@ class EigenOptions:
     blas_threads: int | None = 1
     max_rounds: int = 10
     maxiter: int | None = None
-    threads: int = 1
 
 
 def smallest_eigenpairs(
@@ -141,7 +140,6 @@ def smallest_eigenpairs(
     blas_threads: int | None = UNSET,
     max_rounds: int = UNSET,
     maxiter: int | None = UNSET,
-    threads: int = UNSET,
 ) -> EigenResult:
     """The ``k`` smallest eigenpairs of ``A u = λ B u`` (A symmetric PSD, B SPD).
 
@@ -196,12 +194,6 @@ def smallest_eigenpairs(
         Deflation rounds before giving up.
     maxiter : int, optional
         Restart limit (block: thick restarts, default 200; ARPACK: SciPy's default; LOBPCG: 500 iterations).
-    threads : int
-        Threads of the block iteration: with 2 the next block is solved in a helper thread while the
-        Rayleigh–Ritz step runs (only for a backend whose solves release the GIL, ``cholmod-wheel``; the
-        result is bit for bit that of 1).  Default 1: on an idle 2-core machine 2 saved 0–9 % of the
-        eigensolve (9.8k vertices: 195 → 177 ms), but with one other process spinning a core it cost
-        2–7 % (44k: 979 → 1014 ms), and a setting that loses under load is not the default.
     factor_bytes : float, optional
         The caller's estimate of the Cholesky factor's size (see
         :func:`shapedna.solve.backends.estimate_factor_bytes`), for ``method="auto"``.
@@ -219,7 +211,6 @@ def smallest_eigenpairs(
     """
     flat = {"method": method, "sigma": sigma, "backend": backend, "check": check, "tol": tol, "margin": margin}
     flat.update(block=block, seed=seed, blas_threads=blas_threads, max_rounds=max_rounds, maxiter=maxiter)
-    flat["threads"] = threads
     opts = grouped(EigenOptions, options, flat, name="options")
     n = a.shape[0]
     _validate(k, n, opts.method, opts.check, opts.backend)
@@ -323,11 +314,8 @@ def _shift_invert(
             return fac.solve(x)
 
         t1 = time.perf_counter()
-        overlap = fac.backend in CONCURRENT_SOLVES and _iteration_threads(opts.threads) > 1
-        if method == "block":  # counted by the iteration (a solve run ahead and left unused is not counted)
-            sizes = (block_size, basis)
-            lam, vec, used = _run_block(fac.solve, b, sigma, nev, k, tol, seed, sizes, maxiter, memory, overlap)
-            solves[0] += used
+        if method == "block":
+            lam, vec = _run_block(counted, b, sigma, nev, k, tol, seed, (block_size, basis), maxiter, memory)
             memory = None  # the basis (2 · 8 n · basis bytes) is not needed by the check: free it first
         else:
             lam, vec = arpack_eigenpairs(
@@ -371,13 +359,6 @@ def _blas_threads(n: int | None) -> Iterator[None]:
         yield
 
 
-def _iteration_threads(threads: int) -> int:
-    """``threads`` checked: a positive integer."""
-    if not isinstance(threads, numbers.Integral) or isinstance(threads, bool) or threads < 1:
-        raise ValueError(f"threads must be a positive integer, got {threads!r}")
-    return int(threads)
-
-
 def block_params(nev: int, n: int, block: int | None) -> tuple[int, int]:
     """Block size and basis size of the block method for ``nev`` eigenpairs of an n-DOF problem.
 
@@ -405,12 +386,10 @@ def _run_block(
     sizes: tuple[int, int],
     maxiter: int | None,
     memory: BasisMemory | None = None,
-    overlap: bool = False,
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """``nev`` eigenpairs by block shift-invert Lanczos, ascending, and the column solves used; raises
-    EigenNoConvergence with the converged.
+) -> tuple[np.ndarray, np.ndarray]:
+    """``nev`` eigenpairs by block shift-invert Lanczos, ascending; raises EigenNoConvergence with the converged.
 
-    ``sizes``: the block and basis sizes (:func:`block_params`); ``overlap``: see :func:`block_lanczos`.
+    ``sizes``: the block and basis sizes (:func:`block_params`).
     """
     bs, basis = sizes
     res = block_lanczos(
@@ -424,7 +403,6 @@ def _run_block(
         buffer=nev - k,
         max_restarts=maxiter or 200,
         memory=memory,
-        overlap=overlap,
     )
     lam = sigma + 1.0 / res.nu
     order = np.argsort(lam)
@@ -437,4 +415,4 @@ def _run_block(
             eigenvalues=lam[good],
             eigenvectors=vec[:, good],
         )
-    return lam, vec, res.n_solves
+    return lam, vec

@@ -22,7 +22,6 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
-from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,14 +153,20 @@ def _b_orthonormalize(
     return q, bq, r
 
 
+#: Decades by which the worst wanted residual falls per block step near convergence: most often, and at
+#: most (56 meshes of 0.7k–10k vertices, k = 50, a Rayleigh–Ritz step recorded at every block).
+TYPICAL_DECADES, FASTEST_DECADES = 0.75, 0.96
+
+
 def _steps_to_next_ritz(res: np.ndarray, nu: np.ndarray, tol: float, j: int, n: int, bs: int) -> int:
     """Block steps until the next Rayleigh–Ritz step, from the decades the worst wanted residual has to go.
 
-    Near convergence the largest ``res / (tol |ν|)`` falls by 0.4–0.96 decades per block step, 0.75 on
-    most (56 meshes of 0.7k–10k vertices, k = 50, a Rayleigh–Ritz step at every block).  Where the eigh of
-    the projected matrix (~9 j³ flops) costs more than a block step (~``n · bs · (60 + 4 j)``: small
-    problems) the next step is where 0.75 decades a step would converge — at most one step late; where it
-    costs less, where even a decade a step would not (never late).
+    Where the eigh of the projected matrix (~9 j³ flops) costs more than a block step (~``n · bs ·
+    (60 + 4 j)``: small problems), the next step is where :data:`TYPICAL_DECADES` a step would converge,
+    but no later than one step after where :data:`FASTEST_DECADES` would; where it costs less, where even
+    a decade a step would not yet have.  So while the residuals fall by at most 0.96 decades a step the
+    iteration stops at most one block late (never, where the eigh is cheap); the schedule changes the
+    work, not the convergence test.
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         worst = float(np.max(res / (tol * np.abs(nu)), initial=0.0))
@@ -169,8 +174,10 @@ def _steps_to_next_ritz(res: np.ndarray, nu: np.ndarray, tol: float, j: int, n: 
     if not np.isfinite(decades) or decades <= 0:
         return 1
     if 9 * j**3 > n * bs * (60 + 4 * j):
-        return int(min(np.ceil(decades / 0.75), 64))
-    return int(min(max(1.0, np.floor(decades)), 64))
+        steps = min(np.ceil(decades / TYPICAL_DECADES), np.ceil(decades / FASTEST_DECADES) + 1)
+    else:
+        steps = max(1.0, np.floor(decades))
+    return int(min(steps, 64))
 
 
 def _first_ritz(nev: int, n: int, bs: int) -> int:
@@ -195,7 +202,6 @@ def block_lanczos(
     max_restarts: int = 200,
     value_tol: float | None = None,
     memory: BasisMemory | None = None,
-    overlap: bool = False,
 ) -> BlockLanczosResult:
     """The ``nev`` largest eigenpairs of ``OP = solve(B ·)`` in the B-inner product.
 
@@ -229,12 +235,6 @@ def block_lanczos(
         vectors returned then carry their residuals).
     memory : BasisMemory, optional
         Preallocated basis arrays of at least :func:`basis_capacity` columns (fresh ones otherwise).
-    overlap : bool
-        Solve for the next block in a helper thread while this thread runs the Rayleigh–Ritz step,
-        whose outcome the solve does not depend on (for a ``solve`` that releases the GIL and may run
-        beside other calls: CHOLMOD through ``ctypes``).  The same operations on the same arrays either
-        way, so the result is bit for bit the same; a solve started for a step that then converges
-        is left to finish in the background, unused and not counted.
     """
     n = b.shape[0]
     rng = np.random.default_rng(seed)
@@ -266,57 +266,48 @@ def block_lanczos(
     # ‖w‖_B² ≈ b_size ‖w‖²: the skip test compares B-inner products with it, whatever the shape's size
     b_size = float(np.abs(b.diagonal()).mean())
     next_ritz = _first_ritz(nev, n, bs)  # basis size of the next Rayleigh–Ritz step
-    pool = ThreadPoolExecutor(1, thread_name_prefix="shapedna-solve") if overlap else None
-    ahead: Future | None = None  # the solve of the next block, started before a Rayleigh–Ritz step
-    try:
-        while True:
-            w = project(solve(bv[:, cur]) if ahead is None else ahead.result())
-            ahead = None
-            if w.flags.f_contiguous != tmp.flags.f_contiguous:
-                tmp = np.empty_like(w)
-            n_solves += bs
-            w, c = _orthogonalize(w, v, bv, j, bs, tmp, b_size)
-            t[:j, cur] = c
-            t[cur, :j] = t[:j, cur].T
-            q, bq, r = _b_orthonormalize(w, b, rng, work)
-            if deflate is not None:  # keep the new block out of span(U) to working precision
-                q = project(q)
-                bq = b @ q
-            extend = True  # the new block continues the recurrence (False after a restart)
-            # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
-            # then again when the worst residual may have reached the tolerance (a deterministic schedule)
-            if j >= next_ritz or value_tol is not None or j + bs > cap:
-                if pool is not None:  # the next block is q whatever the step decides (a restart keeps it)
-                    ahead = pool.submit(solve, bq)
-                theta, s, top, want = _rayleigh_ritz(t, j, nev)
-                res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
-                nu = theta[want]
-                done = j >= nev and np.all(res <= tol * np.abs(nu))
-                steps = _steps_to_next_ritz(res, nu, tol, j, n, bs)
-                next_ritz = j + bs * steps
-                if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
-                    done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
-                previous = nu
-                if done:
+    while True:
+        w = project(solve(bv[:, cur]))
+        if w.flags.f_contiguous != tmp.flags.f_contiguous:
+            tmp = np.empty_like(w)
+        n_solves += bs
+        w, c = _orthogonalize(w, v, bv, j, bs, tmp, b_size)
+        t[:j, cur] = c
+        t[cur, :j] = t[:j, cur].T
+        q, bq, r = _b_orthonormalize(w, b, rng, work)
+        if deflate is not None:  # keep the new block out of span(U) to working precision
+            q = project(q)
+            bq = b @ q
+        extend = True  # the new block continues the recurrence (False after a restart)
+        # no Ritz values before the basis can hold nev vectors (unless a restart or value_tol needs them),
+        # then again when the worst residual may have reached the tolerance (a deterministic schedule)
+        if j >= next_ritz or value_tol is not None or j + bs > cap:
+            theta, s, top, want = _rayleigh_ritz(t, j, nev)
+            res = np.linalg.norm(r @ s[cur, :][:, want], axis=0)
+            nu = theta[want]
+            done = j >= nev and np.all(res <= tol * np.abs(nu))
+            steps = _steps_to_next_ritz(res, nu, tol, j, n, bs)
+            next_ritz = j + bs * steps
+            if value_tol is not None and previous is not None and len(previous) == len(nu) and j >= 3 * bs:
+                done = done or bool(np.all(np.abs(nu - previous) <= value_tol * np.abs(nu)))
+            previous = nu
+            if done:
+                x = v[:, :j] @ s[:, want]
+                return BlockLanczosResult(nu, x, res / np.abs(nu), True, n_solves, restarts)
+            if j + bs > cap:
+                if restarts >= max_restarts:
                     x = v[:, :j] @ s[:, want]
-                    return BlockLanczosResult(nu, x, res / np.abs(nu), True, n_solves, restarts)
-                if j + bs > cap:
-                    if restarts >= max_restarts:
-                        x = v[:, :j] @ s[:, want]
-                        return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
-                    restarts += 1
-                    extend = False
-                    j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
-                    next_ritz = j + bs * steps  # counted from the restarted basis
-            if extend:
-                t[j : j + bs, cur] = r
-                t[cur, j : j + bs] = r.T
-            v[:, j : j + bs], bv[:, j : j + bs] = q, bq
-            cur = slice(j, j + bs)
-            j += bs
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=False)  # an unused solve may still be running: not waited for
+                    return BlockLanczosResult(nu, x, res / np.abs(nu), False, n_solves, restarts)
+                restarts += 1
+                extend = False
+                j = _thick_restart(v, bv, t, theta, s, top[: min(keep_n, j - bs)], r, cur, j, bs)
+                next_ritz = j + bs * steps  # counted from the restarted basis
+        if extend:
+            t[j : j + bs, cur] = r
+            t[cur, j : j + bs] = r.T
+        v[:, j : j + bs], bv[:, j : j + bs] = q, bq
+        cur = slice(j, j + bs)
+        j += bs
 
 
 def _orthogonalize(
