@@ -2,6 +2,10 @@
 
 import sys
 
-from .cli.main import main
+from .cli.entry import one_blas_thread
+
+one_blas_thread()  # before NumPy loads OpenBLAS (see there)
+
+from .cli.main import main  # noqa: E402
 
 sys.exit(main())
