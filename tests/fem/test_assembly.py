@@ -95,16 +95,3 @@ def test_curved_cell_products_equal_the_defining_sums(d, p, monkeypatch):
     b_ref = np.einsum("mq,qi,qj->mij", wdet, phi, phi)
     np.testing.assert_allclose(a, a_ref, rtol=1e-13, atol=1e-13 * np.abs(a_ref).max())
     np.testing.assert_allclose(b, b_ref, rtol=1e-13, atol=1e-13 * np.abs(b_ref).max())
-
-
-def test_the_pair_of_matrices_is_scattered_bit_for_bit_as_each_alone():
-    from shapedna.fem.assemble import scatter, scatter_pair
-
-    rng = np.random.default_rng(3)
-    cell_dofs = rng.integers(0, 40, (500, 6))  # many duplicate entries, in no order
-    local_a, local_b = rng.standard_normal((2, 500, 6, 6))
-    a, b = scatter_pair(local_a, local_b, cell_dofs, 40)
-    for got, want in ((a, scatter(local_a, cell_dofs, 40)), (b, scatter(local_b, cell_dofs, 40))):
-        assert got.data.tobytes() == want.data.tobytes()
-        np.testing.assert_array_equal(got.indices, want.indices)
-        np.testing.assert_array_equal(got.indptr, want.indptr)
