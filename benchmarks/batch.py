@@ -139,10 +139,9 @@ def run_shapedna(files: list[Path], k: int, db: Path, estimate_errors: bool = Fa
 def run_lapy(files: list[Path], k: int, script: Path, *, one_thread: bool = True) -> float:
     """Wall seconds of two LaPy processes at once, each over half of the files (one BLAS thread each, or as
     installed: OpenBLAS on every core)."""
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"} if one_thread else dict(os.environ)
-    if not one_thread:
-        env.pop("OPENBLAS_NUM_THREADS", None)
-        env.pop("OMP_NUM_THREADS", None)
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    if one_thread:
+        env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     t = time.perf_counter()
     procs = [
         subprocess.Popen([sys.executable, str(script), str(k), *map(str, half)], env=env, stdout=subprocess.DEVNULL)

@@ -10,8 +10,9 @@ latter, ``--idle`` only the former):
    vertices removed, so that LaPy's Cholesky factorization exists).  LaPy runs with the default
    BLAS threads and under ``threadpool_limits(1)``; its faster configuration counts.  The loop is
    repeated; the median of the repeats counts.
-2. **Whole process**: ``shapedna spectrum MESH -k 50`` against a LaPy script (its own OFF reader,
-   cholespy), each in a fresh process, the median of ``--repeat`` paired runs.  LaPy runs as installed
+2. **Whole process**: ``shapedna spectrum MESH -k 50`` against a LaPy script (its own OFF reader;
+   ``use_cholmod=True``, i.e. scikit-sparse's CHOLMOD where it is installed, else SciPy's SuperLU), each
+   in a fresh process, the median of ``--repeat`` paired runs.  LaPy runs as installed
    (its OpenBLAS on every core) and with ``OPENBLAS_NUM_THREADS=1``; the faster counts, and both ratios
    are recorded.
 
