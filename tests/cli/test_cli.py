@@ -130,16 +130,27 @@ def test_fingerprint_from_a_spectrum_json_and_from_a_shape(tmp_path):
     np.testing.assert_allclose(f1["values"], f2["values"], rtol=1e-12)
 
 
-def test_compare_gives_distances_and_a_verdict(capsys):
+def test_compare_gives_distances_and_the_rules_verdict(capsys):
     same = ["compare", "sphere:radius=1", "sphere:radius=3", "-p", "2", "-k", "20", "--resolution", "4", "--json"]
     assert main(same) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["verdict"] == "same shape" and res["mean_relative_difference"] < 1e-8
+    assert res["rule"]["verdict"] == "same" and res["rule"]["distance_high"] <= res["tolerance"] == 0.01
     assert set(res["distances"]) == {"log-rms", "euclidean", "p-norm", "hausdorff", "correlation", "wesd"}
-    diff = ["compare", "sphere", "ellipsoid:a=1,b=1,c=1.4", "-p", "2", "-k", "20", "--resolution", "4"]
-    assert main(diff) == 3  # a negative verdict, like identify's and verify's
-    text = capsys.readouterr().out
-    assert "different shapes" in text and "threshold 0.01" in text
+    # a 2 % stretch of one axis: mean relative difference 0.0095 (what the old 1 % threshold called "same
+    # shape"), RMS 0.0114 — proven apart by more than τ by the error bounds of both
+    diff = ["compare", "sphere", "ellipsoid:a=1,b=1,c=1.02", "-p", "2", "-k", "20", "--resolution", "4"]
+    assert main([*diff, "--json"]) == 3  # a negative verdict, like identify's and verify's
+    res = json.loads(capsys.readouterr().out)
+    assert res["mean_relative_difference"] < 0.01 < res["rule"]["distance_low"]
+    assert res["verdict"] == "different shapes"
+    assert main([*diff, "--tolerance", "0.05"]) == 0  # ≤ 5 % apart at every end of the bounds
+    assert "verdict: same shape" in capsys.readouterr().out
+    assert main([*diff, "--no-estimate-errors"]) == 4  # no bounds, no verdict
+    assert "verdict: undetermined — A and B have no error estimates" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        main([*diff, "--threshold", "0.1"])
+    assert stop.value.code == 2 and "--tolerance" in capsys.readouterr().err
 
 
 def test_invariants_from_a_spectrum_json(tmp_path, capsys):
@@ -162,7 +173,7 @@ def test_invariants_from_a_spectrum_json(tmp_path, capsys):
 
 def test_compare_keeps_every_dirichlet_eigenvalue(capsys):
     """Dirichlet spectra have no zero mode: all k values are compared (one per component is dropped otherwise)."""
-    argv = ["compare", "disk", "square", "-k", "10", "--resolution", "6", "--json"]
+    argv = ["compare", "disk", "square", "-k", "10", "--resolution", "6", "-p", "2", "--json"]
     assert main([*argv, "--bc", "dirichlet"]) == 3  # different shapes
     assert json.loads(capsys.readouterr().out)["n"] == 10
     assert main(argv) == 3

@@ -165,12 +165,19 @@ def test_verify_says_when_the_difference_is_one_uniform_scale():
     assert verify(a, bigger, normalization="first").verdict == "preserved"
 
 
-def test_compare_reports_the_rule_beside_its_threshold_when_estimates_exist():
+def test_compare_gives_the_rules_verdict_and_no_verdict_without_bounds():
     a = _spectrum(EXACT, 1e-6 * EXACT)
     b = _spectrum(_moved(0.5 * TAU), 1e-6 * EXACT)
     c = compare_spectra(a, b)
-    assert c.rule is not None and c.rule.verdict == "same" and c.to_dict()["rule"]["verdict"] == "same"
-    assert compare_spectra(_spectrum(EXACT), b).rule is None
+    assert c.rule is not None and c.rule.verdict == "same" and c.verdict == "same shape" and c.same
+    assert c.to_dict()["rule"]["verdict"] == "same" and c.reason == c.rule.reason
+    far = compare_spectra(a, _spectrum(_moved(3 * TAU), 1e-6 * EXACT))
+    assert far.verdict == "different shapes" and not far.same
+    bare = compare_spectra(_spectrum(EXACT), b)  # a computed spectrum (P1) without estimates
+    assert bare.rule is None and bare.verdict == "undetermined" and bare.mean_relative_difference < 0.01
+    assert "A has no error estimates" in bare.reason
+    with pytest.raises(ValueError, match="tolerance"):
+        compare_spectra(a, b, tolerance=-1)
 
 
 def test_a_mesh_map_decides_what_the_spectral_bounds_leave_open():

@@ -145,20 +145,27 @@ def test_identify_a_nurbs_patch_converted_to_a_triangle_mesh():
     assert fine.verdict == "copy" and fine.match.name == "patch 3"
 
 
-def test_compare_says_same_shape_below_the_mean_relative_difference_threshold():
+def test_compare_says_same_shape_only_when_the_error_bounds_prove_it():
     from shapedna.fingerprint import compare_spectra
 
-    a = compute_spectrum("sphere", k=10, degree=2, resolution=3)
-    big = compute_spectrum("sphere:radius=3", k=10, degree=2, resolution=3)
-    other = compute_spectrum("ellipsoid:a=1,b=1,c=1.2", k=10, degree=2, resolution=3)
+    a, big, other = (
+        compute_spectrum(s, k=10, degree=2, resolution=3, estimate_errors=True)
+        for s in ("sphere", "sphere:radius=3", "ellipsoid:a=1,b=1,c=1.2")
+    )
     same = compare_spectra(a, big)
     assert same.same and same.verdict == "same shape" and same.n == 9 and same.mean_relative_difference < 1e-8
+    assert same.rule.high <= same.tolerance == 0.01
     differ = compare_spectra(a, other, n=5, normalization="first")
     assert not differ.same and differ.verdict == "different shapes" and differ.n == 5
-    assert compare_spectra(a, other, threshold=1.0).same  # the threshold is the rule
-    keys = ["n", "normalization", "distances", "mean_relative_difference", "threshold", "verdict"]
+    assert differ.rule.low > 0.01
+    assert compare_spectra(a, other, n=5, tolerance=1.0).same  # τ is the rule's: ≤ 100 % apart, proven
+    bare = compute_spectrum("sphere:radius=3", k=10, degree=2, resolution=3)  # no error estimates
+    unproven = compare_spectra(a, bare)
+    assert unproven.distances["log-rms"] < 1e-8 and unproven.verdict == "undetermined" and unproven.rule is None
+    assert unproven.reason.startswith("B has no error estimates")
+    assert compare_spectra(a, big, reweight=True).verdict == "undetermined"  # the rule bounds plain values only
+    keys = ["n", "normalization", "distances", "mean_relative_difference", "tolerance", "verdict", "reason"]
     assert list(differ.to_dict())[: len(keys)] == keys  # the order of `shapedna compare --json` (new ones after)
-    assert differ.rule is None  # no error estimates: no rule verdict
 
 
 @pytest.mark.parametrize(

@@ -141,6 +141,13 @@ def _memory_size(text: str) -> float:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def estimates_by_default(parser: argparse.ArgumentParser, on_help: str, off_help: str) -> None:
+    """``--estimate-errors`` on by default, ``--no-estimate-errors`` to switch it off (db add, db query, compare)."""
+    set_help(parser, "estimate_errors", on_help)
+    parser.add_argument("--no-estimate-errors", dest="estimate_errors", action="store_false", help=off_help)
+    parser.set_defaults(estimate_errors=True)
+
+
 def set_help(parser: argparse.ArgumentParser, dest: str, text: str) -> None:
     """Replace the help of ``parser``'s option ``dest`` (a command whose default differs from the shared one)."""
     for action in parser._actions:

@@ -55,7 +55,8 @@ MATRIX_FORMATS = (".csv", ".npy")
 _USAGE_AND_ERROR = "1 refused input or failed computation, 2 usage error"
 _WIDE = "4 undetermined (the error bounds are too wide)"
 _COMMAND_STATUS = {
-    "compare": f"exit status: 0 same shape, 3 different shapes, {_USAGE_AND_ERROR}",
+    "compare": f"exit status: 0 same shape, 3 different shapes, {_WIDE[:-1]}, or a spectrum has none), "
+    f"{_USAGE_AND_ERROR}",
     "identify": f"exit status: 0 copy, 3 no copy, {_WIDE}, {_USAGE_AND_ERROR}",
     "verify": f"exit status: 0 preserved, 3 changed, {_WIDE}, {_USAGE_AND_ERROR}",
     "db add": "exit status: 0 every input stored or already there; 1 an input failed (each failure is recorded in "

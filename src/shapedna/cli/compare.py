@@ -8,7 +8,6 @@ import json
 from ..fingerprint import (
     PRESERVED_TOLERANCE,
     SAFETY,
-    SAME_SHAPE_THRESHOLD,
     SAME_SHAPE_TOLERANCE,
     RatioBound,
     compare_spectra,
@@ -18,8 +17,8 @@ from ..fingerprint.budget import is_polyhedral_source
 from ..geometry import load_shape
 from ..solve.spectrum import ProblemKind
 from ..solve.spectrum_io import read_if_spectrum
-from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
-from .argument_types import NON_NEGATIVE, POSITIVE, SHAPE_COUNT
+from .argument_groups import add_fingerprint_options, add_spectrum_options, estimates_by_default, set_help
+from .argument_types import NON_NEGATIVE, SHAPE_COUNT
 from .arguments import NEGATIVE_VERDICT, UNDETERMINED_VERDICT
 from .inputs import open_store, spectrum_of
 from .options import read_options
@@ -35,25 +34,35 @@ __all__ = [
 
 
 def add_compare_parser(sub: argparse._SubParsersAction) -> None:
-    """Register ``shapedna compare``."""
+    """Register ``shapedna compare`` (error estimates on by default: the verdict needs them)."""
     cp = sub.add_parser(
         "compare",
-        help="distances between two shapes and a verdict",
-        description="Fingerprint two shapes (or spectrum JSON files) the same way and compare them under every "
-        "distance. The verdict says 'same shape' when the mean relative difference of the fingerprint values is "
-        "below --threshold; with --estimate-errors (or spectrum files with estimates) the same-shape rule of "
-        "identify is reported beside it. A and B may be spectrum files (.json, .ev).",
+        help="distances between two shapes and the same-shape rule's verdict",
+        description="Fingerprint two shapes (or spectrum JSON files) the same way, compare them under every "
+        "distance, and put them to the same-shape rule of identify: same shape when the error bounds prove the "
+        "RMS relative difference of the normalized eigenvalues ≤ τ (--tolerance, default "
+        f"{SAME_SHAPE_TOLERANCE:g}), different shapes when they prove it > τ, otherwise undetermined — also "
+        "when a spectrum has no error estimates (--no-estimate-errors, or a spectrum file without them): no "
+        "threshold on computed eigenvalues proves a verdict. A and B may be spectrum files (.json, .ev).",
     )
     cp.add_argument("a", metavar="A")
     cp.add_argument("b", metavar="B")
     add_spectrum_options(cp)
+    estimates_by_default(
+        cp,
+        "also solve with degree p+1 on the same cells: error bounds of every eigenvalue, which the verdict "
+        "needs (the default)",
+        "no error estimates (half the work): distances only, the verdict is undetermined unless a mesh map decides",
+    )
     add_fingerprint_options(cp)
     cp.add_argument(
-        "--threshold",
-        type=POSITIVE,
-        default=SAME_SHAPE_THRESHOLD,
-        help="mean relative difference below which A and B count as the same shape (default 0.01, i.e. 1 %%)",
+        "--tolerance",
+        type=NON_NEGATIVE,
+        default=SAME_SHAPE_TOLERANCE,
+        help=f"τ: RMS relative difference of the normalized eigenvalues up to which A and B are the same shape "
+        f"(default {SAME_SHAPE_TOLERANCE:g})",
     )
+    cp.add_argument("--threshold", action=_Removed, help=argparse.SUPPRESS)
     cp.add_argument(
         "--no-map",
         action="store_true",
@@ -62,6 +71,17 @@ def add_compare_parser(sub: argparse._SubParsersAction) -> None:
     )
     cp.add_argument("--json", action="store_true", help="print the result as JSON")
     cp.set_defaults(func=cmd_compare)
+
+
+class _Removed(argparse.Action):
+    """``compare --threshold``, removed: a usage error that says what replaced it."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        parser.error(
+            f"{option_string} was removed: a threshold on computed eigenvalues proved nothing. The verdict now "
+            "follows from error bounds (computed by default) with τ = --tolerance (RMS relative difference, "
+            f"default {SAME_SHAPE_TOLERANCE:g}); the mean relative difference is still printed"
+        )
 
 
 def add_identify_parser(sub: argparse._SubParsersAction) -> None:
@@ -158,7 +178,7 @@ def add_verify_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    """``shapedna compare``: every distance, and a verdict with its threshold (exit 3 for different shapes)."""
+    """``shapedna compare``: every distance, and the rule's verdict (exit 0 same, 3 different, 4 undetermined)."""
     sa, sb = spectrum_of(args.a, args), spectrum_of(args.b, args)
     ratio = _ratio_of_files(args.a, args.b, args)
     result = compare_spectra(
@@ -167,27 +187,29 @@ def cmd_compare(args: argparse.Namespace) -> int:
         normalization=args.normalization,
         n=args.n,
         reweight=args.reweight,
-        threshold=args.threshold,
+        tolerance=args.tolerance,
         ratio=ratio,
     )
-    status = 0 if result.same else NEGATIVE_VERDICT
+    status = _COMPARE_STATUS[result.verdict]
     if args.json:
         print(json.dumps({"a": args.a, "b": args.b, **result.to_dict()}, indent=1))
         return status
     print(f"# {args.a} vs {args.b}: {result.n} values, {args.normalization} normalization")
     for m, d in result.distances.items():
         print(f"{m:>12}  {d:.6g}")
-    print(
-        f"mean relative difference {result.mean_relative_difference:.3g} {'<' if result.same else '≥'} "
-        f"threshold {args.threshold:g}: {result.verdict}"
-    )
-    if result.rule is not None:
-        r = result.rule
+    print(f"mean relative difference {result.mean_relative_difference:.3g} (computed values)")
+    r = result.rule
+    if r is not None:
         how = "error bounds of both" + (" and the mesh map" if ratio is not None else "")
-        print(f"same-shape rule ({how}): {r.verdict} — {r.reason}")
+        high = "∞" if r.high == float("inf") else f"{r.high:.3g}"
+        print(f"exact spectra ({how}): RMS log-difference {r.low:.3g}–{high}, τ = {r.tolerance:g}")
+    print(f"verdict: {result.verdict} — {result.reason}")
+    if r is not None and r.resolution:
+        print(_to_decide(r.resolution, "compare --degree {degree}"))
     return status
 
 
+_COMPARE_STATUS = {"same shape": 0, "different shapes": NEGATIVE_VERDICT, "undetermined": UNDETERMINED_VERDICT}
 _STATUS = {"copy": 0, "no copy": NEGATIVE_VERDICT, "undetermined": UNDETERMINED_VERDICT}
 
 
@@ -264,15 +286,19 @@ def _verdict_line(result) -> str:
         )
     u = result.undecided[0]
     line = f"verdict: undetermined (#{u.id} {u.name}: {u.reason}; {worst}{runner})"
-    res = result.resolution
-    if res:
-        todo = [f"error bounds ×{res['budget_factor']:.2g}"]
-        if res.get("degree"):
-            todo.append(f"degree {res['degree']} (identify --degree {res['degree']}, or --refine)")
-        if res.get("mesh_size_factor"):
-            todo.append(f"or a mesh {1 / res['mesh_size_factor']:.2g}× finer ({res['dof_factor']:.2g}× the DOFs)")
-        line += "\n# to decide: " + ", ".join(todo)
+    if result.resolution:
+        line += "\n" + _to_decide(result.resolution, "identify --degree {degree}, or --refine")
     return line
+
+
+def _to_decide(res: dict, how: str) -> str:
+    """The ``# to decide:`` line of an undetermined pair: what error bounds, degree or mesh would decide."""
+    todo = [f"error bounds ×{res['budget_factor']:.2g}"]
+    if res.get("degree"):
+        todo.append(f"degree {res['degree']} ({how.format(degree=res['degree'])})")
+    if res.get("mesh_size_factor"):
+        todo.append(f"or a mesh {1 / res['mesh_size_factor']:.2g}× finer ({res['dof_factor']:.2g}× the DOFs)")
+    return "# to decide: " + ", ".join(todo)
 
 
 def _refine(args, db, suspect, result, options):

@@ -14,7 +14,7 @@ import sys
 
 from ..fingerprint import DEFAULT_DISTANCE, DISTANCES
 from ..solve.spectrum import ProblemKind
-from .argument_groups import add_fingerprint_options, add_spectrum_options, set_help
+from .argument_groups import add_fingerprint_options, add_spectrum_options, estimates_by_default
 from .argument_types import SHAPE_COUNT, WORKER_COUNT
 from .inputs import open_store, spectrum_of
 from .matrix_output import write_matrix
@@ -35,13 +35,6 @@ __all__ = [
 
 #: The help of every ``--db`` of the store commands.
 STORE_HELP = "store file, or postgresql://USER@HOST/DB (default shapedna.sqlite)"
-
-
-def _estimates_by_default(parser: argparse.ArgumentParser, on_help: str, off_help: str) -> None:
-    """``--estimate-errors`` on by default, ``--no-estimate-errors`` to switch it off (``db add``, ``db query``)."""
-    set_help(parser, "estimate_errors", on_help)
-    parser.add_argument("--no-estimate-errors", dest="estimate_errors", action="store_false", help=off_help)
-    parser.set_defaults(estimate_errors=True)
 
 
 def add_db_parser(sub: argparse._SubParsersAction) -> None:
@@ -70,7 +63,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="with --scheduler: end a worker whose task runs longer (the task is retried, then recorded as failed)",
     )
-    _estimates_by_default(
+    estimates_by_default(
         da,
         "also solve with degree p+1 on the same cells (the default of db add: identify proves a copy only "
         "against stored rows with error estimates)",
@@ -111,7 +104,7 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         "--distance", default=DEFAULT_DISTANCE, choices=DISTANCES, help=f"distance (default {DEFAULT_DISTANCE})"
     )
     dq.add_argument("--json", action="store_true", help="machine-readable result")
-    _estimates_by_default(
+    estimates_by_default(
         dq,
         "also solve INPUT with degree p+1 on the same cells (the default): the nearest are then ranked again on "
         "the degree-(p+1) values of both sides where the stored rows have estimates, closer to the exact spectra",

@@ -3,7 +3,6 @@
 from .budget import (
     ROUNDOFF,
     SAFETY,
-    SAME_SHAPE_THRESHOLD,
     Comparison,
     Verification,
     compare_spectra,
@@ -43,7 +42,6 @@ __all__ = [
     "REFINE_DOF_LIMIT",
     "ROUNDOFF",
     "SAFETY",
-    "SAME_SHAPE_THRESHOLD",
     "SAME_SHAPE_TOLERANCE",
     "Comparison",
     "Decision",

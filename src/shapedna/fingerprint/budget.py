@@ -11,9 +11,11 @@ Both go through the one same-shape rule of :mod:`shapedna.fingerprint.decision`
     the result says when all values differ by one factor, a uniform scale),
     "changed" when it proves them different, otherwise "undetermined".
 :func:`compare_spectra`
-    every distance between two fingerprints, and "same shape" when their mean
-    relative difference is below a fixed threshold (no error estimates needed);
-    beside it, the rule's verdict when both spectra have error bounds.
+    every distance between two fingerprints, and the rule's verdict with τ =
+    :data:`~shapedna.fingerprint.decision.SAME_SHAPE_TOLERANCE` (1 %): "same
+    shape", "different shapes", or "undetermined" — also whenever a spectrum
+    has no error estimates, since no threshold on computed values proves a
+    verdict.
 
 :func:`fingerprint_budget` gives the symmetric per-value budget
 ``b = |f(λ − κe) − f(λ)| + ε|f(λ)|`` that older code and plots use; the rule
@@ -34,6 +36,7 @@ from ..geometry.catalog import POLYHEDRAL_SHAPES
 from ..geometry.io import CAD_SUFFIXES, SHAPE_FILE_SUFFIXES
 from ..solve import Spectrum
 from .decision import (
+    DECIDABLE_NORMALIZATIONS,
     DEFAULT_NORMALIZATION,
     PRESERVED_TOLERANCE,
     ROUNDOFF,
@@ -53,7 +56,6 @@ __all__ = [
     "PRESERVED_TOLERANCE",
     "ROUNDOFF",
     "SAFETY",
-    "SAME_SHAPE_THRESHOLD",
     "SAME_SHAPE_TOLERANCE",
     "Comparison",
     "Verification",
@@ -63,9 +65,6 @@ __all__ = [
     "polyhedral_note",
     "verify",
 ]
-
-#: Mean relative difference below which :func:`compare_spectra` says "same shape" (1 %).
-SAME_SHAPE_THRESHOLD = 0.01
 
 
 def fingerprint_budget(
@@ -320,7 +319,7 @@ def verify(
 
 @dataclass(frozen=True)
 class Comparison:
-    """Result of :func:`compare_spectra`: every distance and the "same shape" verdict.
+    """Result of :func:`compare_spectra`: every distance, and the same-shape rule's verdict.
 
     Attributes
     ----------
@@ -330,27 +329,38 @@ class Comparison:
     distances : dict of str to float
         The distance of the two fingerprints by each method of :data:`DISTANCES`.
     mean_relative_difference : float
-        Mean of ``|f_a − f_b| / |f_b|`` over the values.
-    threshold : float
-    same : bool
-        ``mean_relative_difference < threshold``.
+        Mean of ``|f_a − f_b| / |f_b|`` over the computed values (a statistic, not a verdict).
+    tolerance : float
+        τ of the rule (RMS relative difference up to which the shapes are the same).
     rule : Decision or None
-        The same-shape rule's decision (τ = :data:`SAME_SHAPE_TOLERANCE`), when
-        both spectra have error bounds (estimates, or exact eigenvalues).
+        The same-shape rule's decision, when it applies: both spectra with error
+        bounds (estimates, or exact eigenvalues) or a mesh map, a normalization
+        of :data:`~shapedna.fingerprint.bounds.DECIDABLE_NORMALIZATIONS` without
+        reweighting, one kind of problem.
+    reason : str
+        Why the verdict is what it is: the rule's reason, or why the rule could
+        not be applied (then the verdict is "undetermined").
     """
 
     n: int
     normalization: str
     distances: dict[str, float]
     mean_relative_difference: float
-    threshold: float
-    same: bool
-    rule: Decision | None = None
+    tolerance: float
+    rule: Decision | None
+    reason: str
 
     @property
     def verdict(self) -> str:
-        """``"same shape"`` or ``"different shapes"``."""
-        return "same shape" if self.same else "different shapes"
+        """``"same shape"``, ``"different shapes"`` or ``"undetermined"``: the rule's verdict, never a threshold's."""
+        if self.rule is None:
+            return "undetermined"
+        return {"same": "same shape", "different": "different shapes"}.get(self.rule.verdict, "undetermined")
+
+    @property
+    def same(self) -> bool:
+        """Whether the rule proved the two shapes the same."""
+        return self.verdict == "same shape"
 
     def to_dict(self) -> dict:
         """JSON-ready data (the ``shapedna compare --json`` fields after ``a`` and ``b``)."""
@@ -359,8 +369,9 @@ class Comparison:
             "normalization": self.normalization,
             "distances": dict(self.distances),
             "mean_relative_difference": self.mean_relative_difference,
-            "threshold": self.threshold,
+            "tolerance": self.tolerance,
             "verdict": self.verdict,
+            "reason": self.reason,
             "rule": self.rule.to_dict() if self.rule else None,
         }
 
@@ -372,37 +383,82 @@ def compare_spectra(
     normalization: str = DEFAULT_NORMALIZATION,
     n: int | None = None,
     reweight: bool = False,
-    threshold: float = SAME_SHAPE_THRESHOLD,
+    tolerance: float = SAME_SHAPE_TOLERANCE,
     ratio: RatioBound | None = None,
 ) -> Comparison:
-    """Fingerprint ``a`` and ``b`` alike, measure every distance and say whether they are the same shape.
+    """Fingerprint ``a`` and ``b`` alike, measure every distance, and put them to the same-shape rule.
+
+    The verdict is the rule's (:func:`~shapedna.fingerprint.decide`): "same shape"
+    only when the error bounds (or a mesh map) prove the normalized spectra within
+    τ, "different shapes" only when they prove them apart by more, otherwise — and
+    whenever the rule cannot be applied (a spectrum without error estimates, a
+    reweighted or other normalization, two kinds of problem) — "undetermined",
+    with the reason.  The distances are reported whatever the verdict.
 
     Parameters
     ----------
     a, b : Spectrum
+        Computed with error estimates (``compute_spectrum(..., estimate_errors=True)``)
+        for a verdict, or exact.
     normalization, reweight
         As for :func:`shapedna.fingerprint.fingerprint`.
     n : int, optional
         Values compared (default: all non-zero eigenvalues both have).
-    threshold : float
-        Mean relative difference of the values below which they are the same shape.
+    tolerance : float
+        τ: RMS relative difference of the normalized eigenvalues up to which the
+        shapes are the same (default :data:`SAME_SHAPE_TOLERANCE`, 1 %).
     ratio : RatioBound, optional
         Proven bounds of ``Λ_i(a)/Λ_i(b)`` (a mesh map) for the rule's verdict.
+
+    Raises
+    ------
+    ValueError
+        ``tolerance`` negative.
     """
+    if not tolerance >= 0:
+        raise ValueError(f"tolerance must be ≥ 0, got {tolerance}")
     n = compared_length(a.n_nonzero, b.n_nonzero, n=n)
     fa = fingerprint(a, normalization=normalization, n=n, reweight=reweight)
     fb = fingerprint(b, normalization=normalization, n=n, reweight=reweight)
     mean_rel = float(np.mean(np.abs(fa.values - fb.values) / np.abs(fb.values)))
-    bounded = ratio is not None or all(x.errors is not None or x.degree is None for x in (a, b))
+    why_not = _why_no_rule(a, b, normalization, reweight, ratio)
     rule = None
-    if bounded and not reweight and normalization in ("first", "slope", "area", "none") and a.problem == b.problem:
-        rule = decide(a, b, normalization=normalization, n=n, tolerance=SAME_SHAPE_TOLERANCE, ratio=ratio)
+    if why_not is None:
+        rule = decide(a, b, normalization=normalization, n=n, tolerance=tolerance, ratio=ratio)
     return Comparison(
         n=n,
         normalization=normalization,
         distances={m: distance(fa, fb, method=m) for m in DISTANCES},
         mean_relative_difference=mean_rel,
-        threshold=threshold,
-        same=mean_rel < threshold,
+        tolerance=tolerance,
         rule=rule,
+        reason=rule.reason if rule is not None else why_not,
     )
+
+
+def _why_no_rule(a: Spectrum, b: Spectrum, normalization: str, reweight: bool, ratio: RatioBound | None) -> str | None:
+    """Why the same-shape rule cannot decide this pair (``None`` when it can)."""
+    if a.problem != b.problem:
+        return f"the spectra are of two kinds of problem ({_kind(a)} and {_kind(b)}): only distances, no verdict"
+    if reweight or normalization not in DECIDABLE_NORMALIZATIONS:
+        how = "reweighted values" if reweight else f"the {normalization!r} normalization"
+        return (
+            f"the rule bounds the fingerprints of the normalizations {', '.join(DECIDABLE_NORMALIZATIONS)} "
+            f"without reweighting, not {how}: only distances, no verdict"
+        )
+    missing = [label for label, x in (("A", a), ("B", b)) if x.errors is None and x.degree is not None]
+    if missing and ratio is None:
+        which = " and ".join(missing)
+        return (
+            f"{which} {'has' if len(missing) == 1 else 'have'} no error estimates, so no bound says how far the "
+            "computed eigenvalues are from the exact ones and no difference of them proves anything: compute with "
+            "error estimates (shapedna compare does unless --no-estimate-errors; compute_spectrum(..., "
+            "estimate_errors=True)) or give spectrum files written with them"
+        )
+    return None
+
+
+def _kind(s: Spectrum) -> str:
+    """The problem's kind in words (for a reason)."""
+    where = "surface" if s.dim == 2 else "solid"
+    return f"a Dirichlet {where} problem" if s.problem.dirichlet else f"a {where} problem with zero modes"
