@@ -98,12 +98,29 @@ def test_a_large_error_never_makes_a_copy():
         assert d.verdict != "same" and d.high > TAU
 
 
-def test_a_row_without_estimates_is_never_the_same_but_can_be_different():
+def test_a_row_without_estimates_is_neither_the_same_nor_different():
     stored = _spectrum(EXACT)  # a FEM spectrum (degree 1) without estimates
     suspect = _with_errors(EXACT, 1e-6 * EXACT, 1.0)
     same = decide(suspect, stored)
     assert same.verdict == "undetermined" and same.high == np.inf and "no error estimates" in same.reason
-    assert decide(_with_errors(_moved(5 * TAU), 1e-6 * EXACT, 1.0), stored).verdict == "different"
+    far = decide(_with_errors(_moved(5 * TAU), 1e-6 * EXACT, 1.0), stored)
+    assert far.verdict == "undetermined" and far.low == 0 and "neither 'same' nor 'different'" in far.reason
+
+
+def test_the_same_mesh_stored_coarse_without_estimates_is_not_proven_different():
+    """One polyhedral sphere at P1 (no estimates) and at P3 (with): 6 % apart as computed, the same surface.
+
+    A rule that gave the P1 row the P3 spectrum's narrow widths called it "different" — a false "no copy";
+    with its own estimates the P1 row's bounds reach the P3 ones.
+    """
+    from shapedna import compute_spectrum
+
+    shape = "icosphere:resolution=2"
+    suspect = compute_spectrum(shape, k=20, degree=3, estimate_errors=True)
+    bare = decide(suspect, compute_spectrum(shape, k=20, degree=1))
+    assert bare.distance > 5 * TAU and bare.verdict == "undetermined"
+    estimated = decide(suspect, compute_spectrum(shape, k=20, degree=1, estimate_errors=True))
+    assert estimated.low <= TAU and estimated.verdict != "different"
 
 
 def test_store_identification_one_shape_one_vote_and_its_exit_codes(tmp_path, capsys):

@@ -67,7 +67,8 @@ def add_db_parser(sub: argparse._SubParsersAction) -> None:
         da,
         "also solve with degree p+1 on the same cells (the default of db add: identify proves a copy only "
         "against stored rows with error estimates)",
-        "store without error estimates (half the work; such rows can be proven different, never the same)",
+        "store without error estimates (half the work; identify can then prove such rows neither the same nor "
+        "different, only a mesh map can)",
     )
     da.set_defaults(func=cmd_db_add)
     dsh = dbs.add_parser("show", help="one stored shape")

@@ -49,10 +49,13 @@ The verdict is
   predicted as ``(e/λ)^(q/p)`` from the a-priori rate ``(λh²)^p``).
 
 A large error can therefore never make two shapes "the same": it widens
-``[T_low, T_high]`` and gives *undetermined*.  A spectrum without error
-estimates has unknown bounds: ``T_high = ∞`` (never "same"); for ``T_low`` it
-borrows the other spectrum's relative widths (what older stores relied on), so
-a large difference can still say "different".
+``[T_low, T_high]`` and gives *undetermined*.  A computed spectrum without
+error estimates has no bounds at all (``T_low = 0``, ``T_high = ∞``): it is
+neither "same" nor "different", only a proof from the geometry decides.  (An
+earlier rule let ``T_low`` borrow the other spectrum's relative widths; a P1
+row of cow.off stored without estimates was then "different" from a P3
+computation of the very same mesh — computed distance 0.0126, "at least"
+0.0109 > τ — a false "no copy".)
 
 A proof from the geometry
 -------------------------
@@ -223,17 +226,6 @@ def _spread(a: LogBounds, b: LogBounds, scale: float = 1.0) -> tuple[np.ndarray,
     return _magnitude(*_signed(a, b, scale))
 
 
-def _borrowed(known: LogBounds, unknown: LogBounds) -> LogBounds:
-    """``unknown`` given the relative widths of ``known`` about its own values (for ``T_low`` only)."""
-    return LogBounds(
-        unknown.value,
-        unknown.value - (known.value - known.lo),
-        unknown.value + (known.hi - known.value),
-        unknown.eigenvalues,
-        unknown.errors,
-    )
-
-
 def decide(
     a: Spectrum,
     b: Spectrum,
@@ -288,16 +280,8 @@ def decide(
     if all(bounded):
         dmin, dmax = _spread(ga, gb)
         high = _rms(dmax)
-    else:
-        known = ga if ga.bounded else gb if gb.bounded else None
-        if known is None:  # neither has bounds: nothing is proven
-            dmin, dmax = np.zeros(n), np.full(n, np.inf)
-        else:
-            pa = ga if ga.bounded else _borrowed(known, ga)
-            pb = gb if gb.bounded else _borrowed(known, gb)
-            dmin, dmax = _spread(pa, pb)
-            dmax = np.full(n, np.inf)
-        high = math.inf
+    else:  # a spectrum without error estimates: its exact eigenvalues are bounded by nothing
+        dmin, dmax, high = np.zeros(n), np.full(n, np.inf), math.inf
     notes: tuple[str, ...] = ()
     if ratio is not None:
         geo_lo, geo_hi = ratio.log_interval(normalization, n, a, b)
@@ -340,8 +324,9 @@ def decide(
         elif not all(bounded) and ratio is None:
             which = " and ".join(x for x, ok in (("the first", bounded[0]), ("the second", bounded[1])) if not ok)
             reason = (
-                f"{which} spectrum has no error estimates: the distance {distance:.3g} cannot be bounded above, "
-                "so it is never 'same' (compute it with error estimates)"
+                f"{which} spectrum has no error estimates: no bound says how far its exact eigenvalues are from "
+                f"the computed ones, so the distance {distance:.3g} proves neither 'same' nor 'different' "
+                "(compute it with error estimates)"
             )
         else:
             reason = (

@@ -17,8 +17,8 @@ bounds of both spectra.  The verdict is
 
 Rows with the same content hash, or the same source stored at several k or
 degrees, are one shape: one candidate, decided on its best-bounded row.  A
-stored row without error estimates can be proven different but never the same
-by its spectrum; only a proof from the geometry can (``ratios``: a cell-for-cell
+stored row without error estimates is neither proven the same nor different by
+its spectrum; only a proof from the geometry decides it (``ratios``: a cell-for-cell
 map between the suspect's mesh and the stored one, which ``identify`` looks for
 when the spectra leave a stored shape undecided).
 """
@@ -312,7 +312,7 @@ def identify(
     if not all(dec.bounded[1] for dec, _ in undecided):
         missing = [c for dec, c in undecided if not dec.bounded[1]]
         notes.append(
-            "stored without error estimates (so never proven the same): "
+            "stored without error estimates (so neither proven the same nor different): "
             + ", ".join(f"#{c.id}" for c in missing)
             + "; store them with estimates (`shapedna db add` does by default) or use `identify --refine`"
         )
