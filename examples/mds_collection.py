@@ -67,12 +67,13 @@ def collection(quick: bool) -> dict[str, Spectrum]:
 
     exact_square = Spectrum(
         eigenvalues=rectangle_eigenvalues(1.0, 1.0, N, bc="dirichlet"),
-        degree=0,
+        degree=None,
         n_dofs=0,
         boundary="dirichlet",
         measure=1.0,
         has_boundary=True,
         source="unit square, exact π²(m² + n²)",
+        exact=True,
     )
     b1 = back()
     return {

@@ -153,6 +153,27 @@ def test_compare_gives_distances_and_the_rules_verdict(capsys):
     assert stop.value.code == 2 and "--tolerance" in capsys.readouterr().err
 
 
+def test_another_tools_spectrum_file_gets_no_verdict(tmp_path, capsys):
+    """A file without a degree (LaPy's write_ev given none) is FEM values of unknown accuracy: no bounds.
+
+    It used to be taken as exact eigenvalues: P1 values of a 162-vertex icosphere were then proven
+    "different shapes" (0.0592–0.0593 > τ) from the same mesh computed at P3.
+    """
+    from shapedna import compute_spectrum
+    from shapedna.solve import Spectrum
+    from shapedna.solve.spectrum_io import write_spectrum
+
+    p1 = compute_spectrum("icosphere:resolution=2", k=20, degree=1)
+    bare = Spectrum(p1.eigenvalues, None, p1.n_dofs, "neumann", p1.measure, source="lapy")  # as LaPy's .ev reads
+    path = write_spectrum(bare, tmp_path / "lapy.ev")
+    assert main(["compare", str(path), "icosphere:resolution=2", "-p", "3", "-k", "20", "--json"]) == 4
+    res = json.loads(capsys.readouterr().out)
+    assert res["distances"]["log-rms"] > 0.05 and res["verdict"] == "undetermined"
+    assert "states neither an element degree" in res["reason"]
+    assert main(["verify", str(path), "icosphere:resolution=2", "-k", "20"]) == 1  # refused: nothing bounds it
+    assert "states neither an element degree" in capsys.readouterr().err
+
+
 def test_invariants_from_a_spectrum_json(tmp_path, capsys):
     from shapedna.geometry.known_spectra import disk_eigenvalues
     from shapedna.solve import Spectrum

@@ -25,7 +25,7 @@ EXACT = sphere_eigenvalues(K)
 SIGNS = np.r_[0.0, 0.0, np.where(np.arange(K - 2) % 3 == 0, 1.0, -1.0)]
 
 
-def _spectrum(lam, errors=None, *, degree=1, source="s", source_hash=""):
+def _spectrum(lam, errors=None, *, degree=1, source="s", source_hash="", exact=False):
     return Spectrum(
         eigenvalues=np.asarray(lam, float),
         degree=degree,
@@ -35,6 +35,7 @@ def _spectrum(lam, errors=None, *, degree=1, source="s", source_hash=""):
         errors=None if errors is None else np.asarray(errors, float),
         source=source,
         source_hash=source_hash or source,
+        exact=exact,
     )
 
 
@@ -45,7 +46,7 @@ def _moved(distance: float) -> np.ndarray:
 
 
 def _exact(lam):
-    return _spectrum(lam, degree=None)
+    return _spectrum(lam, degree=None, exact=True)
 
 
 @pytest.mark.parametrize(("factor", "verdict"), [(0.99, "same"), (1.01, "different"), (1.99, "different")])

@@ -49,7 +49,8 @@ def test_json_gaps_are_filled_as_documented(tmp_path):
     exact.write_text(json.dumps({"eigenvalues": [1.0, 2.0], "boundary": "Dirichlet", "degree": None}))
     spectrum = read_if_spectrum(exact)
     assert spectrum.boundary == "dirichlet" and spectrum.has_boundary  # Dirichlet conditions need a boundary
-    assert spectrum.degree is None and spectrum.source == str(exact)  # no degree stated: exact eigenvalues
+    assert spectrum.degree is None and spectrum.source == str(exact)
+    assert not spectrum.exact and spectrum.element == "unknown degree"  # exact only when it says so
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"eigenvalues": [1.0, "x"], "boundary": "neumann"}))
     with pytest.raises(SpectrumFormatError, match=r"bad\.json"):
@@ -57,23 +58,33 @@ def test_json_gaps_are_filled_as_documented(tmp_path):
     assert spectrum_text(spectrum, "csv").splitlines() == ["index,eigenvalue", "0,1.0", "1,2.0"]
 
 
-def test_exact_spectra_have_no_degree_and_are_stored_as_one_kind(tmp_path, capsys):
-    """A spectrum file without a degree (other tools write none) is exact, also after a store round trip."""
+def test_exact_spectra_say_so_and_keep_it_through_files_and_stores(tmp_path, capsys):
+    """Exact only when the file says so (other tools' files state no degree: their values have no bounds)."""
     from shapedna.store import Store
 
-    ev = tmp_path / "exact.ev"
-    ev.write_text("Area: 12.566370614359172\nEigenvalues:\n{ 0 ; 2 ; 2 ; 2 ; 6 }\n")  # the unit sphere
+    unknown, ev = tmp_path / "lapy.ev", tmp_path / "exact.ev"
+    unknown.write_text("Area: 12.566370614359172\nEigenvalues:\n{ 0 ; 2 ; 2 ; 2 ; 6 }\n")  # as LaPy writes
+    ev.write_text("Exact: yes\nArea: 12.566370614359172\nEigenvalues:\n{ 0 ; 2 ; 2 ; 2 ; 6 }\n")  # the unit sphere
+    assert read_spectrum(unknown).degree is None and not read_spectrum(unknown).exact
     spectrum = read_spectrum(ev)
-    assert spectrum.degree is None
-    write_spectrum(spectrum, tmp_path / "again.ev")
-    assert read_spectrum(tmp_path / "again.ev").degree is None and "Degree:" not in (tmp_path / "again.ev").read_text()
+    assert spectrum.degree is None and spectrum.exact
+    for suffix in ("ev", "json"):
+        write_spectrum(spectrum, tmp_path / f"again.{suffix}")
+        assert read_spectrum(tmp_path / f"again.{suffix}").exact
+    assert "Degree:" not in (tmp_path / "again.ev").read_text()
+    with pytest.raises(ValueError, match="cannot be exact"):
+        Spectrum(np.ones(2), 2, 10, "neumann", 1.0, exact=True)
     with Store(tmp_path / "s.sqlite") as store:
         first, created = store.store(spectrum, name="exact")
         again, created_again = store.store(spectrum, name="exact")
-        assert created and not created_again and first == again  # "exact" is one value of the unique key
-        assert store.get(first).spectrum.degree is None
-        assert store.settings_of((2, False)) == []  # no FEM settings to copy from exact rows
+        assert created and not created_again and first == again  # "no degree" is one value of the unique key
+        assert store.get(first).spectrum.degree is None and store.get(first).spectrum.exact
+        bare = Spectrum(np.array([0.0, 2.0, 2.0]), None, 0, "neumann", 1.0, source="u", source_hash="u")
+        other, _ = store.store(bare, name="unknown")
+        assert not store.get(other).spectrum.exact
+        assert store.settings_of((2, False)) == []  # no FEM settings to copy from rows without a degree
     from shapedna.cli.main import main
 
     assert main(["db", "list", "--db", str(tmp_path / "s.sqlite")]) == 0
-    assert " exact " in capsys.readouterr().out  # not "PNone"
+    out = capsys.readouterr().out
+    assert " exact " in out and "unknown degree" in out  # not "PNone"

@@ -236,7 +236,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"suspect": args.input, **result.to_dict(), "notes": notes}, indent=1))
         return _STATUS[result.verdict]
-    degree = f"P{spectrum.degree}" if spectrum.degree is not None else "exact"
+    degree = spectrum.element
     print(
         f"# {args.input}: {degree}, {spectrum.n_dofs} DOFs; {result.normalization}, distance = RMS log-difference, "
         f"τ = {result.tolerance:g}"

@@ -15,7 +15,15 @@ import numpy as np
 from ..solve import Spectrum
 from .reliability import safety_factor, smooth_geometry
 
-__all__ = ["DECIDABLE_NORMALIZATIONS", "DEFAULT_NORMALIZATION", "ROUNDOFF", "LogBounds", "log_bounds"]
+__all__ = [
+    "DECIDABLE_NORMALIZATIONS",
+    "DEFAULT_NORMALIZATION",
+    "ROUNDOFF",
+    "LogBounds",
+    "has_error_bounds",
+    "log_bounds",
+    "missing_bounds",
+]
 
 #: Relative accuracy of every computed eigenvalue (eigensolver and round-off).
 ROUNDOFF = 1e-9
@@ -51,9 +59,25 @@ class LogBounds:
         return self.lo is not None
 
 
+def has_error_bounds(spectrum: Spectrum) -> bool:
+    """Whether the rule can bound the spectrum's exact eigenvalues: exact values, or estimates of a known degree."""
+    return spectrum.exact or (spectrum.errors is not None and spectrum.degree is not None)
+
+
+def missing_bounds(spectrum: Spectrum) -> str:
+    """Why ``spectrum`` has no error bounds, and the remedy (for the error messages of the rule's users)."""
+    if spectrum.degree is None:
+        return (
+            "states neither an element degree nor that its eigenvalues are exact (another tool's values?), so "
+            "nothing bounds its exact eigenvalues: recompute it with shapedna (error estimates on), or mark exact "
+            'eigenvalues with "exact": true (JSON) / Exact: yes (.ev)'
+        )
+    return "has no error estimates; compute it with estimate_errors=True (CLI: --estimate-errors)"
+
+
 def _exact(spectrum: Spectrum) -> bool:
-    """A spectrum of exact eigenvalues (no FEM degree)."""
-    return spectrum.degree is None
+    """A spectrum of exact eigenvalues (:attr:`Spectrum.exact`; values of unknown discretization are not)."""
+    return spectrum.exact
 
 
 def _log_scale(lam: np.ndarray, normalization: str, spectrum: Spectrum) -> float:
@@ -93,9 +117,13 @@ def log_bounds(
     if normalization == "area" and not (np.isfinite(spectrum.measure) and spectrum.measure > 0):
         raise ValueError("area normalization needs the spectrum's measure (area or volume)")
     value = np.log(lam) + _log_scale(lam, normalization, spectrum)
-    if spectrum.errors is None and not _exact(spectrum):
-        return LogBounds(value, None, None, lam, np.zeros(n))
-    e = np.zeros(n) if spectrum.errors is None else np.maximum(np.asarray(spectrum.errors, float)[z : z + n], 0.0)
+    given = None if spectrum.errors is None else np.maximum(np.asarray(spectrum.errors, float)[z : z + n], 0.0)
+    if _exact(spectrum):
+        e = np.zeros(n)
+    elif given is None or spectrum.degree is None:  # no estimates, or estimates of an unknown method (no κ)
+        return LogBounds(value, None, None, lam, np.zeros(n) if given is None else given)
+    else:
+        e = given
     if safety is None:
         safety = safety_factor(spectrum.degree, smooth_geometry(spectrum))
     upper = (lam - e) * (1 + ROUNDOFF)

@@ -35,6 +35,7 @@ import numpy as np
 from ..geometry.catalog import POLYHEDRAL_SHAPES
 from ..geometry.io import CAD_SUFFIXES, SHAPE_FILE_SUFFIXES
 from ..solve import Spectrum
+from .bounds import has_error_bounds, missing_bounds
 from .decision import (
     DECIDABLE_NORMALIZATIONS,
     DEFAULT_NORMALIZATION,
@@ -267,11 +268,8 @@ def verify(
             "(--unit) or compare anyway with --ignore-units"
         )
     for label, s in (("original", original), ("converted", converted)):
-        if s.errors is None and s.degree is not None:
-            raise ValueError(
-                f"the {label} spectrum has no error estimates; compute it with estimate_errors=True "
-                "(CLI: --estimate-errors)"
-            )
+        if not has_error_bounds(s):
+            raise ValueError(f"the {label} spectrum {missing_bounds(s)}")
     if (original.boundary, original.dim) != (converted.boundary, converted.dim):
         raise ValueError(
             f"cannot compare a {original.boundary} problem in {original.dim}-D with a "
@@ -446,15 +444,18 @@ def _why_no_rule(a: Spectrum, b: Spectrum, normalization: str, reweight: bool, r
             f"the rule bounds the fingerprints of the normalizations {', '.join(DECIDABLE_NORMALIZATIONS)} "
             f"without reweighting, not {how}: only distances, no verdict"
         )
-    missing = [label for label, x in (("A", a), ("B", b)) if x.errors is None and x.degree is not None]
+    missing = [(label, x) for label, x in (("A", a), ("B", b)) if not has_error_bounds(x)]
     if missing and ratio is None:
-        which = " and ".join(missing)
-        return (
-            f"{which} {'has' if len(missing) == 1 else 'have'} no error estimates, so no bound says how far the "
-            "computed eigenvalues are from the exact ones and no difference of them proves anything: compute with "
-            "error estimates (shapedna compare does unless --no-estimate-errors; compute_spectrum(..., "
-            "estimate_errors=True)) or give spectrum files written with them"
-        )
+        if all(x.degree is not None for _, x in missing):
+            which = " and ".join(label for label, _ in missing)
+            return (
+                f"{which} {'has' if len(missing) == 1 else 'have'} no error estimates, so no bound says how far "
+                "the computed eigenvalues are from the exact ones and no difference of them proves anything: "
+                "compute with error estimates (shapedna compare does unless --no-estimate-errors; "
+                "compute_spectrum(..., estimate_errors=True)) or give spectrum files written with them"
+            )
+        label, x = next((label, x) for label, x in missing if x.degree is None)
+        return f"{label} {missing_bounds(x)}; no difference of its values proves anything"
     return None
 
 

@@ -145,8 +145,9 @@ class Spectrum:
         Ascending; for Neumann and closed surfaces the first one per connected
         component is zero up to round-off (it is not clipped).
     degree : int or None
-        Polynomial degree p of the Lagrange elements; ``None`` for exact eigenvalues (a
-        spectrum file that states no degree — other tools write none — is exact).
+        Polynomial degree p of the Lagrange elements; ``None`` for exact eigenvalues
+        (``exact``) or for values of unknown discretization (a spectrum file that states
+        neither a degree nor that it is exact: another tool's FEM values).
     n_dofs : int
         Number of degrees of freedom of the discrete space (before Dirichlet
         DOFs are removed).
@@ -194,6 +195,10 @@ class Spectrum:
         ``Shape.polyhedral``); ``None`` when not recorded (older files and stores: told from the source).
     corner_term : bool or None
         Whether the heat trace's constant term is a polygon's corner term (``Shape.corner_term``).
+    exact : bool
+        The eigenvalues are the exact spectrum (closed forms; ``degree`` is then None): the
+        same-shape rule takes them as their own bounds.  False for every computed spectrum and
+        for values of unknown discretization, which carry no bounds (never a verdict).
     """
 
     eigenvalues: np.ndarray
@@ -216,8 +221,11 @@ class Spectrum:
     recipe: str = ""
     polyhedral: bool | None = None
     corner_term: bool | None = None
+    exact: bool = False
 
     def __post_init__(self) -> None:
+        if self.exact and self.degree is not None:
+            raise ValueError(f"a spectrum computed with degree {self.degree} elements cannot be exact")
         object.__setattr__(self, "eigenvalues", _readonly(self.eigenvalues))
         object.__setattr__(self, "errors", _readonly(self.errors))
         if self.errors is not None and self.errors.shape != self.eigenvalues.shape:
@@ -235,8 +243,10 @@ class Spectrum:
 
     @property
     def element(self) -> str:
-        """``"P2"``: the Lagrange degree as written, or ``"exact"`` for exact eigenvalues."""
-        return "exact" if self.degree is None else f"P{self.degree}"
+        """``"P2"``: the Lagrange degree as written; ``"exact"`` for exact eigenvalues, else ``"unknown degree"``."""
+        if self.degree is not None:
+            return f"P{self.degree}"
+        return "exact" if self.exact else "unknown degree"
 
     @property
     def problem(self) -> ProblemKind:
@@ -309,6 +319,8 @@ class Spectrum:
         for fact in ("polyhedral", "corner_term"):
             if getattr(self, fact) is not None:
                 out[fact] = getattr(self, fact)
+        if self.exact:
+            out["exact"] = True
         if self.errors is not None:
             out["errors"] = self.errors.tolist()
         if eigenvectors and self.eigenvectors is not None:
@@ -345,4 +357,5 @@ class Spectrum:
             recipe=str(data.get("recipe", "")),
             polyhedral=None if data.get("polyhedral") is None else bool(data["polyhedral"]),
             corner_term=None if data.get("corner_term") is None else bool(data["corner_term"]),
+            exact=data.get("exact") is True,  # only a stated ``true``: values of unknown origin have no bounds
         )

@@ -191,6 +191,7 @@ def _ev_text(s: Spectrum, *, eigenvectors: bool) -> str:
         f" Source: {s.source}",
         " Refine: 0",
         *([f" Degree: {s.degree}"] if s.degree is not None else []),
+        *([" Exact: yes"] if s.exact else []),
         f" Dimension: {s.dim}",
         f" DoF: {s.n_dofs}",
         f" NumEW: {len(s)}",
@@ -222,10 +223,12 @@ def _ev_text(s: Spectrum, *, eigenvectors: bool) -> str:
 def read_spectrum(path: str | Path) -> Spectrum:
     """Read a spectrum file: shapedna's JSON, or a ``.ev`` file from shapedna, LaPy or ShapeDNA.
 
-    A file that states no element degree (or ``"degree": null``) holds exact
-    eigenvalues (``Spectrum.degree is None``): shapedna always writes the degree of
-    what it computed.  A Dirichlet spectrum that does not say whether its shape has
-    a boundary has one.
+    A file that states no element degree (or ``"degree": null``) holds values of unknown
+    discretization — another tool's FEM eigenvalues, say (LaPy's ``write_ev`` writes a degree
+    only when it is given one) — which carry no error bounds, so the same-shape rule never
+    gives them a verdict.  Exact eigenvalues say so: ``"exact": true`` (JSON) or
+    ``Exact: yes`` (.ev), as shapedna writes them.  A Dirichlet spectrum that does not say
+    whether its shape has a boundary has one.
     """
     path = Path(path)
     if not path.is_file():
@@ -303,6 +306,7 @@ def _from_ev(f: dict[str, Any], path: Path) -> Spectrum:
             version=f.get("Program", "").removeprefix("shapedna ").strip(),
             recipe=f.get("Recipe", ""),
             errors=f.get("errors"),
+            exact=f.get("Exact", "").lower() in ("yes", "true", "1"),
         )
     except ValueError as err:
         raise SpectrumFormatError(f"{path}: a header field of the .ev file is not readable ({err})") from None

@@ -417,5 +417,6 @@ def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> dict
         "recipe": spectrum.recipe,
         "facts": json.dumps(
             {f: getattr(spectrum, f) for f in ("polyhedral", "corner_term") if getattr(spectrum, f) is not None}
+            | ({"exact": True} if spectrum.exact else {})
         ),
     }

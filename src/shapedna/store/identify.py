@@ -29,6 +29,7 @@ import dataclasses
 import logging
 from dataclasses import dataclass, field
 
+from ..fingerprint.bounds import has_error_bounds, missing_bounds
 from ..fingerprint.budget import polyhedral_note
 from ..fingerprint.decision import (
     DEFAULT_NORMALIZATION,
@@ -247,11 +248,8 @@ def identify(
     ValueError
         The suspect has no error estimates, or the store holds no spectrum of its kind.
     """
-    if suspect.errors is None and suspect.degree is not None:
-        raise ValueError(
-            "the suspect's spectrum has no error estimates; compute it with estimate_errors=True "
-            "(CLI: --estimate-errors is implied by `shapedna identify`)"
-        )
+    if not has_error_bounds(suspect):
+        raise ValueError(f"the suspect's spectrum {missing_bounds(suspect)}")
     replacements, ratios = replacements or {}, ratios or {}
     examined: dict[str, list[tuple[float, StoredShape, Decision]]] = {}
     order: list[str] = []

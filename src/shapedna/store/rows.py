@@ -18,8 +18,9 @@ from ..errors import StoreError
 from ..solve import SolverInfo, Spectrum
 from ..solve.spectrum import problem_kind
 
-#: The ``degree`` column of a spectrum of exact eigenvalues (``Spectrum.degree is None``): one value,
-#: so that the unique key (content hash, degree, boundary, k) holds one exact spectrum per shape and k.
+#: The ``degree`` column of a spectrum without a degree (``Spectrum.degree is None``: exact eigenvalues, which
+#: the ``facts`` column marks ``"exact": true``, or values of unknown discretization): one value, so that the
+#: unique key (content hash, degree, boundary, k) holds one such spectrum per shape and k.
 EXACT_DEGREE = 0
 
 
@@ -133,6 +134,7 @@ def decode_row(r: tuple, path: Path) -> StoredShape:
             recipe=r[18],
             polyhedral=facts.get("polyhedral"),
             corner_term=facts.get("corner_term"),
+            exact=facts.get("exact") is True,  # rows of older stores without the mark: unknown, no bounds
         )
     except (json.JSONDecodeError, TypeError, ValueError) as err:
         raise _damaged(path, row_id, " ".join(str(err).split())) from None
