@@ -32,6 +32,7 @@ __all__ = [
     "ShapeSpecError",
     "SpectrumFormatError",
     "StoreError",
+    "StoredSourceChangedError",
     "SurfaceNotClosedError",
     "UnsupportedFormatError",
     "UnsupportedShapeError",
@@ -210,6 +211,13 @@ class StoreError(ShapeDNAError, OSError):
     """A store file cannot be used: damaged, truncated, not a shapedna store, read-only, or of a newer schema.
 
     The message names the file (and the row, for a damaged row) and what to do.
+    """
+
+
+class StoredSourceChangedError(ShapeDNAError, ValueError):
+    """A stored shape's source no longer holds the shape that was stored (its content hash differs).
+
+    Nothing computed from it again (a mesh map, ``identify --refine``) may stand for the stored spectrum.
     """
 
 

@@ -289,7 +289,9 @@ def test_identify_and_verify_prove_a_disguised_copy_by_its_mesh_map(tmp_path, ca
     stretched = load_shape(original)
     _write_off(tmp_path / "bumpy.off", np.asarray(stretched.points) @ np.diag([1.06, 1, 0.95]), stretched.cells)
     assert main(["identify", copy, "--db", db]) == 4
-    assert "no longer holds the mesh that was stored" in capsys.readouterr().out
+    assert "no longer holds the shape that was stored" in capsys.readouterr().out
+    assert main(["identify", copy, "--db", db, "--refine"]) == 4  # nor is it recomputed from the new file
+    assert "--refine: #1" in (out := capsys.readouterr().out) and "no longer holds the shape that was stored" in out
     _write_off(tmp_path / "bumpy.off", stretched.points, stretched.cells)
     # verify: the same shape at another size, proven by the map (under "none" a change; "first" preserved)
     assert main(["verify", original, copy, "-k", "12"]) == 3

@@ -317,6 +317,8 @@ def _refine(args, db, suspect, result, options):
         return suspect, result, []
     k = len(suspect.eigenvalues)
     loaded = _suspect_shape(args)
+    if suspect.source_hash and loaded.content_hash() != suspect.source_hash:
+        return suspect, result, [f"--refine: {args.input} changed while it was read: not recomputed"]
     rows = {c.id: db.get(c.id) for c in result.undecided}
     stored, done = {}, []
     for i, row in rows.items():

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 from typing import Any
 
+from ..errors import StoredSourceChangedError
 from ..fingerprint.budget import is_polyhedral_source
 from ..fingerprint.decision import RatioBound
 from ..geometry import load_shape
@@ -29,8 +30,22 @@ MAP_CANDIDATES = 10
 
 
 def load_stored(row: StoredShape) -> Any:
-    """A stored shape loaded again from its source, read as it was stored (every option its recipe records)."""
-    return load_shape(row.spectrum.source, ReadOptions.from_recipe(row.spectrum.recipe))
+    """A stored shape loaded again from its source, read as it was stored (every option its recipe records).
+
+    Raises
+    ------
+    StoredSourceChangedError
+        The source now holds another shape (edited, replaced, or another file of that name):
+        its content hash is not the row's, so nothing computed from it speaks for the stored spectrum.
+    ValueError, OSError
+        The source cannot be read.
+    """
+    shape = load_shape(row.spectrum.source, ReadOptions.from_recipe(row.spectrum.recipe))
+    if row.spectrum.source_hash and shape.content_hash() != row.spectrum.source_hash:
+        raise StoredSourceChangedError(
+            f"{row.spectrum.source!r} no longer holds the shape that was stored (its content hash differs)"
+        )
+    return shape
 
 
 def mesh_ratios(suspect: Any, store: Any, undecided: list, *, limit: int = MAP_CANDIDATES) -> tuple[dict, list[str]]:
@@ -61,15 +76,12 @@ def mesh_ratios(suspect: Any, store: Any, undecided: list, *, limit: int = MAP_C
             continue
         row = store.get(c.id)
         try:
-            stored = load_stored(row)
+            stored = load_stored(row)  # edited, moved, or another file of that name: refused
+        except StoredSourceChangedError as err:
+            notes.append(f"mesh map: #{c.id} {c.name}: {err}: no map")
+            continue
         except (ValueError, OSError) as err:
             notes.append(f"mesh map: #{c.id} {c.name} could not be read from {c.source!r}: {err}")
-            continue
-        if stored.content_hash() != row.spectrum.source_hash:  # edited, moved, or another file of that name
-            notes.append(
-                f"mesh map: #{c.id} {c.name}: {c.source!r} no longer holds the mesh that was stored "
-                "(its content hash differs): no map"
-            )
             continue
         ratio = RatioBound.between(suspect, stored)
         if ratio is not None:
