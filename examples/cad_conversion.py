@@ -1,7 +1,8 @@
 """Did a conversion preserve the part?  A CAD model against its STL tessellations, at several mesh sizes.
 
-The part's spectrum is computed on its exact B-Rep faces (P2, with error estimates); each STL
-(written by gmsh at mesh size ``h``) is a polyhedron whose spectrum (P2 on its flat triangles,
+The part's spectrum is computed on its exact B-Rep faces (P2, with error estimates; P3 for the
+small ``--quick`` part, whose 11 values — the fewest "preserved" rests on — P2 does not bound to τ); each STL
+(written by gmsh at mesh size ``h``) is a polyhedron whose spectrum (the same degree on its flat triangles,
 with error estimates) differs from the part's by the tessellation's chordal error, which the
 budget does not cover.  :func:`shapedna.fingerprint.budget.verify`
 calls the STL "preserved" while that difference is within both spectra's numerical error
@@ -28,7 +29,7 @@ DATA = Path(os.environ.get("SHAPEDNA_DATA", Path(__file__).resolve().parents[2] 
 
 
 #: τ of the check: an STL tessellation preserves the part when its eigenvalues agree to 0.2 % (RMS), proven by
-#: the error bounds of both spectra (``verify``'s rule; its default 0.1 % is more than coarse STLs resolve at P2).
+#: the error bounds of both spectra (``verify``'s rule; its default 0.1 % is more than coarse STLs resolve).
 TOLERANCE = 2e-3
 
 
@@ -57,30 +58,30 @@ def tessellate(part: Path, stl: Path, h: float) -> Path:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("part", nargs="?", help="STEP/IGES/BREP file (default: screw.step of the sample data)")
-    ap.add_argument("--quick", action="store_true", help="a filleted box, 8 eigenvalues")
+    ap.add_argument("--quick", action="store_true", help="a filleted box, 12 eigenvalues")
     ap.add_argument("--out", default=None, help="folder for the STL files (default: a temporary one)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.out or tmp)
         out.mkdir(parents=True, exist_ok=True)
         if args.quick:
-            part, k, sizes = filleted_box(out / "filleted_box.step"), 8, (0.4, 0.2, 0.1, 0.05)
+            part, k, degree, sizes = filleted_box(out / "filleted_box.step"), 12, 3, (0.4, 0.2, 0.1, 0.05)
         else:
-            part, k = Path(args.part) if args.part else DATA / "screw.step", 30
+            part, k, degree = Path(args.part) if args.part else DATA / "screw.step", 30, 2
             sizes = None
         if sizes is None:  # the part meshed at half its default size; STLs at fractions of the default
             h0 = read_cad(part).cad.h
-            original = compute_spectrum(read_cad(part, h=h0 / 2), k=k, degree=2, estimate_errors=True)
+            original = compute_spectrum(read_cad(part, h=h0 / 2), k=k, degree=degree, estimate_errors=True)
             sizes = tuple(h0 * f for f in (1.0, 0.5, 0.25, 0.125))
         else:
-            original = compute_spectrum(part, k=k, degree=2, estimate_errors=True)
-        print(f"# {part.name}: P2 on the exact faces, {original.n_dofs} DOFs, area {original.measure:.8g}")
+            original = compute_spectrum(part, k=k, degree=degree, estimate_errors=True)
+        print(f"# {part.name}: P{degree} on the exact faces, {original.n_dofs} DOFs, area {original.measure:.8g}")
         print(f"{'h':>8} {'triangles':>10} {'area':>14} {'max rel. diff':>14} {'budget':>10}  verdict")
         rows = []
         for h in sizes:
             stl = tessellate(part, out / f"{part.stem}_h{h:.3g}.stl", h)
             mesh = load_shape(stl)
-            converted = compute_spectrum(mesh, k=k, degree=2, estimate_errors=True)
+            converted = compute_spectrum(mesh, k=k, degree=degree, estimate_errors=True)
             result = verify(original, converted, tolerance=TOLERANCE)
             n_tri = len(mesh.stacked_mesh()[1])
             worst = float(result.relative_difference.max())

@@ -148,6 +148,9 @@ def test_compare_gives_distances_and_the_rules_verdict(capsys):
     assert "verdict: same shape" in capsys.readouterr().out
     assert main([*diff, "--no-estimate-errors"]) == 4  # no bounds, no verdict
     assert "verdict: undetermined — A and B have no error estimates" in capsys.readouterr().out
+    # a sphere and a torus share a double first eigenvalue: "same" on 2 values would be a false verdict
+    assert main(["compare", "sphere", "torus", "-k", "3"]) == 4
+    assert "informative values (the same shape needs at least 10)" in capsys.readouterr().out
     with pytest.raises(SystemExit) as stop:
         main([*diff, "--threshold", "0.1"])
     assert stop.value.code == 2 and "--tolerance" in capsys.readouterr().err

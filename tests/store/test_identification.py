@@ -116,7 +116,7 @@ def test_cli_identify_and_verify(store, capsys):
     assert out["runner_up"]["distance"] > out["match"]["threshold"]
     assert main(["identify", "torus:R=2,r=0.95", "-p", "2", "-k", "20", "--db", str(store)]) == NEGATIVE_VERDICT
     assert "verdict: no copy" in capsys.readouterr().out
-    verify_argv = ["verify", "sphere", "ellipsoid:a=1,b=1,c=1.01", "-p", "2", "-k", "10", "--resolution", "5"]
+    verify_argv = ["verify", "sphere", "ellipsoid:a=1,b=1,c=1.01", "-p", "2", "-k", "12", "--resolution", "5"]
     assert main(verify_argv) == NEGATIVE_VERDICT
     assert "verdict: changed" in capsys.readouterr().out
     assert main([*verify_argv, "--tolerance", "0.02", "--json"]) == 0
@@ -149,17 +149,19 @@ def test_compare_says_same_shape_only_when_the_error_bounds_prove_it():
     from shapedna.fingerprint import compare_spectra
 
     a, big, other = (
-        compute_spectrum(s, k=10, degree=2, resolution=3, estimate_errors=True)
+        compute_spectrum(s, k=12, degree=2, resolution=3, estimate_errors=True)
         for s in ("sphere", "sphere:radius=3", "ellipsoid:a=1,b=1,c=1.2")
     )
     same = compare_spectra(a, big)
-    assert same.same and same.verdict == "same shape" and same.n == 9 and same.mean_relative_difference < 1e-8
+    assert same.same and same.verdict == "same shape" and same.n == 11 and same.mean_relative_difference < 1e-8
     assert same.rule.high <= same.tolerance == 0.01
     differ = compare_spectra(a, other, n=5, normalization="first")
     assert not differ.same and differ.verdict == "different shapes" and differ.n == 5
     assert differ.rule.low > 0.01
-    assert compare_spectra(a, other, n=5, tolerance=1.0).same  # τ is the rule's: ≤ 100 % apart, proven
-    bare = compute_spectrum("sphere:radius=3", k=10, degree=2, resolution=3)  # no error estimates
+    assert compare_spectra(a, other, tolerance=1.0).same  # τ is the rule's: ≤ 100 % apart, proven
+    few = compare_spectra(a, other, n=5, tolerance=1.0)  # but never "same" on fewer than MIN_VALUES values
+    assert few.verdict == "undetermined" and "informative values" in few.reason
+    bare = compute_spectrum("sphere:radius=3", k=12, degree=2, resolution=3)  # no error estimates
     unproven = compare_spectra(a, bare)
     assert unproven.distances["log-rms"] < 1e-8 and unproven.verdict == "undetermined" and unproven.rule is None
     assert unproven.reason.startswith("B has no error estimates")

@@ -11,6 +11,7 @@ from .budget import (
 )
 from .decision import (
     DEFAULT_NORMALIZATION,
+    MIN_VALUES,
     PRESERVED_TOLERANCE,
     SAME_SHAPE_TOLERANCE,
     Decision,
@@ -37,6 +38,7 @@ __all__ = [
     "DEFAULT_DISTANCE",
     "DEFAULT_NORMALIZATION",
     "DISTANCES",
+    "MIN_VALUES",
     "NORMALIZATIONS",
     "PRESERVED_TOLERANCE",
     "REFINE_DOF_LIMIT",

@@ -101,6 +101,7 @@ logger = logging.getLogger(__name__)
 __all__ = [
     "DECIDABLE_NORMALIZATIONS",
     "DEFAULT_NORMALIZATION",
+    "MIN_VALUES",
     "PRESERVED_TOLERANCE",
     "ROUNDOFF",
     "SAFETY",
@@ -121,6 +122,9 @@ __all__ = [
 SAME_SHAPE_TOLERANCE = 1e-2
 #: τ of ``verify``: a conversion preserves the shape when its spectrum is within 0.1 % (RMS relative).
 PRESERVED_TOLERANCE = 1e-3
+#: Fewest informative fingerprint values on which two shapes may be called the same (the paper identified
+#: 1000 random B-spline patches uniquely with 11 values; a sphere and a torus agree on their first two).
+MIN_VALUES = 10
 
 
 def compared_length(*counts: int, n: int | None = None) -> int:
@@ -233,7 +237,7 @@ def decide(
     normalization: str = DEFAULT_NORMALIZATION,
     n: int | None = None,
     tolerance: float = SAME_SHAPE_TOLERANCE,
-    min_values: int = 1,
+    min_values: int = MIN_VALUES,
     safety: float | None = None,
     ratio: RatioBound | None = None,
 ) -> Decision:
@@ -250,7 +254,8 @@ def decide(
     tolerance : float
         τ.
     min_values : int
-        Fewest informative values for "same" (with fewer, at most "undetermined").
+        Fewest informative values for "same" (with fewer, at most "undetermined"; default
+        :data:`MIN_VALUES`, for ``identify``, ``verify`` and ``compare`` alike).
     safety : float, optional
         κ (default :func:`safety_factor` of each spectrum's degree).
     ratio : RatioBound, optional
@@ -305,6 +310,7 @@ def decide(
             dmin, dmax = _magnitude(lo_i, hi_i)
             high = _rms(dmax)
     low = _rms(dmin)
+    few = informative < min_values and high <= tolerance  # finer spectra would not decide: more values would
     if low > tolerance:
         verdict, pick = "different", int(np.argmax(dmin))
         reason = f"even at the ends of the error bounds the distance is {low:.3g} > τ = {tolerance:g}"
@@ -317,8 +323,11 @@ def decide(
     else:
         verdict = "undetermined"
         pick = int(np.argmax(np.where(np.isfinite(dmax), dmax - dmin, np.inf)))
-        if informative < min_values and high <= tolerance:
-            reason = f"only {informative} informative values (a copy needs at least {min_values}): compute more"
+        if few:
+            reason = (
+                f"only {informative} informative values (the same shape needs at least {min_values}): "
+                "compare more eigenvalues (-k, -n)"
+            )
         elif notes:
             reason = notes[0]
         elif not all(bounded) and ratio is None:
@@ -333,7 +342,8 @@ def decide(
                 f"the error bounds are too wide: the distance is between {low:.3g} and {high:.3g}, "
                 f"on both sides of τ = {tolerance:g}"
             )
-    resolution = _resolution(a, b, ga, gb, tolerance) if verdict == "undetermined" and all(bounded) else None
+    decidable = verdict == "undetermined" and all(bounded) and not few
+    resolution = _resolution(a, b, ga, gb, tolerance) if decidable else None
     worst = {
         "index": pick + 1,
         "eigenvalues": [float(ga.eigenvalues[pick]), float(gb.eigenvalues[pick])],

@@ -33,6 +33,7 @@ from ..fingerprint.bounds import has_error_bounds, missing_bounds
 from ..fingerprint.budget import polyhedral_note
 from ..fingerprint.decision import (
     DEFAULT_NORMALIZATION,
+    MIN_VALUES,
     ROUNDOFF,
     SAFETY,
     SAME_SHAPE_TOLERANCE,
@@ -49,9 +50,6 @@ __all__ = ["MIN_VALUES", "Candidate", "Identification", "StoredSettings", "ident
 
 logger = logging.getLogger(__name__)
 
-#: Fewest informative fingerprint values on which a copy may be claimed (the paper identified 1000
-#: random B-spline patches uniquely with 11 values).
-MIN_VALUES = 10
 #: Stored shapes examined at most, however many stay undecided.
 _MAX_EXAMINED = 200
 

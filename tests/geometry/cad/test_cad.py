@@ -231,8 +231,8 @@ def test_verify_remeshed_part_preserved_and_fillet_change_detected(tmp_path):
 
     part = write_part(tmp_path / "part", filleted(0.2))
     other = write_part(tmp_path / "other", filleted(0.21))
-    orig = compute_spectrum(part, k=5, degree=2, estimate_errors=True, h=0.5)
-    same = compute_spectrum(part, k=5, degree=2, estimate_errors=True, h=0.4)
+    orig = compute_spectrum(part, k=11, degree=2, estimate_errors=True, h=0.5)
+    same = compute_spectrum(part, k=11, degree=2, estimate_errors=True, h=0.4)
     changed = compute_spectrum(other, k=5, degree=2, estimate_errors=True, h=0.5)
     assert verify(orig, same).preserved
     assert not verify(orig, changed).preserved
@@ -311,7 +311,7 @@ def test_cli_spectrum_with_unit_verify_and_db_add(parts, tmp_path, capsys):
     assert main(["spectrum", str(parts["box"]), "-k", "3", "--unit", "m"]) == 0
     out = capsys.readouterr().out
     assert "length unit: m (converted from mm" in out and "6 B-Rep faces" in out
-    assert main(["verify", str(parts["disk"]), str(parts["disk"]), "-k", "4", "-p", "2"]) == 0
+    assert main(["verify", str(parts["disk"]), str(parts["disk"]), "-k", "11", "-p", "3"]) == 0
     assert "verdict: preserved" in capsys.readouterr().out
     folder = tmp_path / "parts"
     folder.mkdir()
