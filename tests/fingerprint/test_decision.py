@@ -247,3 +247,27 @@ def test_db_query_ranks_a_finer_copy_s_original_first_by_the_corrected_values():
         assert [r.name for _, r in db.query(plain, top=2)] == ["decoy", "original"]  # by the computed values
         (d, first), *_ = db.query(suspect, top=1)
         assert first.name == "original" and d < 1e-12
+
+
+def test_no_copy_covers_the_stored_shapes_beyond_the_nearest(tmp_path):
+    """Twelve narrow-bounded shapes 1.2–1.75 τ away are nearer than the original, stored coarse (errors of 4 %).
+
+    Examining the nearest until one is proven different stopped before the original: "no copy" of a
+    copy.  Every row not examined must now be excluded by ``T − ρ_a − ρ_b > τ`` or be decided.
+    """
+    suspect = _with_errors(EXACT, 1e-6 * EXACT, 1.0)
+    coarse = 0.04 * EXACT  # the original's P1 error: its computed values 4 % high (spread unevenly)
+    original = _spectrum(EXACT + coarse * (1 + 0.5 * SIGNS), coarse, source="original")
+    with Store(tmp_path / "s.sqlite") as db:
+        for j in range(12):
+            db.add(_spectrum(_moved((1.2 + 0.05 * j) * TAU), 1e-6 * EXACT, source=f"decoy{j}"), name=f"decoy{j}")
+        far_id = db.add(_spectrum(_moved(40 * TAU), 1e-6 * EXACT, source="far"), name="far")  # excluded at once
+        original_id = db.add(original, name="original")
+        assert decide(suspect, original).verdict == "undetermined"  # the original: wide bounds about 0
+        assert decide(suspect, original).distance > decide(suspect, db.get(12).spectrum).distance  # ranked last
+        result = identify(suspect, db, top=10)
+        assert result.verdict == "undetermined" and [c.id for c in result.undecided] == [original_id]
+        assert far_id not in [c.id for c in result.candidates]  # excluded by its reach, never decided
+        assert any("could not be excluded" in note for note in result.notes)
+        db.remove(original_id)
+        assert identify(suspect, db, top=10).verdict == "no copy"  # now every stored shape is excluded or decided

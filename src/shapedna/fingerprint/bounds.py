@@ -20,6 +20,7 @@ __all__ = [
     "DEFAULT_NORMALIZATION",
     "ROUNDOFF",
     "LogBounds",
+    "error_reach",
     "has_error_bounds",
     "log_bounds",
     "missing_bounds",
@@ -62,6 +63,29 @@ class LogBounds:
 def has_error_bounds(spectrum: Spectrum) -> bool:
     """Whether the rule can bound the spectrum's exact eigenvalues: exact values, or estimates of a known degree."""
     return spectrum.exact or (spectrum.errors is not None and spectrum.degree is not None)
+
+
+def error_reach(eigenvalues: np.ndarray, errors: np.ndarray | None, n_zero: int, safety: float) -> float:
+    """How far, in log space, the spectrum's exact eigenvalues may lie from its computed ones: ``ρ``.
+
+    ``ρ = max_i log(λ_i / (λ_i − κe_i))`` over the non-zero values, plus the round-off terms of
+    :func:`log_bounds`.  Each end of every log-fingerprint interval of every decidable
+    normalization then lies within ``ρ`` of the computed value (the lower end: the value's own
+    ``log λ_i − log L_i`` and the scale at the upper ends, ≤ round-off; the upper end: the scale at
+    the lower ends, ``log s(L) − log s(λ) ≤ max_j log(λ_j/L_j)`` for ``first`` and ``slope``, 0 for
+    ``area`` and ``none``), so ``dmin_i ≥ |δ_i| − ρ_a − ρ_b`` and, by the triangle inequality of
+    the RMS, the rule's ``T_low ≥ T − ρ_a − ρ_b``.  ``inf`` without estimates or where ``κe ≥ λ``;
+    round-off only for exact values (zero errors).  Used to exclude stored shapes from
+    identification without deciding each (:meth:`shapedna.store.queries.QueryMixin.unexcluded`).
+    """
+    lam = np.asarray(eigenvalues, dtype=np.float64)[n_zero:]
+    if errors is None:
+        return math.inf
+    e = np.maximum(np.asarray(errors, dtype=np.float64)[n_zero:], 0.0)
+    lower = lam - safety * e
+    if len(lam) == 0 or not np.all(np.isfinite(lam)) or not np.all(lower > 0) or not np.all(np.isfinite(e)):
+        return math.inf
+    return float(np.max(np.log(lam / lower))) + 3 * ROUNDOFF
 
 
 def missing_bounds(spectrum: Spectrum) -> str:

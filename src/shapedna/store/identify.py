@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from dataclasses import dataclass, field
 
 from ..fingerprint.bounds import has_error_bounds, missing_bounds
@@ -176,6 +177,13 @@ def suspect_settings(store: BaseStore, problem: ProblemKind) -> StoredSettings |
     return StoredSettings(degree, k, count, sum(c for _, _, c in settings))
 
 
+def _all_different(examined: dict) -> bool:
+    """Whether every examined shape is proven different (and there is one): decided on its best row, as below."""
+    return bool(examined) and all(
+        min(_RANK[x[2].verdict] for x in rows) == _RANK["different"] for rows in examined.values()
+    )
+
+
 def _shape_key(row: StoredShape) -> str:
     """What makes two rows one shape: the content hash (else the source)."""
     return row.spectrum.source_hash or f"source:{row.spectrum.source}"
@@ -251,6 +259,28 @@ def identify(
     replacements, ratios = replacements or {}, ratios or {}
     examined: dict[str, list[tuple[float, StoredShape, Decision]]] = {}
     order: list[str] = []
+
+    def examine(d: float, row: StoredShape) -> None:
+        spectrum = replacements.get(row.id, row.spectrum)
+        try:
+            decision = decide(
+                suspect,
+                spectrum,
+                normalization=normalization,
+                n=n,
+                tolerance=tolerance,
+                min_values=min_values,
+                ratio=ratios.get(row.id),
+            )
+        except ValueError as err:  # one bad row: a warning, the rest answer
+            logger.warning("stored shape #%d (%s) cannot be compared: %s; skipped", row.id, row.name, err)
+            return
+        key = _shape_key(row)
+        if key not in examined:
+            examined[key] = []
+            order.append(key)
+        examined[key].append((decision.distance if math.isnan(d) else d, row, decision))
+
     want = max(top, 1)
     while True:
         hits = store.query(suspect, top=want, normalization=normalization, n=n)
@@ -262,32 +292,28 @@ def identify(
             )
         seen = {r.id for rows in examined.values() for _, r, _ in rows}
         for d, row in hits:
-            if row.id in seen:
-                continue
-            spectrum = replacements.get(row.id, row.spectrum)
-            try:
-                decision = decide(
-                    suspect,
-                    spectrum,
-                    normalization=normalization,
-                    n=n,
-                    tolerance=tolerance,
-                    min_values=min_values,
-                    ratio=ratios.get(row.id),
-                )
-            except ValueError as err:  # one bad row: a warning, the rest answer
-                logger.warning("stored shape #%d (%s) cannot be compared: %s; skipped", row.id, row.name, err)
-                continue
-            key = _shape_key(row)
-            if key not in examined:
-                examined[key] = []
-                order.append(key)
-            examined[key].append((d, row, decision))
+            if row.id not in seen:
+                examine(d, row)
         last = examined[order[-1]] if order else []
         exhausted = len(hits) < want
         if exhausted or want >= _MAX_EXAMINED or (last and all(x[2].verdict == "different" for x in last)):
             break
         want = min(2 * want, _MAX_EXAMINED)
+    notes: list[str] = []
+    if not exhausted and _all_different(examined):  # "no copy" also for the rows not examined: exclude or decide them
+        seen = {r.id for rows in examined.values() for _, r, _ in rows}
+        rest = [int(i) for i in store.unexcluded(suspect, normalization=normalization, n=n, tolerance=tolerance)]
+        rest = [i for i in rest if i not in seen]
+        for at in range(0, len(rest), 50):
+            for row in store.get_many(rest[at : at + 50]):
+                examine(math.nan, row)
+            if at + 50 >= _MAX_EXAMINED and not _all_different(examined):
+                break
+        if rest:
+            notes.append(
+                f"{len(rest)} stored shape(s) beyond the nearest could not be excluded by their error bounds at "
+                "once and were put to the rule one by one"
+            )
     candidates = []
     for key in order:
         rows = examined[key]
@@ -304,7 +330,7 @@ def identify(
         verdict, (decision, match) = "undetermined", undecided[0]
     else:
         verdict, (decision, match) = "no copy", candidates[0] if candidates else (None, None)
-    notes = list(polyhedral_note(suspect, "the suspect"))
+    notes[:0] = polyhedral_note(suspect, "the suspect")
     if not all(dec.bounded[1] for dec, _ in undecided):
         missing = [c for dec, c in undecided if not dec.bounded[1]]
         notes.append(

@@ -277,6 +277,64 @@ class QueryMixin:
             )[:top]
         return hits
 
+    def unexcluded(
+        self, spectrum: Spectrum, *, normalization: str = "first", n: int | None = None, tolerance: float
+    ) -> np.ndarray:
+        """Ids of the stored spectra of ``spectrum``'s kind that their error bounds cannot prove farther than τ.
+
+        A stored shape is *excluded* when ``T − ρ_a − ρ_b > τ``: its computed distance ``T``
+        (the RMS log-difference on the pair's common length, as :meth:`query` ranks) less both
+        spectra's error reach (:func:`~shapedna.fingerprint.bounds.error_reach`, with the largest κ
+        of any degree) — then the rule's ``T_low > τ``: it is proven different without being decided.
+        A row without error estimates (or of unknown degree) is never excluded.  This is what lets
+        ``identify`` say "no copy" about the rows it did not examine; it reads every row's estimates.
+        """
+        from ..fingerprint import compared_length, fingerprint
+        from ..fingerprint.bounds import error_reach, has_error_bounds
+        from ..fingerprint.reliability import SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE
+        from ..solve.spectrum import problem_kind
+
+        matrix = self._matrix()
+        if matrix.n_rows == 0 or spectrum.n_nonzero < 1:
+            return np.zeros(0, dtype=np.int64)
+        kappa = max(*SAFETY_BY_DEGREE.values(), *SMOOTH_SAFETY_BY_DEGREE.values())
+        own_errors = np.zeros(len(spectrum)) if spectrum.exact else spectrum.errors
+        own_reach = error_reach(
+            spectrum.eigenvalues, own_errors if has_error_bounds(spectrum) else None, spectrum.n_zero_modes, kappa
+        )
+        own = compared_length(spectrum.n_nonzero, n=n)
+        counts = matrix.nonzero_counts(spectrum.problem)
+        classes = [(own, None)] if np.any(counts >= own) else []
+        classes += [(int(c), int(c)) for c in counts if c < own]
+        found_ids, found_d = [], []
+        for length, count in classes:
+            q = np.log(fingerprint(spectrum, normalization=normalization, n=length).values)
+            ids, mat = self.fingerprint_matrix(
+                length, normalization=normalization, problem=spectrum.problem, count=count
+            )
+            if len(ids):
+                found_ids.append(ids)
+                found_d.append(np.sqrt(np.mean(np.square(np.log(mat) - q), axis=1)))
+        if not found_ids:
+            return np.zeros(0, dtype=np.int64)
+        ids, d = np.concatenate(found_ids), np.concatenate(found_d)
+        reach = np.full(len(ids), np.inf)
+        at = {int(i): j for j, i in enumerate(ids)}
+        for r in self._rows(
+            "SELECT id, degree, k, eigenvalues, errors, boundary, has_boundary, n_components FROM spectra"
+        ):
+            row_id, degree, k, lam, errors, boundary, has_boundary, n_components = plain_row(r)
+            j = at.get(int(row_id))
+            if j is None or errors is None or not degree or not isinstance(lam, bytes) or len(lam) != 8 * k:
+                continue
+            if not isinstance(errors, bytes) or len(errors) != 8 * k:
+                continue
+            _, zeros = problem_kind(boundary, bool(has_boundary), int(n_components))
+            values, e = (np.frombuffer(b, dtype="<f8") for b in (lam, errors))
+            reach[j] = error_reach(values, e, int(zeros), kappa)
+        margin = 1e-9 * np.maximum(d, 1.0)  # the distance's rounding against the rule's own
+        return np.sort(ids[~(d - own_reach - reach - margin > tolerance)])
+
     def pairwise_distances(
         self,
         *,
