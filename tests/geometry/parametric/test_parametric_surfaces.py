@@ -247,6 +247,28 @@ def test_rigid_motion_and_scaling_of_a_parametric_surface():
     np.testing.assert_allclose(lam2 * 2.5**2, lam, rtol=1e-9, atol=1e-9 * lam[-1])
 
 
+def test_one_hash_one_shape_for_moved_and_unnamed_maps(tmp_path):
+    """Moved copies and maps of one (default) name were one hash: the store kept one row for two shapes."""
+    from shapedna.geometry.parametric.maps import SurfaceMap
+    from shapedna.geometry.parametric.surfaces import ParametricSurface
+    from shapedna.store import Store
+
+    surf = ellipsoid_surface(1.0, 1.0, 1.0, resolution=3)
+    stretched = surf.transformed(np.diag([1.0, 1.0, 1.3]))
+    assert stretched.content_hash() not in (surf.content_hash(), surf.transformed(np.eye(3)).content_hash())
+    assert stretched.content_hash() == surf.transformed(np.diag([1.0, 1.0, 1.3])).content_hash()  # deterministic
+    patch = surf.patches[0]
+    a, b = (
+        ParametricSurface([type(patch)(patch.uv, patch.cells, SurfaceMap(lambda uv, c=c: patch.surface.point(uv) * c))])
+        for c in (1.0, 1.1)
+    )  # both named "map"
+    assert a.content_hash() != b.content_hash()
+    with Store(tmp_path / "s.sqlite") as db:
+        first = db.add(compute_spectrum(surf.transformed(np.eye(3)), k=6, degree=1))
+        second = db.add(compute_spectrum(stretched, k=6, degree=1, estimate_errors=True))
+        assert first != second and db.get(first).spectrum.errors is None  # not merged into the first row
+
+
 @pytest.mark.parametrize("bc", ["dirichlet", "neumann"])
 def test_hemisphere_spectrum_and_multiplicities(bc):
     from shapedna.geometry.known_spectra import hemisphere_eigenvalues

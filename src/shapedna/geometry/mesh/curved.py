@@ -103,7 +103,8 @@ class CurvedTetMesh(Shape):
         def moved(x: np.ndarray) -> np.ndarray:
             return proj((x - t) @ minv.T) @ m.T + t
 
-        return CurvedTetMesh(self.mesh.transformed(m, t), moved, name=f"{self.name}∘affine", notes=self.notes)
+        digest = hashlib.sha256(np.r_[m.ravel(), t].astype("<f8").tobytes()).hexdigest()[:12]
+        return CurvedTetMesh(self.mesh.transformed(m, t), moved, name=f"{self.name}∘affine[{digest}]", notes=self.notes)
 
 
 def sphere_projection(radius: float = 1.0, center: Sequence[float] = (0.0, 0.0, 0.0)) -> Projection:

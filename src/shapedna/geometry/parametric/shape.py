@@ -22,7 +22,7 @@ import numpy as np
 from ...errors import EmptyMeshError, MeshError
 from ..mesh import topology
 from ..shape import CellGeometry, Rebuild, Shape, rebuilt_finer
-from .maps import ParametricPatch, SurfaceMap
+from .maps import ParametricMap, ParametricPatch, SurfaceMap
 
 if TYPE_CHECKING:
     from ..mesh.triangle import TriangleMesh
@@ -80,12 +80,25 @@ class ParametricCellMap:
         return np.concatenate(xs), np.concatenate(js)
 
 
+#: The name of a map made without one.
+_DEFAULT_MAP_NAME = next(f.default for f in dataclasses.fields(ParametricMap) if f.name == "name")
+
+
 def _patches_hash(patches: Sequence[ParametricPatch]) -> str:
+    """SHA-256 of each patch's map name and parameter simplices, and of an unnamed map's vertex images.
+
+    A map's name stands for the map (the built-in shapes name every parameter; a moved map names
+    its matrix: :func:`_moved_patches`), so stored hashes stay those of earlier versions.  A map
+    left with the default name is hashed by the images of its parameter vertices, so that two
+    such maps are two shapes: the store and ``identify`` take one hash for one shape.
+    """
     h = hashlib.sha256()
     for p in patches:
         h.update(p.surface.name.encode())
         h.update(np.ascontiguousarray(p.uv).tobytes())
         h.update(np.ascontiguousarray(p.cells, dtype=np.int64).tobytes())
+        if p.surface.name == _DEFAULT_MAP_NAME:
+            h.update(np.ascontiguousarray(p.surface.point(np.ascontiguousarray(p.uv)), dtype="<f8").tobytes())
     return h.hexdigest()
 
 
@@ -100,7 +113,8 @@ def _moved_patches(patches: Sequence[ParametricPatch], m: np.ndarray, t: np.ndar
             def jac(uv: np.ndarray, sj=sj) -> np.ndarray:
                 return np.einsum("ij,njk->nik", m, sj(uv))
 
-        return type(s)(lambda uv, sp=s.point: sp(uv) @ m.T + t, jac, name=f"{s.name}∘affine", fd_step=s.fd_step)
+        name = f"{s.name}∘affine[{hashlib.sha256(np.r_[m.ravel(), t].astype('<f8').tobytes()).hexdigest()[:12]}]"
+        return type(s)(lambda uv, sp=s.point: sp(uv) @ m.T + t, jac, name=name, fd_step=s.fd_step)
 
     return tuple(ParametricPatch(p.uv, p.cells, wrap(p.surface)) for p in patches)
 
@@ -140,7 +154,7 @@ class ParametricShape(Shape):
         return [p.surface.evaluate(p.uv)[0] for p in self.patches]
 
     def content_hash(self) -> str:
-        """SHA-256 of the parameter simplices and the map names."""
+        """SHA-256 of the parameter simplices, the map names and the vertex images (:func:`_patches_hash`)."""
         return _patches_hash(self.patches)
 
     def _stacked_cells(self) -> np.ndarray:
