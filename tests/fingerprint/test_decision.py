@@ -271,3 +271,17 @@ def test_no_copy_covers_the_stored_shapes_beyond_the_nearest(tmp_path):
         assert any("could not be excluded" in note for note in result.notes)
         db.remove(original_id)
         assert identify(suspect, db, top=10).verdict == "no copy"  # now every stored shape is excluded or decided
+
+
+def test_the_smaller_kappa_of_smooth_geometry_needs_a_recorded_fact_not_a_file_name():
+    """An uploaded mesh spectrum relabelled ``x.json`` got κ = 1.75 at P2 (smooth) instead of 5 (review)."""
+    from shapedna.fingerprint.reliability import safety_factor, smooth_geometry
+
+    def of(source, polyhedral):
+        return dataclasses.replace(_spectrum(EXACT, degree=2), source=source, polyhedral=polyhedral)
+
+    assert not smooth_geometry(of("x.json", True))  # a mesh's spectrum, whatever its file is called
+    assert not smooth_geometry(of("x.json", None))  # a file that does not say
+    assert smooth_geometry(of("patch.json", False)) and smooth_geometry(of("sphere:resolution=8", False))
+    assert not smooth_geometry(of("part.step", False))  # CAD: exact faces, but edges and corners
+    assert safety_factor(2, smooth_geometry(of("x.json", True))) == 5.0

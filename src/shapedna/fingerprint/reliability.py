@@ -30,15 +30,19 @@ _SMOOTH_POLYTOPES = ("square", "rectangle", "cube", "box")
 
 
 def smooth_geometry(spectrum: Spectrum) -> bool:
-    """Whether ``spectrum`` is of a geometry whose eigenfunctions are smooth, told by its source.
+    """Whether ``spectrum`` is of a geometry whose eigenfunctions are smooth, told by what it records.
 
-    Built-in parametrized (and implicit) shapes, the boxes, B-spline and NURBS
-    patches are; meshes, in-memory arrays, CAD models (their edges and corners
-    can make eigenfunctions singular) and anything unknown are not, and get
-    the larger κ.
+    Only a spectrum that records it is not of a polyhedron (``polyhedral`` False, as shapedna
+    writes it for every shape it computes) can be smooth, and then its source tells: built-in
+    parametrized (and implicit) shapes, the boxes, B-spline and NURBS patches are; CAD models
+    (their edges and corners can make eigenfunctions singular) are not.  Meshes, in-memory
+    arrays, files that do not say (``polyhedral`` unknown) and anything else get the larger κ —
+    the name of a file alone (an uploaded ``x.json``) never makes a spectrum smooth.
     """
     from ..geometry.catalog import SHAPES
 
+    if spectrum.polyhedral is not False:
+        return False
     src = spectrum.source
     info = SHAPES.get(src.split(":", 1)[0])
     if info is not None and "/" not in src:

@@ -130,8 +130,9 @@ def _run_one(task: Task, phase: Callable[[str], None] | None) -> TaskResult:
                 folder = private_folder()
                 path = write_private(folder, task.data or b"", task.suffix)
                 stored = read_if_spectrum(str(path))
-                if stored is not None:  # a spectrum file: taken as it is (no mesh to view)
-                    return TaskResult(task.job_id, spectrum=replace(stored, source=task.label))
+                if stored is not None:  # a spectrum file: taken as it is (no mesh to view), its own source kept
+                    own = stored.source if stored.source not in ("", str(path)) else task.label
+                    return TaskResult(task.job_id, spectrum=replace(stored, source=own))
                 if phase:
                     phase("reading")
                 shape = load_shape(str(path), read)
