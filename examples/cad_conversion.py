@@ -1,8 +1,8 @@
 """Did a conversion preserve the part?  A CAD model against its STL tessellations, at several mesh sizes.
 
-The part's spectrum is computed on its exact B-Rep faces (P2, with error estimates; P3 for the
-small ``--quick`` part, whose 11 values — the fewest "preserved" rests on — P2 does not bound to τ); each STL
-(written by gmsh at mesh size ``h``) is a polyhedron whose spectrum (the same degree on its flat triangles,
+The part's spectrum is computed on its exact B-Rep faces (P2, with error estimates, the part
+meshed finer than its default); each STL
+(written by gmsh at mesh size ``h``) is a polyhedron whose spectrum (P2 on its flat triangles,
 with error estimates) differs from the part's by the tessellation's chordal error, which the
 budget does not cover.  :func:`shapedna.fingerprint.budget.verify`
 calls the STL "preserved" while that difference is within both spectra's numerical error
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> dict:
         out = Path(args.out or tmp)
         out.mkdir(parents=True, exist_ok=True)
         if args.quick:
-            part, k, degree, sizes = filleted_box(out / "filleted_box.step"), 12, 3, (0.4, 0.2, 0.1, 0.05)
+            part, k, degree, sizes = filleted_box(out / "filleted_box.step"), 12, 2, (0.4, 0.2, 0.1, 0.05)
         else:
             part, k, degree = Path(args.part) if args.part else DATA / "screw.step", 30, 2
             sizes = None
@@ -73,8 +73,8 @@ def main(argv: list[str] | None = None) -> dict:
             h0 = read_cad(part).cad.h
             original = compute_spectrum(read_cad(part, h=h0 / 2), k=k, degree=degree, estimate_errors=True)
             sizes = tuple(h0 * f for f in (1.0, 0.5, 0.25, 0.125))
-        else:
-            original = compute_spectrum(part, k=k, degree=degree, estimate_errors=True)
+        else:  # the small part meshed finer than its default: P2 bounds its 11 values to well within τ
+            original = compute_spectrum(read_cad(part, h=0.1), k=k, degree=degree, estimate_errors=True)
         print(f"# {part.name}: P{degree} on the exact faces, {original.n_dofs} DOFs, area {original.measure:.8g}")
         print(f"{'h':>8} {'triangles':>10} {'area':>14} {'max rel. diff':>14} {'budget':>10}  verdict")
         rows = []

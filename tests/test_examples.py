@@ -96,10 +96,9 @@ def test_cad_conversion_finds_the_coarsest_preserving_tessellation(examples):
     pytest.importorskip("gmsh")
     out = examples("cad_conversion").main(["--quick"])
     verdicts = {r["h"]: r["verdict"] for r in out["rows"]}
-    # at P3 (11 values, the fewest "preserved" may rest on) the fine STLs are proven the part to 0.2 %, the
-    # coarse ones (chordal error 0.6 %) proven changed
-    assert verdicts[0.05] == verdicts[0.1] == "preserved" and verdicts[0.2] == verdicts[0.4] == "changed"
-    assert out["coarsest"] == 0.1
+    # the fine STLs are proven the part to 0.2 %; h = 0.2 is proven changed; h = 0.4 is too coarse to prove either
+    assert verdicts[0.05] == verdicts[0.1] == "preserved" and verdicts[0.2] == "changed"
+    assert verdicts[0.4] == "undetermined" and out["coarsest"] == 0.1
     # a unit cube with one edge filleted, r = 0.2: 6 − 2r + πr/2 − 2(1 − π/4)r², to the exact faces' 1e-8
     r = 0.2
     assert abs(out["original"].measure - (6 - 2 * r + math.pi * r / 2 - 2 * (1 - math.pi / 4) * r * r)) < 1e-8

@@ -61,8 +61,13 @@ class LogBounds:
 
 
 def has_error_bounds(spectrum: Spectrum) -> bool:
-    """Whether the rule can bound the spectrum's exact eigenvalues: exact values, or estimates of a known degree."""
-    return spectrum.exact or (spectrum.errors is not None and spectrum.degree is not None)
+    """Whether the rule can bound the spectrum's exact eigenvalues: exact values, or estimates of a degree whose
+    safety factor κ was measured on such geometry (:func:`~shapedna.fingerprint.reliability.safety_factor`)."""
+    if spectrum.exact:
+        return True
+    if spectrum.errors is None or spectrum.degree is None:
+        return False
+    return math.isfinite(safety_factor(spectrum.degree, smooth_geometry(spectrum)))
 
 
 def error_reach(eigenvalues: np.ndarray, errors: np.ndarray | None, n_zero: int, safety: float) -> float:
@@ -95,6 +100,11 @@ def missing_bounds(spectrum: Spectrum) -> str:
             "states neither an element degree nor that its eigenvalues are exact (another tool's values?), so "
             "nothing bounds its exact eigenvalues: recompute it with shapedna (error estimates on), or mark exact "
             'eigenvalues with "exact": true (JSON) / Exact: yes (.ev)'
+        )
+    if spectrum.errors is not None:
+        return (
+            f"is of degree {spectrum.degree} on geometry that is not smooth, where no safety factor of its "
+            "estimates was measured (P1–P4 only), so they bound nothing: compute it at degree 4 or lower"
         )
     return "has no error estimates; compute it with estimate_errors=True (CLI: --estimate-errors)"
 
@@ -150,6 +160,8 @@ def log_bounds(
         e = given
     if safety is None:
         safety = safety_factor(spectrum.degree, smooth_geometry(spectrum))
+    if not math.isfinite(safety):  # a degree whose estimates were never measured on this geometry
+        return LogBounds(value, None, None, lam, e)
     upper = (lam - e) * (1 + ROUNDOFF)
     lower = np.maximum(lam - safety * e, lam * 1e-300) * (1 - ROUNDOFF)
     # the scale is monotone (decreasing) in every eigenvalue: its extremes are at the interval's ends

@@ -92,7 +92,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..solve import Spectrum
-from .bounds import DECIDABLE_NORMALIZATIONS, DEFAULT_NORMALIZATION, ROUNDOFF, LogBounds, log_bounds
+from .bounds import DECIDABLE_NORMALIZATIONS, DEFAULT_NORMALIZATION, ROUNDOFF, LogBounds, log_bounds, missing_bounds
 from .ratio_bound import RatioBound
 from .reliability import SAFETY, SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE, safety_factor, smooth_geometry
 
@@ -331,11 +331,12 @@ def decide(
         elif notes:
             reason = notes[0]
         elif not all(bounded) and ratio is None:
-            which = " and ".join(x for x, ok in (("the first", bounded[0]), ("the second", bounded[1])) if not ok)
+            label, x = next(
+                (lb, x) for lb, x, ok in (("the first", a, bounded[0]), ("the second", b, bounded[1])) if not ok
+            )
             reason = (
-                f"{which} spectrum has no error estimates: no bound says how far its exact eigenvalues are from "
-                f"the computed ones, so the distance {distance:.3g} proves neither 'same' nor 'different' "
-                "(compute it with error estimates)"
+                f"{label} spectrum {missing_bounds(x)}: no bound says how far its exact eigenvalues are from "
+                f"the computed ones, so the distance {distance:.3g} proves neither 'same' nor 'different'"
             )
         else:
             reason = (

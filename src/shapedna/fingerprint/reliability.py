@@ -12,16 +12,22 @@ converges slowly, and ``E/e`` reaches 3.67 at P2.
 
 from __future__ import annotations
 
+import math
+
 from ..solve import Spectrum
 
 __all__ = ["SAFETY", "SAFETY_BY_DEGREE", "SMOOTH_SAFETY_BY_DEGREE", "safety_factor", "smooth_geometry"]
 
 #: κ by element degree for meshes and anything not known to be smooth: the exact eigenvalue is at least
-#: ``λ − κ e``.  About 1.4–1.5 × the largest ``E/e`` measured (``benchmarks/estimate_reliability.py``:
-#: P1 1.63, P2 3.67 — real meshes with sharp vertices, against λ(P8) references), rounded up.
-SAFETY_BY_DEGREE = {1: 2.5, 2: 5.0}
-#: κ by element degree for smooth exact geometry (built-in parametrized shapes, boxes, B-spline/NURBS
-#: patches): 1.5 × the largest ``E/e`` measured on exact spectra (P1 1.34, P2 1.15), rounded up.
+#: ``λ − κ e``.  About 1.4–1.5 × the largest ``E/e`` measured, rounded up: P1 1.63 and P2 3.67 (real
+#: meshes with sharp vertices against λ(P8), ``benchmarks/estimate_reliability.py``; 1.87 and 4.69 against
+#: λ(P7) on 70 CGAL and shared meshes), P3 125.7 and P4 452 (CGAL's ``pipe.off``, 160 vertices, against
+#: λ(P7): ``benchmarks/estimate_reliability_high.py`` — on coarse meshes the step from p to p + 1 can miss
+#: most of the error at high degree).  Above P4 nothing was measured: no bound (``safety_factor`` is inf).
+SAFETY_BY_DEGREE = {1: 2.5, 2: 5.0, 3: 190.0, 4: 680.0}
+#: κ by element degree for smooth exact geometry (built-in parametrized shapes, boxes): 1.5 × the largest
+#: ``E/e`` measured on exact spectra (P1 1.34, P2 1.15), rounded up; P2's for every degree above (P3 and P4
+#: measured 1.07 and 1.04).
 SMOOTH_SAFETY_BY_DEGREE = {1: 2.0, 2: 1.75}
 #: κ of a P1 mesh (the default degree and input), for messages.
 SAFETY = SAFETY_BY_DEGREE[1]
@@ -34,10 +40,12 @@ def smooth_geometry(spectrum: Spectrum) -> bool:
 
     Only a spectrum that records it is not of a polyhedron (``polyhedral`` False, as shapedna
     writes it for every shape it computes) can be smooth, and then its source tells: built-in
-    parametrized (and implicit) shapes, the boxes, B-spline and NURBS patches are; CAD models
-    (their edges and corners can make eigenfunctions singular) are not.  Meshes, in-memory
-    arrays, files that do not say (``polyhedral`` unknown) and anything else get the larger κ —
-    the name of a file alone (an uploaded ``x.json``) never makes a spectrum smooth.
+    parametrized (and implicit) shapes and the boxes are.  CAD models and B-spline or NURBS
+    patches are not: their corners and edges meet at any angle, and a corner that is not a right
+    angle makes the eigenfunctions singular (a bilinear patch with a 169° corner: E/e up to 3.85
+    at P2).  Meshes, in-memory arrays, files that do not say (``polyhedral`` unknown) and anything
+    else get the larger κ — the name of a file alone (an uploaded ``x.json``) never makes a
+    spectrum smooth.
     """
     from ..geometry.catalog import SHAPES
 
@@ -47,12 +55,17 @@ def smooth_geometry(spectrum: Spectrum) -> bool:
     info = SHAPES.get(src.split(":", 1)[0])
     if info is not None and "/" not in src:
         return info.target.startswith((".parametric.", ".implicit.")) or info.name in _SMOOTH_POLYTOPES
-    return src.startswith("random-bspline") or src.lower().endswith((".json", ".3dm"))
+    return False
 
 
 def safety_factor(degree: int | None, smooth: bool = False) -> float:
-    """κ for spectra of element degree ``degree`` (degrees above 2 take the P2 value; exact spectra need none)."""
+    """κ for spectra of element degree ``degree``: 1 for exact spectra, ``inf`` where none was measured.
+
+    Smooth geometry takes P2's value above P2; other geometry has a measured κ up to P4 only, and
+    its estimates above bound nothing (``inf``).
+    """
     if degree is None:
         return 1.0
-    table = SMOOTH_SAFETY_BY_DEGREE if smooth else SAFETY_BY_DEGREE
-    return table.get(int(degree), table[2])
+    if smooth:
+        return SMOOTH_SAFETY_BY_DEGREE.get(int(degree), SMOOTH_SAFETY_BY_DEGREE[2])
+    return SAFETY_BY_DEGREE.get(int(degree), math.inf)

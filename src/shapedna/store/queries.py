@@ -284,23 +284,26 @@ class QueryMixin:
 
         A stored shape is *excluded* when ``T − ρ_a − ρ_b > τ``: its computed distance ``T``
         (the RMS log-difference on the pair's common length, as :meth:`query` ranks) less both
-        spectra's error reach (:func:`~shapedna.fingerprint.bounds.error_reach`, with the largest κ
-        of any degree) — then the rule's ``T_low > τ``: it is proven different without being decided.
+        spectra's error reach (:func:`~shapedna.fingerprint.bounds.error_reach`, with the κ of each
+        degree on geometry that is not smooth, the larger) — then the rule's ``T_low > τ``: it is proven
+        different without being decided.
         A row without error estimates (or of unknown degree) is never excluded.  This is what lets
         ``identify`` say "no copy" about the rows it did not examine; it reads every row's estimates.
         """
         from ..fingerprint import compared_length, fingerprint
         from ..fingerprint.bounds import error_reach, has_error_bounds
-        from ..fingerprint.reliability import SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE
+        from ..fingerprint.reliability import safety_factor
         from ..solve.spectrum import problem_kind
 
         matrix = self._matrix()
         if matrix.n_rows == 0 or spectrum.n_nonzero < 1:
             return np.zeros(0, dtype=np.int64)
-        kappa = max(*SAFETY_BY_DEGREE.values(), *SMOOTH_SAFETY_BY_DEGREE.values())
         own_errors = np.zeros(len(spectrum)) if spectrum.exact else spectrum.errors
         own_reach = error_reach(
-            spectrum.eigenvalues, own_errors if has_error_bounds(spectrum) else None, spectrum.n_zero_modes, kappa
+            spectrum.eigenvalues,
+            own_errors if has_error_bounds(spectrum) else None,
+            spectrum.n_zero_modes,
+            safety_factor(spectrum.degree),
         )
         own = compared_length(spectrum.n_nonzero, n=n)
         counts = matrix.nonzero_counts(spectrum.problem)
@@ -331,7 +334,7 @@ class QueryMixin:
                 continue
             _, zeros = problem_kind(boundary, bool(has_boundary), int(n_components))
             values, e = (np.frombuffer(b, dtype="<f8") for b in (lam, errors))
-            reach[j] = error_reach(values, e, int(zeros), kappa)
+            reach[j] = error_reach(values, e, int(zeros), safety_factor(int(degree)))  # κ of non-smooth geometry
         margin = 1e-9 * np.maximum(d, 1.0)  # the distance's rounding against the rule's own
         return np.sort(ids[~(d - own_reach - reach - margin > tolerance)])
 
