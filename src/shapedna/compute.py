@@ -35,6 +35,10 @@ __all__ = ["compute_spectrum"]
 
 logger = logging.getLogger(__name__)
 
+#: How far (relative) a degree-(p+1) eigenvalue may lie above the degree-p one before the estimates are
+#: dropped: the eigensolver's accuracy, well above round-off.
+ESTIMATE_SLACK = 1e-6
+
 
 def compute_spectrum(
     shape: Shape | str | Path | tuple[np.ndarray, np.ndarray] | object,
@@ -206,9 +210,9 @@ def compute_spectrum(
                 discretization=discretization,
                 solver=solver,
             )
-        errors = np.maximum(result.eigenvalues - finer.eigenvalues, 0.0)
+        errors, note = error_estimates(result.eigenvalues, finer.eigenvalues, degree)
         timings["error_estimate"] = time.perf_counter() - t3
-        notes.append(f"error estimate: λ(P{degree}) − λ(P{degree + 1}) on the same cells")
+        notes.append(note)
     return Spectrum(
         eigenvalues=result.eigenvalues,
         degree=degree,
@@ -231,6 +235,29 @@ def compute_spectrum(
         polyhedral=shape.polyhedral,
         corner_term=shape.corner_term,
     )
+
+
+def error_estimates(coarse: np.ndarray, fine: np.ndarray, degree: int) -> tuple[np.ndarray | None, str]:
+    """``e = λ(P_p) − λ(P_{p+1})`` and its note; ``None`` when the degree-(p+1) values are not below.
+
+    Nested conforming spaces put every ``λ_i(P_{p+1})`` at or below ``λ_i(P_p)`` (min–max); one
+    above by more than :data:`ESTIMATE_SLACK` (relative) means a solve missed an eigenvalue, and
+    estimates that assume the order would bound nothing: they are dropped (the rule then gives the
+    spectrum no verdict) and the note and a warning say why.  Within the slack they are 0.
+    """
+    coarse, fine = np.asarray(coarse, dtype=np.float64), np.asarray(fine, dtype=np.float64)
+    e = coarse - fine
+    scale = np.maximum(np.abs(coarse), 1e-9 * max(float(np.abs(coarse).max(initial=0.0)), 1e-300))
+    worst = int(np.argmin(e / scale)) if len(e) else 0
+    if len(e) and e[worst] < -ESTIMATE_SLACK * scale[worst]:
+        note = (
+            f"error estimate dropped: λ_{worst}(P{degree + 1}) = {fine[worst]:.10g} is above λ_{worst}(P{degree}) = "
+            f"{coarse[worst]:.10g}, which nested spaces exclude (an eigenvalue missed by one solve?); without "
+            "estimates the spectrum gets no same-shape verdict"
+        )
+        logger.warning("%s", note)
+        return None, note
+    return np.maximum(e, 0.0), f"error estimate: λ(P{degree}) − λ(P{degree + 1}) on the same cells"
 
 
 def _flat(

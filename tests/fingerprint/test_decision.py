@@ -301,3 +301,15 @@ def test_kappa_above_p2_is_measured_and_unmeasured_degrees_bound_nothing():
     assert d.verdict == "undetermined" and "no safety factor of its estimates was measured" in d.reason
     smooth_p5 = dataclasses.replace(mesh_p5, polyhedral=False, source="sphere:resolution=8")
     assert has_error_bounds(smooth_p5) and decide(smooth_p5, smooth_p5).verdict == "same"
+
+
+def test_estimates_whose_finer_values_lie_above_are_dropped_not_clipped(caplog):
+    """λ(P_{p+1}) above λ(P_p) beyond the solver's accuracy is a missed eigenvalue: no estimates, said so."""
+    from shapedna.compute import error_estimates
+
+    coarse = np.array([0.0, 2.0, 2.0, 6.0])
+    errors, note = error_estimates(coarse, np.array([1e-15, 1.99, 1.999999, 5.9]), 1)
+    np.testing.assert_allclose(errors, [0.0, 0.01, 1e-6, 0.1], atol=1e-15)  # zero modes' noise clipped
+    assert note.startswith("error estimate: λ(P1) − λ(P2)")
+    errors, note = error_estimates(coarse, np.array([0.0, 1.99, 2.5, 5.9]), 2)  # a value missed at P2
+    assert errors is None and "λ_2(P3) = 2.5 is above λ_2(P2) = 2" in note and "dropped" in caplog.text
