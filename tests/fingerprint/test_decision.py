@@ -299,6 +299,9 @@ def test_kappa_above_p2_is_measured_and_unmeasured_degrees_bound_nothing():
     assert not has_error_bounds(mesh_p5)
     d = decide(mesh_p5, mesh_p5)
     assert d.verdict == "undetermined" and "no safety factor of its estimates was measured" in d.reason
+    assert d.to_dict()["safety_factors"] == [None, None] and d.largest_safety is None
+    p2 = decide(_with_errors(EXACT, 1e-6 * EXACT, 1.0), _spectrum(EXACT, degree=None, exact=True))
+    assert p2.safety == (2.5, 1.0) and p2.largest_safety == 2.5  # the P1 default of _spectrum; exact: 1
     smooth_p5 = dataclasses.replace(mesh_p5, polyhedral=False, source="sphere:resolution=8")
     assert has_error_bounds(smooth_p5) and decide(smooth_p5, smooth_p5).verdict == "same"
 

@@ -7,7 +7,6 @@ import json
 
 from ..fingerprint import (
     PRESERVED_TOLERANCE,
-    SAFETY,
     SAME_SHAPE_TOLERANCE,
     RatioBound,
     compare_spectra,
@@ -431,7 +430,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     print(f"# {args.original} ({orig.element}, {orig.n_dofs} DOFs)")
     print(f"# vs {args.converted} ({conv.element}, {conv.n_dofs} DOFs)")
     print(
-        f"# {result.n} values, normalization {result.normalization}; exact eigenvalues within [λ − {SAFETY:g}e, λ − e];"
+        f"# {result.n} values, normalization {result.normalization}; exact eigenvalues within [λ − κe, λ − e], "
+        f"κ = {' and '.join('none' if x == float('inf') else f'{x:g}' for x in result.decision.safety)};"
         f" τ = {result.tolerance:g} (RMS relative)"
     )
     print(f"{'i':>4}  {'original':>16} {'converted':>16} {'rel. diff':>10} {'bounds':>10}  within τ")

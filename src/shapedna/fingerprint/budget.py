@@ -192,7 +192,7 @@ class Verification:
             "normalization": self.normalization,
             "n": self.n,
             "tolerance": self.tolerance,
-            "safety_factor": SAFETY,
+            "safety_factor": self.decision.largest_safety if self.decision else None,
             "failing": self.failing.tolist(),
             "max_ratio": float(np.max(self.relative_difference / np.maximum(self.relative_budget, 1e-300))),
             "values": [

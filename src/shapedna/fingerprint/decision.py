@@ -189,6 +189,13 @@ class Decision:
     bounded: tuple[bool, bool] = (True, True)
     notes: tuple[str, ...] = field(default_factory=tuple)
     mesh_map: str | None = None
+    safety: tuple[float, float] = (1.0, 1.0)
+
+    @property
+    def largest_safety(self) -> float | None:
+        """The larger κ of the two spectra (``None`` when one has no measured κ: its estimates bound nothing)."""
+        worst = max(self.safety)
+        return None if math.isinf(worst) else worst
 
     def to_dict(self) -> dict:
         """JSON-ready data."""
@@ -206,6 +213,7 @@ class Decision:
             "error_bounds": list(self.bounded),
             "mesh_map": self.mesh_map,
             "notes": list(self.notes),
+            "safety_factors": [None if math.isinf(x) else x for x in self.safety],
         }
 
 
@@ -365,7 +373,15 @@ def decide(
         bounded,
         notes,
         ratio.evidence if ratio is not None else None,
+        tuple(_kappa(x, safety) for x in (a, b)),
     )
+
+
+def _kappa(spectrum: Spectrum, safety: float | None) -> float:
+    """κ of one spectrum's bounds in :func:`decide` (1 for exact values)."""
+    if spectrum.exact:
+        return 1.0
+    return safety if safety is not None else safety_factor(spectrum.degree, smooth_geometry(spectrum))
 
 
 def _resolution(a: Spectrum, b: Spectrum, ga: LogBounds, gb: LogBounds, tolerance: float) -> dict | None:

@@ -36,7 +36,6 @@ from ..fingerprint.decision import (
     DEFAULT_NORMALIZATION,
     MIN_VALUES,
     ROUNDOFF,
-    SAFETY,
     SAME_SHAPE_TOLERANCE,
     Decision,
     RatioBound,
@@ -141,14 +140,15 @@ class Identification:
             "n": self.n,
             "distance": "log-rms",
             "tolerance": self.tolerance,
-            "safety_factor": SAFETY,
+            "safety_factor": self.decision.largest_safety if self.decision else None,
             "decision": self.decision.to_dict() if self.decision else None,
             "resolution": self.resolution,
             "undecided": [c.id for c in self.undecided],
             "threshold_rule": (
                 f"same shape when the RMS log-difference of the normalized eigenvalues is ≤ τ = {self.tolerance:g} "
-                f"for every exact spectrum within the bounds [λ − {SAFETY:g}e, λ − e] (± {ROUNDOFF:g} relative) of "
-                "both; different when > τ for every one; otherwise undetermined"
+                f"for every exact spectrum within the bounds [λ − κe, λ − e] (± {ROUNDOFF:g} relative) of both, κ "
+                f"by degree and geometry (here {_kappas(self.decision)}); different when > τ for every one; "
+                "otherwise undetermined"
             ),
             "notes": list(self.notes),
         }
@@ -175,6 +175,13 @@ def suspect_settings(store: BaseStore, problem: ProblemKind) -> StoredSettings |
         return None
     degree, k, count = settings[0]
     return StoredSettings(degree, k, count, sum(c for _, _, c in settings))
+
+
+def _kappas(decision: Decision | None) -> str:
+    """The two κ of a decision, for the rule's text."""
+    if decision is None:
+        return "none"
+    return " and ".join("none measured" if math.isinf(x) else f"{x:g}" for x in decision.safety)
 
 
 def _all_different(examined: dict) -> bool:
