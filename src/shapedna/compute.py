@@ -247,7 +247,8 @@ def error_estimates(coarse: np.ndarray, fine: np.ndarray, degree: int) -> tuple[
     """
     coarse, fine = np.asarray(coarse, dtype=np.float64), np.asarray(fine, dtype=np.float64)
     e = coarse - fine
-    scale = np.maximum(np.abs(coarse), 1e-9 * max(float(np.abs(coarse).max(initial=0.0)), 1e-300))
+    # relative to each value, and to a thousandth of the largest for the zero modes (round-off about 0)
+    scale = np.maximum(np.abs(coarse), 1e-3 * max(float(np.abs(coarse).max(initial=0.0)), 1e-300))
     worst = int(np.argmin(e / scale)) if len(e) else 0
     if len(e) and e[worst] < -ESTIMATE_SLACK * scale[worst]:
         note = (

@@ -311,7 +311,7 @@ def test_estimates_whose_finer_values_lie_above_are_dropped_not_clipped(caplog):
     from shapedna.compute import error_estimates
 
     coarse = np.array([0.0, 2.0, 2.0, 6.0])
-    errors, note = error_estimates(coarse, np.array([1e-15, 1.99, 1.999999, 5.9]), 1)
+    errors, note = error_estimates(coarse, np.array([4e-14, 1.99, 1.999999, 5.9]), 1)
     np.testing.assert_allclose(errors, [0.0, 0.01, 1e-6, 0.1], atol=1e-15)  # zero modes' noise clipped
     assert note.startswith("error estimate: λ(P1) − λ(P2)")
     errors, note = error_estimates(coarse, np.array([0.0, 1.99, 2.5, 5.9]), 2)  # a value missed at P2

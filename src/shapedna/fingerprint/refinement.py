@@ -6,7 +6,8 @@ which the error budgets must shrink.  Two ways shrink them on the same surface:
 * **a higher degree on the same cells** — cheap, and enough on smooth surfaces and
   fine meshes (the error falls like ``(λh²)^p``);
 * **midpoint subdivision of a mesh** — the same polyhedral surface with cells half as
-  long, hence the same exact spectrum.  Meshes with sharp vertices (CAD tessellations:
+  long, hence the same exact spectrum; meshes are raised to P2 at most and then subdivided, since
+  their estimates are reliable to κ = 5 at P2 but only to κ = 190 at P3.  Meshes with sharp vertices (CAD tessellations:
   spool, pinion, rotor in CGAL's collection) have singular eigenfunctions, and raising the
   degree on their few large cells converges slowly: at k = 30 P2 → P3 cut the largest
   relative estimate of ``pinion.off`` only from 0.14 to 0.10, one subdivision at P3 to 0.004
@@ -22,6 +23,10 @@ __all__ = ["REFINE_DOF_LIMIT", "refinement_steps"]
 
 #: The most DOFs one recomputed spectrum of ``--refine`` may have (P3: about 3 GB and 2 minutes with SuperLU).
 REFINE_DOF_LIMIT = 500_000
+#: The highest degree ``--refine`` raises a mesh to before subdividing it: the safety factor κ of mesh
+#: estimates is 5 at P2 and 190 at P3 (:data:`~shapedna.fingerprint.reliability.SAFETY_BY_DEGREE`), so a
+#: finer P2 mesh narrows the bounds where P3 widens them.
+MESH_REFINE_DEGREE = 2
 
 
 def refinement_steps(
@@ -54,11 +59,15 @@ def refinement_steps(
     Returns
     -------
     list of (int, int)
-        The predicted degree (else one up) on the same cells, then that degree on
-        cells subdivided once and twice (when ``subdividable``); each step's DOFs
-        are predicted as ``n_dofs · (q/p)^dim · 2^(dim·levels)``.
+        The predicted degree (else one up) on the same cells — for ``subdividable``
+        meshes at most :data:`MESH_REFINE_DEGREE`, then that degree on cells subdivided
+        once and twice; each step's DOFs are predicted as ``n_dofs · (q/p)^dim · 2^(dim·levels)``.
     """
     q = predicted if predicted is not None and degree < predicted <= degree + 2 else degree + 1
-    steps = [(q, 0)] + ([(q, 1), (q, 2)] if subdividable else [])
+    if subdividable:  # meshes: their estimates are reliable to P2 (κ 5; 190 at P3), so subdivide there
+        q = min(q, MESH_REFINE_DEGREE)
+        steps = ([(q, 0)] if q > degree else []) + [(q, 1), (q, 2)]
+    else:
+        steps = [(q, 0)]
     grow = (q / max(degree, 1)) ** dim
     return [(d, lev) for d, lev in steps if n_dofs * grow * 2 ** (dim * lev) <= dof_limit]
