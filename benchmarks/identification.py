@@ -422,7 +422,8 @@ def main(argv: list[str] | None = None) -> int:
         if degree + 1 in tables:
             versions.append((f" after --refine (undetermined decided again at P{degree + 1})", refined_tables[degree]))
         elif args.refine_last and degree == degrees[-1]:
-            how = f"at P{degree + 1}, then P{degree + 1} on meshes subdivided once and twice"
+            steps = refinement_steps(degree, 0, subdividable=True)
+            how = ", then ".join(f"P{d}" + (f" on meshes subdivided ×{lev}" if lev else "") for d, lev in steps)
             versions.append((f" after --refine (undetermined decided again {how})", refined_tables[degree]))
         for title, t in versions:
             print(f"\n## P{degree}{title}\n")
