@@ -3,12 +3,11 @@
 from .budget import (
     ROUNDOFF,
     SAFETY,
-    Comparison,
     Verification,
-    compare_spectra,
     fingerprint_budget,
     verify,
 )
+from .comparison import Comparison, compare_spectra
 from .decision import (
     DEFAULT_NORMALIZATION,
     MIN_VALUES,
