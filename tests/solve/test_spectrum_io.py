@@ -1,5 +1,6 @@
 """Spectrum files: LaPy reads shapedna's .ev and shapedna reads LaPy's, to the last digit; gaps in JSON filled right."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -82,6 +83,10 @@ def test_exact_spectra_say_so_and_keep_it_through_files_and_stores(tmp_path, cap
         bare = Spectrum(np.array([0.0, 2.0, 2.0]), None, 0, "neumann", 1.0, source="u", source_hash="u")
         other, _ = store.store(bare, name="unknown")
         assert not store.get(other).spectrum.exact
+        # values of unknown degree and the exact spectrum of one shape are two rows: neither replaces the other
+        same_shape = dataclasses.replace(spectrum, eigenvalues=spectrum.eigenvalues * 1.05, exact=False)
+        unknown_id, created = store.store(same_shape, name="unknown of the same shape")
+        assert created and unknown_id != first and store.get(first).spectrum.exact
         assert store.settings_of((2, False)) == []  # no FEM settings to copy from rows without a degree
     from shapedna.cli.main import main
 

@@ -333,7 +333,7 @@ class BaseStore(QueryMixin):
             "GROUP BY degree, k, dim, boundary, has_boundary, n_components"
         ):
             dirichlet, _ = problem_kind(boundary, bool(has_boundary), n_components)
-            if (dim, bool(dirichlet)) == tuple(problem) and degree != EXACT_DEGREE:  # FEM settings only
+            if (dim, bool(dirichlet)) == tuple(problem) and degree > EXACT_DEGREE:  # FEM settings only
                 counts[degree, k] = counts.get((degree, k), 0) + int(count)
         ranked = sorted(counts.items(), key=lambda item: (-item[1], -item[0][0], -item[0][1]))
         return [(degree, k, n) for (degree, k), n in ranked]
@@ -398,7 +398,7 @@ def _values(spectrum: Spectrum, name: str | None, tags: tuple[str, ...]) -> dict
         "name": name or spectrum.source,
         "source": spectrum.source,
         "content_hash": spectrum.source_hash or spectrum.source,
-        "degree": stored_degree(spectrum.degree),
+        "degree": stored_degree(spectrum.degree, spectrum.exact),
         "boundary": spectrum.boundary,
         "k": len(spectrum),
         "dim": spectrum.dim,

@@ -7,10 +7,12 @@ bounds of both spectra.  The verdict is
 
 * ``"copy"``: some stored shape is proven the same as the suspect (to τ, whatever
   the exact eigenvalues within the bounds are); the nearest such is the match;
-* ``"no copy"``: every examined stored shape is proven different, and the
-  examined ones are all those nearer than the first proven-different shape
-  after them (the examination goes on while the last one examined is not
-  proven different);
+* ``"no copy"``: every stored shape of the suspect's kind that can be compared is
+  proven different — the nearest by examination (it goes on while the last one
+  examined is not proven different), every other one either excluded at once by its
+  error reach (:meth:`~shapedna.store.queries.QueryMixin.unexcluded`: ``T − ρ_a − ρ_b > τ``)
+  or examined too.  Rows that cannot be compared at all (zero modes that are not zero,
+  non-finite values) are left out with a warning, as in every query;
 * ``"undetermined"``: neither — some stored shape can be neither confirmed nor
   excluded with the bounds at hand.  The result says what resolution would
   decide (:attr:`Identification.resolution`).

@@ -328,7 +328,7 @@ class QueryMixin:
         ):
             row_id, degree, k, lam, errors, boundary, has_boundary, n_components = plain_row(r)
             j = at.get(int(row_id))
-            if j is None or errors is None or not degree or not isinstance(lam, bytes) or len(lam) != 8 * k:
+            if j is None or errors is None or degree <= 0 or not isinstance(lam, bytes) or len(lam) != 8 * k:
                 continue
             if not isinstance(errors, bytes) or len(errors) != 8 * k:
                 continue

@@ -18,15 +18,21 @@ from ..errors import StoreError
 from ..solve import SolverInfo, Spectrum
 from ..solve.spectrum import problem_kind
 
-#: The ``degree`` column of a spectrum without a degree (``Spectrum.degree is None``: exact eigenvalues, which
-#: the ``facts`` column marks ``"exact": true``, or values of unknown discretization): one value, so that the
-#: unique key (content hash, degree, boundary, k) holds one such spectrum per shape and k.
+#: The ``degree`` column of a spectrum of exact eigenvalues (``Spectrum.exact``; the ``facts`` column marks it
+#: ``"exact": true`` too): one value, so that the unique key (content hash, degree, boundary, k) holds one exact
+#: spectrum per shape and k.
 EXACT_DEGREE = 0
+#: The ``degree`` column of values of unknown discretization (no degree, not exact): a key of their own, so
+#: that they never take the place of an exact spectrum of the same shape.  (Stores written before it had
+#: them at 0, without the ``exact`` mark: read as unknown too.)
+UNKNOWN_DEGREE = -1
 
 
-def stored_degree(degree: int | None) -> int:
-    """The ``degree`` column of ``Spectrum.degree``."""
-    return EXACT_DEGREE if degree is None else int(degree)
+def stored_degree(degree: int | None, exact: bool = False) -> int:
+    """The ``degree`` column of ``Spectrum.degree`` (and ``Spectrum.exact``)."""
+    if degree is not None:
+        return int(degree)
+    return EXACT_DEGREE if exact else UNKNOWN_DEGREE
 
 
 __all__ = [
@@ -117,7 +123,7 @@ def decode_row(r: tuple, path: Path) -> StoredShape:
         solver, timings, notes, tags, facts = (json.loads(r[i]) for i in (12, 13, 14, 15, 20))
         spectrum = Spectrum(
             eigenvalues=eigenvalue_array(r[11], k, row_id, path),
-            degree=None if r[4] == EXACT_DEGREE else r[4],
+            degree=None if r[4] <= EXACT_DEGREE else r[4],
             n_dofs=r[7],
             boundary=r[5],
             measure=r[8],
