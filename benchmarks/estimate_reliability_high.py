@@ -1,7 +1,7 @@
-"""The safety factor κ above P2: ``E/e`` of the error estimates at P3 and P4 (issue: κ was P2's there).
+"""The safety factor κ by degree on many meshes: ``E/e`` of the error estimates at P1–P4 against λ(P7).
 
 ``e_i = λ_i(P_p) − λ_i(P_{p+1})`` and ``E_i = λ_i(P_p) − Λ_i``, as in
-``benchmarks/estimate_reliability.py`` (P1 and P2).  Here p = 3 and 4:
+``benchmarks/estimate_reliability.py`` (P1 and P2 on 24 meshes against P4–P8).  Here p = 1–4:
 
 * built-in shapes against their closed-form spectra (sphere, Neumann square, disk, O-grid disk,
   hemisphere);
@@ -38,7 +38,7 @@ from shapedna.geometry import load_shape
 HERE = Path(__file__).resolve().parent
 SHARED = Path("/work/shared/data/meshes")
 CGAL = Path("/tmp/cgal/data/meshes")
-DEGREES = (3, 4)
+DEGREES = (1, 2, 3, 4)
 REFERENCE = 7
 EXACT = [
     ("sphere r=4", "sphere", 4, ks.sphere_eigenvalues),
@@ -102,14 +102,14 @@ def main() -> None:
         print(row["case"], shape.n_points, {p: round(v["max"], 2) for p, v in row["ratios"].items()}, flush=True)
     args.out.write_text(json.dumps(rows, indent=1))
     lines = [
-        "# κ above P2: E/e at P3 and P4",
+        "# κ by degree: E/e at P1–P4 against λ(P7)",
         "",
         f"`python benchmarks/estimate_reliability_high.py`, {time.strftime('%Y-%m-%d')}, k = {args.k}, meshes up to "
         f"{args.max_vertices} vertices against λ(P{REFERENCE}) (lower bounds of E/e), built-in shapes against "
         "their exact spectra; estimates below 1e-8 λ left out.",
         "",
-        "| case | vertices | max E/e P3 (i, e/λ) | max E/e P4 (i, e/λ) |",
-        "|---|---:|---:|---:|",
+        "| case | vertices | " + " | ".join(f"max E/e P{p} (i, e/λ)" for p in DEGREES) + " |",
+        "|---|---:|" + "---:|" * len(DEGREES),
     ]
     for r in rows:
         cells = [

@@ -285,7 +285,7 @@ def test_the_smaller_kappa_of_smooth_geometry_needs_a_recorded_fact_not_a_file_n
     assert smooth_geometry(of("sphere:resolution=8", False)) and smooth_geometry(of("box:a=1", False))
     for source in ("part.step", "patch.json", "random-bspline-3"):  # exact faces, but corners at any angle
         assert not smooth_geometry(of(source, False))
-    assert safety_factor(2, smooth_geometry(of("x.json", True))) == 5.0
+    assert safety_factor(2, smooth_geometry(of("x.json", True))) == 7.0
 
 
 def test_kappa_above_p2_is_measured_and_unmeasured_degrees_bound_nothing():
@@ -293,7 +293,7 @@ def test_kappa_above_p2_is_measured_and_unmeasured_degrees_bound_nothing():
     from shapedna.fingerprint.bounds import has_error_bounds
     from shapedna.fingerprint.reliability import safety_factor
 
-    assert [safety_factor(p) for p in (1, 2, 3, 4)] == [2.5, 5.0, 190.0, 680.0]
+    assert [safety_factor(p) for p in (1, 2, 3, 4)] == [2.8, 7.0, 190.0, 680.0]
     assert safety_factor(5) == np.inf and safety_factor(5, smooth=True) == safety_factor(2, smooth=True) == 1.75
     mesh_p5 = dataclasses.replace(_spectrum(EXACT, 1e-9 * EXACT, degree=5), polyhedral=True)
     assert not has_error_bounds(mesh_p5)
@@ -301,7 +301,7 @@ def test_kappa_above_p2_is_measured_and_unmeasured_degrees_bound_nothing():
     assert d.verdict == "undetermined" and "no safety factor of its estimates was measured" in d.reason
     assert d.to_dict()["safety_factors"] == [None, None] and d.largest_safety is None
     p2 = decide(_with_errors(EXACT, 1e-6 * EXACT, 1.0), _spectrum(EXACT, degree=None, exact=True))
-    assert p2.safety == (2.5, 1.0) and p2.largest_safety == 2.5  # the P1 default of _spectrum; exact: 1
+    assert p2.safety == (2.8, 1.0) and p2.largest_safety == 2.8  # the P1 default of _spectrum; exact: 1
     smooth_p5 = dataclasses.replace(mesh_p5, polyhedral=False, source="sphere:resolution=8")
     assert has_error_bounds(smooth_p5) and decide(smooth_p5, smooth_p5).verdict == "same"
 

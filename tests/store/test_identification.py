@@ -223,7 +223,7 @@ def test_identify_refine_subdivides_a_coarse_mesh_when_a_degree_up_is_not_enough
 def test_refinement_steps_stay_within_the_dof_limit():
     from shapedna.fingerprint import refinement_steps
 
-    # meshes: P2 at most (κ 5 there, 190 at P3), then subdivided; P2 spectra straight to subdivision
+    # meshes: P2 at most (κ 7 there, 190 at P3), then subdivided; P2 spectra straight to subdivision
     assert refinement_steps(2, 10_000, subdividable=True) == [(2, 1), (2, 2)]
     assert refinement_steps(2, 10_000) == [(3, 0)]  # no subdivision of a smooth or CAD shape
     assert refinement_steps(1, 10_000, predicted=3, subdividable=True) == [(2, 0), (2, 1)]  # ×4, ×16 (×64 > 500k)

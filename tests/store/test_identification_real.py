@@ -1,7 +1,7 @@
 """A small confusion check on real meshes of ``../shared/data``: no false copy, every disguised copy found.
 
 The full benchmark is ``benchmarks/identification.py`` (seeded splits, P1 and P2, CGAL's collection);
-this is its smallest case, at P2 with k = 12 on meshes of at most 5k vertices.
+this is its smallest case, at P2 with k = 12 on meshes of at most 6.5k vertices.
 """
 
 import numpy as np
@@ -14,9 +14,10 @@ from shapedna.store import Store, identify
 from tests.conftest import SHARED_DATA
 
 MESHES = SHARED_DATA / "meshes"
-STORED = ("femur.off", "sphere966.off", "cube-meshed.off", "knot1.off")
-# hand.off is a non-member on purpose: its sharp vertices make its own P2 bounds too wide to prove a copy of it
-OTHERS = ("cylinder.off", "elephant-with-holes.off", "cow.off", "hand.off")
+STORED = ("fandisk.off", "sphere966.off", "cube-meshed.off", "knot1.off")
+# hand.off and femur.off are non-members on purpose: their own P2 bounds are too wide to prove a copy of them
+# (hand: sharp vertices; femur: at most 0.0106 apart, with κ = 7 at P2 — over τ by 6 %)
+OTHERS = ("cylinder.off", "elephant-with-holes.off", "cow.off", "hand.off", "femur.off")
 K = 12  # 11 non-zero eigenvalues, 10 informative after the "first" normalization: the rule's minimum
 
 

@@ -90,7 +90,7 @@ def add_identify_parser(sub: argparse._SubParsersAction) -> None:
         help="is SUSPECT a copy of a stored shape? (copy / no copy / undetermined, with evidence)",
         description="Compute the suspect's spectrum with error estimates (degree p and p+1 on the same cells), "
         "rank the stored shapes by the RMS log-difference of their fingerprints and put the nearest to the "
-        "same-shape rule: every exact eigenvalue lies in [λ − κe, λ − e] (κ on meshes 2.5, 5, 190, 680 for P1–P4, "
+        "same-shape rule: every exact eigenvalue lies in [λ − κe, λ − e] (κ on meshes 2.8, 7, 190, 680 for P1–P4, "
         "none above); "
         "the pair is the same shape when the "
         f"distance is ≤ τ (--tolerance, default {SAME_SHAPE_TOLERANCE:g}) at every end of both bounds, different "

@@ -10,9 +10,9 @@ the eigensolver's accuracy, :data:`ROUNDOFF`).  If the degree-(p+1) error is at
 most ``1 − 1/κ`` of the degree-p one (the saturation assumption, with ``κ =``
 :data:`SAFETY` taken from the measured reliability of the estimates,
 ``benchmarks/results/estimate-reliability.md``), then ``λ_i − Λ_i ≤ κ e_i`` and
-``L_i = λ_i − κ e_i`` is a lower bound.  κ = 2.5 for P1, 5 for P2, 190 for P3 and 680 for P4
+``L_i = λ_i − κ e_i`` is a lower bound.  κ = 2.8 for P1, 7 for P2, 190 for P3 and 680 for P4
 on meshes and anything not known to be smooth (:data:`SAFETY_BY_DEGREE`; the largest ratios
-measured on real meshes were 1.63 and 3.67 at P1 and P2 — meshes with sharp vertices, whose
+measured on real meshes were 1.87 and 4.69 at P1 and P2 — meshes with sharp vertices, whose
 singular eigenfunctions make raising the degree on fixed cells converge slowly — and 125.7 and
 452 at P3 and P4 on a coarse CAD-like mesh), none above P4 (the estimates bound nothing); 2 and
 1.75 on smooth exact geometry (:data:`SMOOTH_SAFETY_BY_DEGREE`, measured 1.34 and 1.15, and 1.07

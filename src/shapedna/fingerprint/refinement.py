@@ -7,7 +7,7 @@ which the error budgets must shrink.  Two ways shrink them on the same surface:
   fine meshes (the error falls like ``(λh²)^p``);
 * **midpoint subdivision of a mesh** — the same polyhedral surface with cells half as
   long, hence the same exact spectrum; meshes are raised to P2 at most and then subdivided, since
-  their estimates are reliable to κ = 5 at P2 but only to κ = 190 at P3.  Meshes with sharp vertices (CAD tessellations:
+  their estimates are reliable to κ = 7 at P2 but only to κ = 190 at P3.  Meshes with sharp vertices (CAD tessellations:
   spool, pinion, rotor in CGAL's collection) have singular eigenfunctions, and raising the
   degree on their few large cells converges slowly: at k = 30 P2 → P3 cut the largest
   relative estimate of ``pinion.off`` only from 0.14 to 0.10, one subdivision at P3 to 0.004
@@ -64,7 +64,7 @@ def refinement_steps(
         once and twice; each step's DOFs are predicted as ``n_dofs · (q/p)^dim · 2^(dim·levels)``.
     """
     q = predicted if predicted is not None and degree < predicted <= degree + 2 else degree + 1
-    if subdividable:  # meshes: their estimates are reliable to P2 (κ 5; 190 at P3), so subdivide there
+    if subdividable:  # meshes: their estimates are reliable to P2 (κ 7; 190 at P3), so subdivide there
         q = min(q, MESH_REFINE_DEGREE)
         steps = ([(q, 0)] if q > degree else []) + [(q, 1), (q, 2)]
     else:

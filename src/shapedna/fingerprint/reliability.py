@@ -19,12 +19,12 @@ from ..solve import Spectrum
 __all__ = ["SAFETY", "SAFETY_BY_DEGREE", "SMOOTH_SAFETY_BY_DEGREE", "safety_factor", "smooth_geometry"]
 
 #: κ by element degree for meshes and anything not known to be smooth: the exact eigenvalue is at least
-#: ``λ − κ e``.  About 1.4–1.5 × the largest ``E/e`` measured, rounded up: P1 1.63 and P2 3.67 (real
-#: meshes with sharp vertices against λ(P8), ``benchmarks/estimate_reliability.py``; 1.87 and 4.69 against
-#: λ(P7) on 70 CGAL and shared meshes), P3 125.7 and P4 452 (CGAL's ``pipe.off``, 160 vertices, against
-#: λ(P7): ``benchmarks/estimate_reliability_high.py`` — on coarse meshes the step from p to p + 1 can miss
-#: most of the error at high degree).  Above P4 nothing was measured: no bound (``safety_factor`` is inf).
-SAFETY_BY_DEGREE = {1: 2.5, 2: 5.0, 3: 190.0, 4: 680.0}
+#: ``λ − κ e``.  About 1.5 × the largest ``E/e`` measured, rounded up: P1 1.87 (``pipe.off``), P2 4.69
+#: (``spool.off``), P3 125.7 and P4 452 (``pipe.off``, 160 vertices) against λ(P7) on 70 CGAL and shared
+#: meshes (``benchmarks/estimate_reliability_high.py``; 24 meshes against λ(P8) gave 1.63 and 3.67 at P1
+#: and P2, ``benchmarks/estimate_reliability.py``) — on coarse meshes the step from p to p + 1 can miss
+#: most of the error at high degree.  Above P4 nothing was measured: no bound (``safety_factor`` is inf).
+SAFETY_BY_DEGREE = {1: 2.8, 2: 7.0, 3: 190.0, 4: 680.0}
 #: κ by element degree for smooth exact geometry (built-in parametrized shapes, boxes): 1.5 × the largest
 #: ``E/e`` measured on exact spectra (P1 1.34, P2 1.15), rounded up; P2's for every degree above (P3 and P4
 #: measured 1.07 and 1.04).
