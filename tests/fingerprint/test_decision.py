@@ -316,3 +316,16 @@ def test_estimates_whose_finer_values_lie_above_are_dropped_not_clipped(caplog):
     assert note.startswith("error estimate: λ(P1) − λ(P2)")
     errors, note = error_estimates(coarse, np.array([0.0, 1.99, 2.5, 5.9]), 2)  # a value missed at P2
     assert errors is None and "λ_2(P3) = 2.5 is above λ_2(P2) = 2" in note and "dropped" in caplog.text
+
+
+def test_error_reach_is_the_largest_log_gap_between_a_value_and_its_lower_bound_row_by_row():
+    from shapedna.fingerprint.bounds import ROUNDOFF, error_reach
+
+    lam, e = EXACT, 1e-3 * EXACT * (1 + SIGNS)
+    one = error_reach(lam, e, 1, 2.8)
+    assert one == pytest.approx(np.max(np.log(lam[1:] / (lam[1:] - 2.8 * e[1:]))) + 3 * ROUNDOFF, rel=1e-12)
+    rows = error_reach(
+        np.vstack([lam, lam, lam]), np.vstack([e, e, 400 * e]), np.array([1, 1, 1]), np.array([2.8, np.inf, 2.8])
+    )
+    assert rows[0] == one and np.isinf(rows[1]) and np.isinf(rows[2])  # κ unmeasured; κe ≥ λ somewhere
+    assert error_reach(lam, None, 1, 2.8) == np.inf and error_reach(lam, 0 * e, 1, 1.0) == 3 * ROUNDOFF

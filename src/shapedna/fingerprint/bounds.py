@@ -70,7 +70,9 @@ def has_error_bounds(spectrum: Spectrum) -> bool:
     return math.isfinite(safety_factor(spectrum.degree, smooth_geometry(spectrum)))
 
 
-def error_reach(eigenvalues: np.ndarray, errors: np.ndarray | None, n_zero: int, safety: float) -> float:
+def error_reach(
+    eigenvalues: np.ndarray, errors: np.ndarray | None, n_zero: int | np.ndarray, safety: float | np.ndarray
+) -> float | np.ndarray:
     """How far, in log space, the spectrum's exact eigenvalues may lie from its computed ones: ``ρ``.
 
     ``ρ = max_i log(λ_i / (λ_i − κe_i))`` over the non-zero values, plus the round-off terms of
@@ -82,15 +84,24 @@ def error_reach(eigenvalues: np.ndarray, errors: np.ndarray | None, n_zero: int,
     the RMS, the rule's ``T_low ≥ T − ρ_a − ρ_b``.  ``inf`` without estimates or where ``κe ≥ λ``;
     round-off only for exact values (zero errors).  Used to exclude stored shapes from
     identification without deciding each (:meth:`shapedna.store.queries.QueryMixin.unexcluded`).
+
+    ``eigenvalues`` and ``errors`` may be ``(m, k)`` rows, with ``n_zero`` and ``safety`` per row:
+    then one ``ρ`` per row.
     """
-    lam = np.asarray(eigenvalues, dtype=np.float64)[n_zero:]
     if errors is None:
         return math.inf
-    e = np.maximum(np.asarray(errors, dtype=np.float64)[n_zero:], 0.0)
-    lower = lam - safety * e
-    if len(lam) == 0 or not np.all(np.isfinite(lam)) or not np.all(lower > 0) or not np.all(np.isfinite(e)):
-        return math.inf
-    return float(np.max(np.log(lam / lower))) + 3 * ROUNDOFF
+    lam = np.atleast_2d(np.asarray(eigenvalues, dtype=np.float64))
+    e = np.maximum(np.atleast_2d(np.asarray(errors, dtype=np.float64)), 0.0)
+    m, k = lam.shape
+    kappa = np.broadcast_to(np.asarray(safety, dtype=np.float64), (m,))
+    nonzero = np.arange(k)[None, :] >= np.broadcast_to(np.asarray(n_zero), (m,))[:, None]
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        lower = lam - np.where(np.isfinite(kappa), kappa, 0.0)[:, None] * e
+        good = np.where(nonzero, np.isfinite(lam) & np.isfinite(e) & (lower > 0), True).all(axis=1)
+        good &= nonzero.any(axis=1) & np.isfinite(kappa)
+        ratio = np.where(nonzero & (lower > 0), lam / np.where(lower > 0, lower, 1.0), 1.0)
+        reach = np.where(good, np.log(ratio).max(axis=1) + 3 * ROUNDOFF, math.inf)
+    return float(reach[0]) if np.ndim(eigenvalues) == 1 else reach
 
 
 def missing_bounds(spectrum: Spectrum) -> str:

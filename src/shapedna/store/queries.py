@@ -19,7 +19,7 @@ import numpy as np
 from ..solve import Spectrum
 from ..solve.spectrum import ProblemKind
 from .matrix import SpectraMatrix
-from .rows import StoredShape, plain_row
+from .rows import StoredShape, plain, plain_row
 
 __all__ = ["MATRIX_COLUMNS", "QueryMixin"]
 
@@ -293,7 +293,6 @@ class QueryMixin:
         from ..fingerprint import compared_length, fingerprint
         from ..fingerprint.bounds import error_reach, has_error_bounds
         from ..fingerprint.reliability import safety_factor
-        from ..solve.spectrum import problem_kind
 
         matrix = self._matrix()
         if matrix.n_rows == 0 or spectrum.n_nonzero < 1:
@@ -323,18 +322,19 @@ class QueryMixin:
         ids, d = np.concatenate(found_ids), np.concatenate(found_d)
         reach = np.full(len(ids), np.inf)
         at = {int(i): j for j, i in enumerate(ids)}
-        for r in self._rows(
-            "SELECT id, degree, k, eigenvalues, errors, boundary, has_boundary, n_components FROM spectra"
-        ):
-            row_id, degree, k, lam, errors, boundary, has_boundary, n_components = plain_row(r)
-            j = at.get(int(row_id))
-            if j is None or errors is None or degree <= 0 or not isinstance(lam, bytes) or len(lam) != 8 * k:
+        estimates = {  # the eigenvalues and zero modes are the query matrix's: only the estimates are read
+            int(i): (int(degree), plain(blob))
+            for i, degree, blob in self._rows("SELECT id, degree, errors FROM spectra WHERE errors IS NOT NULL")
+        }
+        for g_ids, zeros, _, _, _, lam in matrix.groups:
+            k = lam.shape[1]
+            rows = [j for j, i in enumerate(g_ids) if int(i) in at and _usable(estimates.get(int(i)), k)]
+            if not rows:
                 continue
-            if not isinstance(errors, bytes) or len(errors) != 8 * k:
-                continue
-            _, zeros = problem_kind(boundary, bool(has_boundary), int(n_components))
-            values, e = (np.frombuffer(b, dtype="<f8") for b in (lam, errors))
-            reach[j] = error_reach(values, e, int(zeros), safety_factor(int(degree)))  # κ of non-smooth geometry
+            found = [estimates[int(g_ids[j])] for j in rows]
+            e = np.frombuffer(b"".join(blob for _, blob in found), dtype="<f8").reshape(len(rows), k)
+            kappa = np.array([safety_factor(degree) for degree, _ in found])  # κ of non-smooth geometry
+            reach[[at[int(g_ids[j])] for j in rows]] = error_reach(lam[rows], e, zeros[rows], kappa)
         margin = 1e-9 * np.maximum(d, 1.0)  # the distance's rounding against the rule's own
         return np.sort(ids[~(d - own_reach - reach - margin > tolerance)])
 
@@ -382,6 +382,11 @@ class QueryMixin:
                 d[np.ix_(ib, ia)] = block.T
         np.fill_diagonal(d, 0.0)
         return ids, d
+
+
+def _usable(estimate: tuple[int, Any] | None, k: int) -> bool:
+    """A stored row's ``(degree, errors blob)`` that bounds something: a FEM degree and ``k`` float64 values."""
+    return estimate is not None and estimate[0] > 0 and isinstance(estimate[1], bytes) and len(estimate[1]) == 8 * k
 
 
 #: How many of the nearest by computed values :meth:`query` ranks again by the error-corrected values.
