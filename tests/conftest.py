@@ -7,6 +7,13 @@ from pathlib import Path
 
 import pytest
 
+from shapedna.cli.main import build_parser
+
+# The command line imports a subcommand's module when a command line names it; tests that patch a
+# library function (``shapedna.compute.compute_spectrum``) and then run the command line need the
+# modules imported first, with the real functions bound, as a separate process would have them.
+build_parser()
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_DATA = Path(os.environ.get("SHAPEDNA_DATA", ROOT.parent / "shared" / "data"))
 

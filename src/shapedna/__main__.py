@@ -2,9 +2,10 @@
 
 import sys
 
-from .cli.entry import one_blas_thread
+from .cli.entry import defer_numpy_extras, one_blas_thread
 
 one_blas_thread()  # before NumPy loads OpenBLAS (see there)
+defer_numpy_extras()
 
 from .cli.main import main  # noqa: E402
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["main", "one_blas_thread"]
+__all__ = ["defer_numpy_extras", "main", "one_blas_thread"]
 
 
 def one_blas_thread() -> None:
@@ -22,6 +22,31 @@ def one_blas_thread() -> None:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
+#: NumPy's subpackages that SciPy's array-API layer touches at import (it walks ``dir(numpy)``) and
+#: the command line never uses: loaded on their first attribute access instead.
+_DEFERRED = ("numpy.f2py", "numpy.testing", "numpy.polynomial", "numpy.ma")
+
+
+def defer_numpy_extras() -> None:
+    """Import NumPy, registering the subpackages in :data:`_DEFERRED` as lazily loaded modules."""
+    import importlib.util
+
+    import numpy
+
+    for name in _DEFERRED:
+        if name in sys.modules:
+            continue
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            continue
+        loader = importlib.util.LazyLoader(spec.loader)
+        spec.loader = loader
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        loader.exec_module(module)
+        setattr(numpy, name.rpartition(".")[2], module)
+
+
 def main() -> int:
     """``shapedna``: the version at once, everything else through :func:`shapedna.cli.main.main`."""
     if sys.argv[1:] == ["--version"]:
@@ -30,6 +55,7 @@ def main() -> int:
         print(f"shapedna {__version__}")
         return 0
     one_blas_thread()
+    defer_numpy_extras()
     from .main import main as run
 
     return run()

@@ -13,6 +13,7 @@ an exit code: 0 success, 1 refused input or failed computation, 2 usage error
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import sys
 from collections.abc import Sequence
@@ -20,34 +21,41 @@ from collections.abc import Sequence
 from .._version import __version__
 from ..errors import ShapeDNAError, failure_text
 from .arguments import EXIT_STATUS, check_arguments, leaf_parser, prepare, tighten
-from .compare import add_compare_parser, add_identify_parser, add_verify_parser
-from .db import add_db_parser
-from .demo import add_demo_parser
-from .mds import add_mds_parser
-from .plot import add_plot_parser
-from .serve import add_serve_parser
-from .spectrum import add_fingerprint_parser, add_invariants_parser, add_spectrum_parser
 
 __all__ = ["build_parser", "main"]
 
-#: The subcommands in the order ``shapedna --help`` lists them.
-_SUBCOMMANDS = (
-    add_spectrum_parser,
-    add_fingerprint_parser,
-    add_compare_parser,
-    add_invariants_parser,
-    add_mds_parser,
-    add_db_parser,
-    add_identify_parser,
-    add_verify_parser,
-    add_demo_parser,
-    add_plot_parser,
-    add_serve_parser,
-)
+#: Each subcommand, in the order ``shapedna --help`` lists them: the module of this package that
+#: registers it and the function that does.  A command line that names its command imports only that
+#: module and builds only its parser (``shapedna spectrum`` needs neither the store's nor the web
+#: service's modules: ~20 ms of a 0.4 s process on a small mesh).
+_SUBCOMMANDS = {
+    "spectrum": ("spectrum", "add_spectrum_parser"),
+    "fingerprint": ("spectrum", "add_fingerprint_parser"),
+    "compare": ("compare", "add_compare_parser"),
+    "invariants": ("spectrum", "add_invariants_parser"),
+    "mds": ("mds", "add_mds_parser"),
+    "db": ("db", "add_db_parser"),
+    "identify": ("compare", "add_identify_parser"),
+    "verify": ("compare", "add_verify_parser"),
+    "demo": ("demo", "add_demo_parser"),
+    "plot": ("plot", "add_plot_parser"),
+    "serve": ("serve", "add_serve_parser"),
+}
+#: The top-level options that take no value (anything else before the command: build every parser).
+_TOP_FLAGS = ("-v", "--verbose")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with all subcommands."""
+def _named_command(argv: Sequence[str]) -> str | None:
+    """The subcommand ``argv`` names before any other option, or ``None`` (help, version, unknown, none)."""
+    for arg in argv:
+        if arg in _TOP_FLAGS or (arg.startswith("-v") and set(arg[1:]) == {"v"}):
+            continue
+        return arg if arg in _SUBCOMMANDS else None
+    return None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser: with only the subcommand ``argv`` names, or (no such name) with all of them."""
     parser = argparse.ArgumentParser(
         prog="shapedna",
         description="Shape-DNA: Laplace–Beltrami spectra of surfaces by finite elements of degree 1–8.",
@@ -57,15 +65,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for add_parser in _SUBCOMMANDS:
-        add_parser(sub)
+    named = None if argv is None else _named_command(argv)
+    for command, (module, function) in _SUBCOMMANDS.items():
+        if named in (None, command):
+            getattr(importlib.import_module(f".{module}", __package__), function)(sub)
     tighten(parser)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 ok, 1 error, 2 usage, 3 negative verdict)."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     check_arguments(parser, args)  # usage errors exit here with status 2, before any work
     level = {0: logging.WARNING, 1: logging.INFO}.get(args.verbose, logging.DEBUG)
