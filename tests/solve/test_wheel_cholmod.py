@@ -1,4 +1,5 @@
-"""The supernodal CHOLMOD of cvxopt's wheel, bound through ctypes (backend ``cholmod-wheel``)."""
+"""The CHOLMOD of cvxopt's wheel, bound through ctypes (backend ``cholmod-wheel``): supernodal, and simplicial
+for small surfaces."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import pytest
 import scipy.sparse as sp
 
 from shapedna import compute_spectrum
-from shapedna.solve.backends import factorize
+from shapedna.solve.backends import SIMPLICIAL_BELOW, factorize
+from shapedna.solve.wheel_cholmod import WheelCholesky
 from tests.servers import REQUIRED
 
 cvxopt = pytest.importorskip("cvxopt") if not REQUIRED else __import__("cvxopt")
@@ -20,9 +22,12 @@ def grid_laplacian(n: int, shift: float = 1e-2) -> sp.csc_matrix:
     return (sp.kron(one, sp.eye(n)) + sp.kron(sp.eye(n), one) + shift * sp.eye(n * n)).tocsc()
 
 
-def test_it_solves_vectors_and_blocks_to_rounding():
-    a = grid_laplacian(120)  # 14,400 unknowns: supernodal
-    fac = factorize(a, "cholmod-wheel")
+@pytest.mark.parametrize("supernodal", [True, False])
+def test_it_solves_vectors_and_blocks_to_rounding(supernodal):
+    a = grid_laplacian(120)  # 14,400 unknowns
+    assert a.nnz < SIMPLICIAL_BELOW  # as a surface's matrix (dim 2) simplicial, as a solid's supernodal
+    fac = factorize(a, "cholmod-wheel", dim=3 if supernodal else 2)
+    assert fac.solve.__self__.kind == ("supernodal LLᵀ" if supernodal else "simplicial LLᵀ")
     rng = np.random.default_rng(1)
     b = rng.standard_normal((a.shape[0], 8))
     x = fac.solve(b)
@@ -33,10 +38,16 @@ def test_it_solves_vectors_and_blocks_to_rounding():
     np.testing.assert_allclose(x, factorize(a, "superlu").solve(b), rtol=0, atol=1e-10 * np.abs(x).max())
 
 
-def test_a_matrix_that_is_not_positive_definite_is_refused():
+@pytest.mark.parametrize("supernodal", [True, False])
+def test_a_matrix_that_is_not_positive_definite_is_refused(supernodal):
+    # simplicial too: LLᵀ, which stops at the first non-positive pivot (an LDLᵀ would go on)
     a = grid_laplacian(40, shift=-0.5)  # shifted below its smallest eigenvalue
     with pytest.raises(ValueError, match="not positive definite"):
-        factorize(a, "cholmod-wheel")
+        WheelCholesky(a, supernodal=supernodal)
+    d = np.ones(7)
+    d[3] = 0.0
+    with pytest.raises(ValueError, match="not positive definite"):
+        WheelCholesky(sp.csc_matrix(sp.diags(d)), supernodal=supernodal)
 
 
 def test_two_threads_solve_at_once_and_get_what_one_does():

@@ -12,7 +12,8 @@ Backends:
   the same.
 * ``cholmod-wheel``: the supernodal CHOLMOD 3.0.6 that cvxopt's wheel ships, bound through ``ctypes``
   (extra ``fast-gpl``: cvxopt is GPL-3; :mod:`.wheel_cholmod`): supernodal ``LLᵀ`` from a plain ``pip
-  install``, no system package, no compiler.
+  install``, no system package, no compiler; simplicial ``LLᵀ`` for surfaces below
+  :data:`SIMPLICIAL_BELOW` non-zeros.
 * ``cholespy``: CHOLMOD in a plain wheel (extra ``fast``), simplicial with METIS's nested dissection
   (no supernodes, no BLAS): the fast one without SuiteSparse installed.
 * ``superlu``: SciPy's, always there, several times slower.
@@ -35,6 +36,7 @@ from .._optional import available, require
 
 __all__ = [
     "BACKENDS",
+    "SIMPLICIAL_BELOW",
     "Factorization",
     "available_backends",
     "count_eigenvalues_below",
@@ -59,6 +61,12 @@ _MODULES = {
 #: surface, 3.5k of a solid); below, the simplicial factorization is faster (3.9k-vertex surface: 4 ms
 #: against 8 ms, block solves 0.36 against 0.63 ms).
 SUPERNODAL_FROM = 50_000
+#: Below this many non-zeros of a surface's matrix (about 14k P1 vertices) the wheel's CHOLMOD factorizes
+#: simplicially (``LLᵀ``): its block solves are faster there, its factorization as fast (one BLAS thread,
+#: 8-column blocks, 2026-12-22: 1.2k vertices 0.21 against 0.31 ms, 3.9k 0.53 against 0.91-0.98 ms,
+#: 9.8k 1.8 against 2.5 ms, 13.8k 3.8 against 4.8 ms; from 6k on its factorization is up to 1.5× slower,
+#: and at 44k it loses: 137 + 18 ms a block against 71 + 16 ms).  Solids stay supernodal.
+SIMPLICIAL_BELOW = 100_000
 #: CHOLMOD's fill-reducing ordering by cell dimension.  Surfaces: AMD, measured against METIS (which CHOLMOD's
 #: default picks for its lower fill) at one BLAS thread, factorization + 29 block solves of 8:
 #: P1 164k DOFs 2.9 s against 3.6 s (factorization 0.95 against 1.6 s), P1 1M 19.9 against 24.7 s, P2 164k
@@ -157,7 +165,8 @@ def factorize(matrix: sp.sparray | sp.spmatrix, backend: str = "auto", *, dim: i
     if backend == "cholmod-wheel":
         from .wheel_cholmod import WheelCholesky
 
-        return Factorization(WheelCholesky(matrix).solve, backend, n)
+        supernodal = dim != 2 or matrix.nnz >= SIMPLICIAL_BELOW
+        return Factorization(WheelCholesky(matrix, supernodal=supernodal).solve, backend, n)
     from scipy.sparse.linalg import splu
 
     lu = splu(

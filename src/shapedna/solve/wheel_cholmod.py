@@ -30,8 +30,8 @@ from ..errors import MissingDependencyError
 __all__ = ["WheelCholesky", "library"]
 
 _COMMON_BYTES = 1 << 16  # cholmod_common of CHOLMOD 3.0 is ~ 3 KB; room to spare
-_SUPERNODAL, _PRINT, _QUICK_RETURN = 48, 144, 136  # int fields of cholmod_common (CHOLMOD 3.0)
-_CHOLMOD_SUPERNODAL = 2
+_SUPERNODAL, _FINAL_LL, _PRINT, _QUICK_RETURN = 48, 60, 144, 136  # int fields of cholmod_common (CHOLMOD 3.0)
+_CHOLMOD_SIMPLICIAL, _CHOLMOD_SUPERNODAL = 0, 2
 _A = 0  # cholmod_solve's system: A x = b
 
 
@@ -98,15 +98,18 @@ def library() -> ctypes.CDLL:
     lib.cholmod_start(common)
     doubles = [ctypes.c_double.from_buffer(common, off).value for off in (8, 16, 40, 80, 88, 96)]
     sizes = [ctypes.c_size_t.from_buffer(common, off).value for off in (24, 32, 104, 112, 120)]
-    ints = [ctypes.c_int.from_buffer(common, off).value for off in (_SUPERNODAL, _PRINT)]
+    ints = [ctypes.c_int.from_buffer(common, off).value for off in (_SUPERNODAL, 52, 56, _FINAL_LL, 64, _PRINT)]
     lib.cholmod_finish(common)
-    if doubles != [1.2, 1.2, 40.0, 0.8, 0.1, 0.05] or sizes != [5, 8, 4, 16, 48] or ints != [1, 3]:
+    if doubles != [1.2, 1.2, 40.0, 0.8, 0.1, 0.05] or sizes != [5, 8, 4, 16, 48] or ints != [1, 1, 1, 0, 1, 3]:
         raise _missing(f"{os.path.basename(_path())} is not laid out as CHOLMOD 3 (refused, not guessed)")
     return lib
 
 
 class WheelCholesky:
-    """``LLᵀ`` of a sparse symmetric positive definite matrix by the wheel's supernodal CHOLMOD.
+    """``LLᵀ`` of a sparse symmetric positive definite matrix by the wheel's CHOLMOD.
+
+    ``supernodal=False``: the simplicial ``LLᵀ`` (never ``LDLᵀ``, which would factorize an indefinite
+    matrix on), faster for small factors (see :data:`shapedna.solve.backends.SIMPLICIAL_BELOW`).
 
     Raises
     ------
@@ -114,7 +117,7 @@ class WheelCholesky:
         The matrix is not positive definite (a pivot ≤ 0), or CHOLMOD ran out of memory.
     """
 
-    def __init__(self, matrix: sp.sparray | sp.spmatrix) -> None:
+    def __init__(self, matrix: sp.sparray | sp.spmatrix, *, supernodal: bool = True) -> None:
         lib = self._lib = library()
         lower = sp.csc_matrix(sp.tril(sp.csc_matrix(matrix, dtype=np.float64)))
         lower.sum_duplicates()
@@ -129,6 +132,9 @@ class WheelCholesky:
         self._commons: list[ctypes.Array] = []
         self._lock = threading.Lock()
         common = self._common()
+        if not supernodal:  # this thread's common: the solves only read the factor
+            ctypes.c_int.from_buffer(common, _SUPERNODAL).value = _CHOLMOD_SIMPLICIAL
+            ctypes.c_int.from_buffer(common, _FINAL_LL).value = 1
         self._factor = ctypes.c_void_p(lib.cholmod_analyze(ctypes.byref(a), common))
         if not self._factor.value:
             raise ValueError("CHOLMOD could not analyze the matrix (out of memory?)")
@@ -140,6 +146,13 @@ class WheelCholesky:
                 f"{minor} of {n}); the stiffness or mass matrix is broken: check the mesh for degenerate cells"
             )
         self._arrays = ()  # the factor holds its own copy
+
+    @property
+    def kind(self) -> str:
+        """``"supernodal LLᵀ"``, ``"simplicial LLᵀ"`` (or ``"simplicial LDLᵀ"``): read off the factor's
+        ``is_ll`` and ``is_super`` (fields 23 and 24 of CHOLMOD 3's ``cholmod_factor``)."""
+        is_ll, is_super = (ctypes.c_int.from_address(self._factor.value + off).value for off in (180, 184))
+        return f"{'supernodal' if is_super else 'simplicial'} {'LLᵀ' if is_ll else 'LDLᵀ'}"
 
     def _common(self) -> ctypes.Array:
         common = getattr(self._local, "common", None)
