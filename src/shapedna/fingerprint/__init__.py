@@ -1,37 +1,95 @@
-"""Fingerprints: normalized, truncated spectra, their distances, error budgets and embedding (MDS)."""
+"""Fingerprints: normalized, truncated spectra, their distances, error budgets and embedding (MDS).
 
-from .budget import (
-    ROUNDOFF,
-    SAFETY,
-    Verification,
-    fingerprint_budget,
-    verify,
-)
-from .comparison import Comparison, compare_spectra
-from .decision import (
-    DEFAULT_NORMALIZATION,
-    MIN_VALUES,
-    PRESERVED_TOLERANCE,
-    SAME_SHAPE_TOLERANCE,
-    Decision,
-    RatioBound,
-    compared_length,
-    decide,
-)
+The names below are imported on first use (PEP 562): a command line that only needs the normalizations'
+names or one function does not load the error budgets, the decision rule and the invariants' fits.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# eager: the function ``distance`` shares its name with its module, which would shadow it once imported
 from .distance import DEFAULT_DISTANCE, DISTANCES, distance, distance_matrix
-from .invariants import (
-    Estimate,
-    SolidInvariants,
-    SurfaceInvariants,
-    discrete_constant_term,
-    heat_trace_invariants,
-    solid_heat_trace_invariants,
-    weyl_area,
-)
-from .mds import classical_mds
-from .model import Fingerprint
-from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
-from .refinement import REFINE_DOF_LIMIT, refinement_steps
+
+if TYPE_CHECKING:
+    from .bounds import DEFAULT_NORMALIZATION
+    from .budget import (
+        ROUNDOFF,
+        SAFETY,
+        Verification,
+        fingerprint_budget,
+        verify,
+    )
+    from .comparison import Comparison, compare_spectra
+    from .decision import (
+        MIN_VALUES,
+        PRESERVED_TOLERANCE,
+        SAME_SHAPE_TOLERANCE,
+        Decision,
+        RatioBound,
+        compared_length,
+        decide,
+    )
+    from .invariants import (
+        Estimate,
+        SolidInvariants,
+        SurfaceInvariants,
+        discrete_constant_term,
+        heat_trace_invariants,
+        solid_heat_trace_invariants,
+        weyl_area,
+    )
+    from .mds import classical_mds
+    from .model import Fingerprint
+    from .normalize import NORMALIZATIONS, fingerprint, normalized_rows
+    from .refinement import REFINE_DOF_LIMIT, refinement_steps
+
+#: Each public name and the module that defines it.
+_LAZY = {
+    "ROUNDOFF": "budget",
+    "SAFETY": "budget",
+    "Verification": "budget",
+    "fingerprint_budget": "budget",
+    "verify": "budget",
+    "Comparison": "comparison",
+    "compare_spectra": "comparison",
+    "DEFAULT_NORMALIZATION": "bounds",
+    "MIN_VALUES": "decision",
+    "PRESERVED_TOLERANCE": "decision",
+    "SAME_SHAPE_TOLERANCE": "decision",
+    "Decision": "decision",
+    "RatioBound": "decision",
+    "compared_length": "decision",
+    "decide": "decision",
+    "Estimate": "invariants",
+    "SolidInvariants": "invariants",
+    "SurfaceInvariants": "invariants",
+    "discrete_constant_term": "invariants",
+    "heat_trace_invariants": "invariants",
+    "solid_heat_trace_invariants": "invariants",
+    "weyl_area": "invariants",
+    "classical_mds": "mds",
+    "Fingerprint": "model",
+    "NORMALIZATIONS": "normalize",
+    "fingerprint": "normalize",
+    "normalized_rows": "normalize",
+    "REFINE_DOF_LIMIT": "refinement",
+    "refinement_steps": "refinement",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "DEFAULT_DISTANCE",
