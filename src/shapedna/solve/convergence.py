@@ -6,7 +6,15 @@ from typing import Any
 
 from ..errors import ShapeDNAError
 
-__all__ = ["EigenNoConvergence"]
+__all__ = ["EigenNoConvergence", "converged_prefix"]
+
+
+def converged_prefix(good: Any) -> int:
+    """How many of the ascending eigenpairs, whose convergence is ``good``, converged before the first that did not."""
+    import numpy as np
+
+    good = np.asarray(good, dtype=bool)
+    return len(good) if good.all() else int(np.argmin(good))
 
 
 class EigenNoConvergence(ShapeDNAError, RuntimeError):
@@ -15,7 +23,9 @@ class EigenNoConvergence(ShapeDNAError, RuntimeError):
     Attributes
     ----------
     eigenvalues : numpy.ndarray
-        The eigenvalues that did converge (ascending), possibly empty.
+        The lowest eigenvalues, ascending, up to the first that did not converge (possibly none): a
+        converged one above an unconverged one is left out, so that these are the first ``len``
+        of the spectrum as far as the iteration found it.
     eigenvectors : numpy.ndarray or None
         Their eigenvectors, if they were requested.
     """

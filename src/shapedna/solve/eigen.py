@@ -38,7 +38,7 @@ from ..progress import report
 from .arpack import arpack_eigenpairs
 from .backends import BACKENDS, factorize, resolve_backend
 from .completeness import complete, resolve_check
-from .convergence import EigenNoConvergence
+from .convergence import EigenNoConvergence, converged_prefix
 from .dense import dense_eigenpairs
 from .lanczos import BasisMemory, basis_capacity, block_lanczos
 from .lobpcg import lobpcg_eigenpairs
@@ -207,7 +207,7 @@ def smallest_eigenpairs(
         Bad k, method, check or backend.
     EigenNoConvergence
         The iteration did not converge, the check could not complete the
-        spectrum, or the result failed verification; carries what did converge.
+        spectrum, or the result failed verification; carries the lowest eigenpairs that converged in a row.
     """
     flat = {"method": method, "sigma": sigma, "backend": backend, "check": check, "tol": tol, "margin": margin}
     flat.update(block=block, seed=seed, blas_threads=blas_threads, max_rounds=max_rounds, maxiter=maxiter)
@@ -409,10 +409,11 @@ def _run_block(
     lam, vec = lam[order], res.x[:, order]
     if not res.converged:
         good = res.residuals[order] <= tol
+        m = converged_prefix(good)
         raise EigenNoConvergence(
-            f"block Lanczos converged to {int(good.sum())} of {nev} eigenpairs after {res.n_restarts} restarts; "
-            "try a larger margin, block or tolerance",
-            eigenvalues=lam[good],
-            eigenvectors=vec[:, good],
+            f"block Lanczos converged to {int(good.sum())} of {nev} eigenpairs after {res.n_restarts} restarts "
+            f"(the lowest {m} in a row); try a larger margin, block or tolerance",
+            eigenvalues=lam[:m],
+            eigenvectors=vec[:, :m],
         )
     return lam, vec

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._optional import require
-from .convergence import EigenNoConvergence
+from .convergence import EigenNoConvergence, converged_prefix
 from .pairs import backward_errors, fix_signs
 from .spectrum import EigenResult, SolverInfo
 
@@ -71,7 +71,7 @@ def lobpcg_eigenpairs(
         pyamg is not installed.
     EigenNoConvergence
         Some backward error is 1e-6 or more after ``maxiter`` iterations;
-        carries the eigenvalues that did converge.
+        carries the lowest eigenvalues that converged, up to the first that did not.
     """
     if t0 is None:
         t0 = time.perf_counter()
@@ -104,7 +104,7 @@ def lobpcg_eigenpairs(
         raise EigenNoConvergence(
             f"LOBPCG did not converge in {maxiter} iterations (largest backward error {res.max():.1e}); "
             "raise maxiter or use the factorization (method='block')",
-            eigenvalues=lam[:k][res < 1e-6],
+            eigenvalues=lam[: converged_prefix(res[:k] < 1e-6)],
         )
     return EigenResult(lam[:k], fix_signs(vec[:, :k]) if vectors else None, info)
 
