@@ -299,3 +299,17 @@ def test_the_shapes_facts_are_stored_and_copied(tmp_path):
             assert got == [(True, False), (False, False)]
         stored = a.get(ids[0]).spectrum
         assert stored.source == "(vertices, faces) arrays" and polyhedral_note(stored, "x")  # told by the fact
+
+
+def test_an_id_that_is_not_an_integer_is_a_type_error_naming_it(tmp_path):
+    # SQLite would bind "1" and 1.5, and fail on a list with a binding error that names no id
+    store = Store(tmp_path / "s.sqlite")
+    sid = store.add(compute_spectrum("sphere", k=4, resolution=2))
+    for bad in ([sid], "1", 1.0, True, None):
+        with pytest.raises(TypeError, match="id is an integer"):
+            store.remove(bad)
+        with pytest.raises(TypeError, match="id is an integer"):
+            store.get(bad)
+    with pytest.raises(TypeError, match="call it once per id"):
+        store.remove([sid])
+    assert store.get(np.int64(sid)).id == sid and store.remove(np.int64(sid)) and not store.remove(sid)

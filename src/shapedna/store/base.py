@@ -35,6 +35,7 @@ from .export import export_format, write_export
 from .matrix import SpectraMatrix
 from .queries import QueryMixin
 from .rows import EXACT_DEGREE, MISSING, StoredShape, decode_row, plain, plain_row, select_list, stored_degree
+from .rows import shape_id as shape_id_of
 
 __all__ = ["WRITTEN", "BaseStore"]
 
@@ -249,7 +250,7 @@ class BaseStore(QueryMixin):
     def remove(self, shape_id: int) -> bool:
         """Delete a stored spectrum; returns whether it existed."""
         with self._transaction():
-            gone = self._sql("DELETE FROM spectra WHERE id = ?", (shape_id,), doing="writing").rowcount > 0
+            gone = self._sql("DELETE FROM spectra WHERE id = ?", (shape_id_of(shape_id),), doing="writing").rowcount > 0
             if gone:
                 self._unpack()
                 self._bump_generation()
@@ -356,7 +357,7 @@ class BaseStore(QueryMixin):
 
     def get(self, shape_id: int) -> StoredShape:
         """The stored shape with this id (:class:`~shapedna.errors.NotInStoreError`, a ``KeyError``, if absent)."""
-        rows = self._rows(f"SELECT {self._select} FROM spectra WHERE id = ?", (shape_id,))
+        rows = self._rows(f"SELECT {self._select} FROM spectra WHERE id = ?", (shape_id_of(shape_id),))
         if not rows:
             raise NotInStoreError(f"no stored shape with id {shape_id} in {self.location} (see `shapedna db list`)")
         return decode_row(plain_row(rows[0]), self.location)
@@ -365,7 +366,7 @@ class BaseStore(QueryMixin):
         """The stored shapes with these ids, in this order (:class:`NotInStoreError` for a missing one)."""
         found: dict[int, tuple] = {}
         for at in range(0, len(shape_ids), 500):  # a bounded number of parameters per statement
-            chunk = [int(i) for i in shape_ids[at : at + 500]]
+            chunk = [shape_id_of(i) for i in shape_ids[at : at + 500]]
             marks = ", ".join("?" for _ in chunk)
             for r in self._rows(f"SELECT {self._select} FROM spectra WHERE id IN ({marks})", chunk):
                 found[int(r[0])] = r

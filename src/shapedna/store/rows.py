@@ -45,7 +45,24 @@ __all__ = [
     "plain",
     "plain_row",
     "select_list",
+    "shape_id",
 ]
+
+
+def shape_id(value: Any) -> int:
+    """``value`` as a stored shape's id: an integer (Python's or NumPy's), never a bool, list, string or float.
+
+    Raises
+    ------
+    TypeError
+        Anything else, named, with the remedy (SQLite would bind a string or a float, and fail on a list
+        with a binding error that names no id).
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        hint = "; call it once per id" if isinstance(value, list | tuple | set | np.ndarray) else ""
+        raise TypeError(f"a stored shape's id is an integer (see `shapedna db list`), not {value!r}{hint}")
+    return int(value)
+
 
 #: The columns a :class:`StoredShape` is decoded from, in this order.
 COLUMNS = (
