@@ -137,8 +137,25 @@ def test_a_shape_stored_meanwhile_by_another_run_is_already_there_not_stored_twi
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.count("already there  ") == 2 and "stored  " not in out and "# 0 stored" in out
+    assert out.count("stored meanwhile by another run") == 2
     with Store(db) as store:
         assert len(store) == 2
+
+
+def test_two_inputs_of_the_same_geometry_in_one_run_are_stored_once_and_said_so(tmp_path, capsys):
+    from shapedna.geometry.meshing.polyhedra import icosphere
+
+    mesh = icosphere(resolution=2)
+    text = f"OFF\n{mesh.n_points} {len(mesh.cells)} 0\n" + "".join(f"{x} {y} {z}\n" for x, y, z in mesh.points)
+    text += "".join(f"3 {a} {b} {c}\n" for a, b, c in mesh.cells)
+    one, two = tmp_path / "one.off", tmp_path / "two.off"
+    one.write_text(text)
+    two.write_text(text)
+    db = str(tmp_path / "twice.sqlite")
+    assert main(["db", "add", str(one), str(two), "--db", db, "-k", "4", "--no-estimate-errors"]) == 0
+    out = capsys.readouterr().out
+    assert f"already there  {two} as #1 (the same shape as {one})" in out and "another run" not in out
+    assert "# 1 stored, 0 failed, 1 already there; 1 shapes" in out
 
 
 def test_a_failure_line_names_the_input_once(tmp_path, capsys):

@@ -166,6 +166,7 @@ def cmd_db_add(args: argparse.Namespace) -> int:
 
             results = computed(todo, options, jobs=args.jobs)
         progress = Progress(len(todo))
+        this_run: dict[int, str] = {}  # id -> the source that stored it in this run
         for i, (source, spectrum, error) in enumerate(results, 1):
             if error is not None:
                 db.record_failure(source, error)
@@ -175,10 +176,12 @@ def cmd_db_add(args: argparse.Namespace) -> int:
                 continue
             old = stale.get(source, [])
             sid, created = db.store(spectrum, name=source, tags=tags, replaces=old)  # committed as it arrives
-            if not created:  # another writer stored the same computation since this run planned it
-                progress.step(f"[{i}/{len(todo)}] already there  {source} as #{sid} (stored meanwhile by another run)")
+            if not created:  # the same geometry: from another input of this run, or another writer meanwhile
+                why = f"the same shape as {this_run[sid]}" if sid in this_run else "stored meanwhile by another run"
+                progress.step(f"[{i}/{len(todo)}] already there  {source} as #{sid} ({why})")
                 raced += 1
                 continue
+            this_run[sid] = source
             note = f" (replacing a stale row: {' '.join(f'#{j}' for j in old)})" if old else ""
             progress.step(f"[{i}/{len(todo)}] stored  {source} as #{sid}{note}")
             stored += 1
