@@ -3,8 +3,6 @@ for small surfaces."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import threading
 
 import numpy as np
@@ -79,15 +77,3 @@ def test_the_spectrum_is_superlus_within_rounding():
     np.testing.assert_allclose(wheel.eigenvalues, ref.eigenvalues, rtol=0, atol=1e-10 * ref.eigenvalues[-1])
     again = compute_spectrum("sphere", k=20, resolution=12, degree=2, backend="cholmod-wheel", method="block")
     np.testing.assert_array_equal(again.eigenvalues, wheel.eigenvalues)  # run to run: bit for bit
-
-
-@pytest.mark.parametrize(("dependencies", "imports_cvxopt"), [(None, False), ((), True)])
-def test_the_library_loads_by_path_and_through_cvxopts_import_if_that_fails(dependencies, imports_cvxopt):
-    # its siblings by path (no cvxopt import); without them libcholmod does not load, and cvxopt's import does it
-    code = (
-        "import sys; import shapedna.solve.wheel_cholmod as w\n"
-        + (f"w._DEPENDENCIES = {dependencies!r}\n" if dependencies is not None else "")
-        + "lib = w.library(); print(lib.cholmod_start is not None, 'cvxopt' in sys.modules)"
-    )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert run.stdout.split() == ["True", str(imports_cvxopt)]

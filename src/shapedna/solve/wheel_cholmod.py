@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import ctypes
 import glob
-import importlib.util
 import os
 import threading
 from functools import lru_cache
@@ -59,38 +58,17 @@ def _missing(why: str) -> MissingDependencyError:
     )
 
 
-#: The libraries of the wheel's ``cvxopt.libs`` that ``libcholmod`` needs (it carries no RPATH of its own),
-#: each after those it needs: loaded by path, they spare importing cvxopt (13 against 5 ms here).
-_DEPENDENCIES = (
-    "libquadmath", "libgfortran", "libsatlas", "libsuitesparseconfig", "libamd", "libcamd", "libcolamd", "libccolamd"
-)  # fmt: skip
-
-
 def _path() -> str:
-    spec = importlib.util.find_spec("cvxopt")
-    if spec is None or not spec.submodule_search_locations:
-        raise _missing("cvxopt is not installed")
-    site = os.path.dirname(next(iter(spec.submodule_search_locations)))
+    try:
+        import cvxopt
+        import cvxopt.cholmod  # loads libcholmod and its siblings through the wheel's RPATH
+    except ImportError as err:
+        raise _missing(f"cvxopt does not import ({err})") from None
+    site = os.path.dirname(os.path.dirname(cvxopt.__file__))
     found = sorted(glob.glob(os.path.join(site, "cvxopt.libs", "libcholmod*.so*")))
     if not found:
         raise _missing("this cvxopt has no bundled libcholmod (not a manylinux wheel?)")
     return found[0]
-
-
-def _load(path: str) -> ctypes.CDLL:
-    """``libcholmod`` with its siblings: by path, or (another wheel's set of libraries) through cvxopt's import."""
-    folder = os.path.dirname(path)
-    try:
-        for name in _DEPENDENCIES:
-            for dependency in sorted(glob.glob(os.path.join(folder, f"{name}-*.so*"))):
-                ctypes.CDLL(dependency)
-        return ctypes.CDLL(path)
-    except OSError:
-        try:
-            import cvxopt.cholmod  # noqa: F401  (loads libcholmod and its siblings through the wheel's RPATH)
-        except ImportError as err:
-            raise _missing(f"cvxopt does not import ({err})") from None
-        return ctypes.CDLL(path)
 
 
 def _started(lib: ctypes.CDLL) -> ctypes.Array:
@@ -106,7 +84,7 @@ def _started(lib: ctypes.CDLL) -> ctypes.Array:
 @lru_cache(maxsize=1)
 def library() -> ctypes.CDLL:
     """The bound ``libcholmod`` (loaded once), its structure layout checked against CHOLMOD 3's defaults."""
-    lib = _load(_path())
+    lib = ctypes.CDLL(_path())
     lib.cholmod_start.argtypes = [ctypes.c_void_p]
     lib.cholmod_finish.argtypes = [ctypes.c_void_p]
     lib.cholmod_analyze.restype = ctypes.c_void_p
