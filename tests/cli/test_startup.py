@@ -9,7 +9,7 @@ _PROBE = r"""
 import atexit, importlib.util, sys
 def report():
     lazy = importlib.util._LazyModule
-    names = ("numpy.f2py", "numpy.testing", "numpy.polynomial")
+    names = ("numpy.f2py", "numpy.testing", "numpy.polynomial", "numpy.ma")
     print("EXECUTED", *[n for n in names if not isinstance(sys.modules.get(n), lazy)])
     ours = ("shapedna.cli.", "shapedna.store", "shapedna.web")
     print("IMPORTED", *sorted(m for m in sys.modules if m.startswith(ours)))
@@ -32,16 +32,16 @@ def test_a_named_command_builds_only_its_parser_and_anything_else_all_of_them():
         assert _subcommands(build_parser(argv)) == set(_SUBCOMMANDS)
 
 
-def test_shapedna_spectrum_imports_neither_the_store_nor_numpys_test_tools_nor_f2py(tmp_path):
+def test_shapedna_spectrum_imports_neither_the_store_nor_numpys_test_tools_f2py_or_masked_arrays(tmp_path):
     out = tmp_path / "s.json"
     run = subprocess.run(
-        [sys.executable, "-c", _PROBE, "spectrum", "sphere", "--resolution", "6", "-k", "6", "-o", str(out)],
+        [sys.executable, "-c", _PROBE, "spectrum", "sphere", "--resolution", "16", "-k", "6", "-o", str(out)],
         capture_output=True,
         text=True,
         check=True,
     )
     lines = dict(line.split(" ", 1) if " " in line else (line, "") for line in run.stdout.splitlines())
-    assert lines["EXECUTED"] == ""  # SciPy's import walked past them without loading them
+    assert lines["EXECUTED"] == ""  # SciPy's import walked past them, and a sparse solve never needs them
     imported = set(lines["IMPORTED"].split())
     assert "shapedna.cli.spectrum" in imported
     assert not imported & {"shapedna.cli.db", "shapedna.cli.serve", "shapedna.cli.mds", "shapedna.store.sqlite"}

@@ -13,7 +13,7 @@ from math import comb
 
 import numpy as np
 
-from ..geometry.mesh.topology import entity_ids, local_entities, sorted_rows
+from ..geometry.mesh.topology import entity_ids, local_entities, present_values, sorted_rows
 from .lagrange import LagrangeElement
 
 __all__ = ["DofMap", "build_dofmap", "build_dofmap_by_position", "sorted_cells"]
@@ -120,7 +120,7 @@ def build_dofmap(
     if per:
         cell_dofs[:, list(element.entity_dofs[dim][0])] = offset + np.arange(m)[:, None] * per + np.arange(per)
         offset += m * per
-    bdofs = np.unique(np.concatenate(boundary)) if boundary else np.zeros(0, dtype=np.intp)
+    bdofs = present_values(np.concatenate(boundary)) if boundary else np.zeros(0, dtype=np.intp)
     for arr in (cells, cell_dofs, vertex_dofs, bdofs):
         arr.setflags(write=False)
     return DofMap(cells, cell_dofs, int(offset), vertex_dofs, bdofs, len(boundary_facets))

@@ -221,3 +221,16 @@ def test_sorted_rows_and_entity_ids_equal_numpys_sort_and_unique(width):
     ref_unique, ref_inverse = np.unique(np.sort(rows, axis=1), axis=0, return_inverse=True)
     np.testing.assert_array_equal(unique, ref_unique)
     np.testing.assert_array_equal(inverse, ref_inverse.ravel())
+
+
+def test_present_values_and_close_pairs_are_numpys_unique_by_counting_and_by_keys():
+    from shapedna.geometry.mesh.topology import close_pairs, present_values
+
+    rng = np.random.default_rng(3)
+    for values in (rng.integers(0, 50, 200), rng.integers(0, 5, (7, 3)), np.zeros(0, dtype=np.intp), np.array([9])):
+        got = present_values(values)
+        np.testing.assert_array_equal(got, np.unique(values))
+        assert got.dtype == np.intp
+    # three points at one place, two at another, one alone: the pairs within each group, each once, in order
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0], [1, 0, 0], [0, 0, 0], [5, 5, 5.0]])
+    np.testing.assert_array_equal(close_pairs(pts, 1e-9), [[0, 2], [0, 4], [1, 3], [2, 4]])

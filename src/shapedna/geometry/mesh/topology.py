@@ -20,6 +20,19 @@ FAN_COMPONENTS_UPTO = 1_000_000
 MOST_ROUNDS = 64
 
 
+def present_values(values: np.ndarray) -> np.ndarray:
+    """The distinct values of a non-negative integer array, ascending: ``np.unique`` by counting.
+
+    NumPy's ``unique`` of a plain array imports ``numpy.ma`` on its first call (13–21 ms, a twentieth
+    of a small mesh's whole command line) to ask whether the array is masked; the counts need
+    no sort either.  For label and index arrays, whose largest value is of the order of their size.
+    """
+    values = np.asarray(values).ravel()
+    if values.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    return np.flatnonzero(np.bincount(values))
+
+
 def connected_components(
     graph: sp.coo_array, directed: bool = False, *, own_upto: int = OWN_COMPONENTS_UPTO
 ) -> tuple[int, np.ndarray]:
@@ -141,14 +154,17 @@ def close_pairs(points: np.ndarray, tol: float) -> np.ndarray:
         ks = key[order]
         starts = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
         sizes = np.diff(np.r_[starts, n])
-        for size in np.unique(sizes[sizes > 1]):
+        for size in present_values(sizes[sizes > 1]):
             runs = order[starts[sizes == size][:, None] + np.arange(size)]  # (r, size)
             a, b = np.triu_indices(int(size), 1)
             found.append(np.stack([runs[:, a].ravel(), runs[:, b].ravel()], axis=1))
     if not found:
         return np.zeros((0, 2), dtype=np.intp)
     cand = np.sort(np.concatenate(found), axis=1)
-    cand = np.unique(cand, axis=0)
+    m = int(cand.max()) + 1  # the distinct pairs, lexicographically: one int64 key each, sorted
+    key = np.sort(cand[:, 0].astype(np.int64) * m + cand[:, 1])
+    key = key[np.r_[True, key[1:] != key[:-1]]]
+    cand = np.stack([key // m, key % m], axis=1).astype(np.intp)
     near = np.einsum("ij,ij->i", pts[cand[:, 0]] - pts[cand[:, 1]], pts[cand[:, 0]] - pts[cand[:, 1]]) <= tol * tol
     return cand[near]
 
@@ -163,6 +179,7 @@ __all__ = [
     "is_consistently_oriented",
     "is_orientable",
     "local_entities",
+    "present_values",
     "unique_edges",
     "vertex_components",
 ]
@@ -322,7 +339,7 @@ def vertex_components(n_points: int, cells: np.ndarray) -> tuple[int, np.ndarray
     used[cells.ravel()] = True
     labels = labels.astype(np.intp)
     relabel = np.full(labels.max() + 1 if n_points else 0, -1, dtype=np.intp)
-    ulab = np.unique(labels[used])
+    ulab = present_values(labels[used])
     relabel[ulab] = np.arange(len(ulab))
     out = np.where(used, relabel[labels], -1)
     return len(ulab), out
