@@ -3,6 +3,8 @@ for small surfaces."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -77,3 +79,14 @@ def test_the_spectrum_is_superlus_within_rounding():
     np.testing.assert_allclose(wheel.eigenvalues, ref.eigenvalues, rtol=0, atol=1e-10 * ref.eigenvalues[-1])
     again = compute_spectrum("sphere", k=20, resolution=12, degree=2, backend="cholmod-wheel", method="block")
     np.testing.assert_array_equal(again.eigenvalues, wheel.eigenvalues)  # run to run: bit for bit
+
+
+def test_cholmods_blas_is_cvxopts_openblas_not_the_atlas_it_links():
+    # through cvxopt's cholmod extension, which lists cvxopt's OpenBLAS first; alone, libcholmod binds ATLAS
+    code = (
+        "import threadpoolctl\nfrom shapedna.solve.wheel_cholmod import library\nlibrary()\n"
+        "print(any('cvxopt.libs' in i['filepath'] and i['internal_api'] == 'openblas' "
+        "for i in threadpoolctl.threadpool_info()))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "True"

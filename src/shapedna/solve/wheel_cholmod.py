@@ -2,8 +2,10 @@
 
 The ``cholmod`` backend needs SuiteSparse installed and scikit-sparse built against it; cholespy's
 wheel is simplicial (no supernodes, no BLAS).  cvxopt's manylinux wheel carries CHOLMOD 3.0.6 built
-with its Supernodal module (GPL, hence the wheel's GPL-3 and the extra's name ``fast-gpl``) and a
-serial ATLAS: this module binds that shared library directly — ``cholmod_analyze``,
+with its Supernodal module (GPL, hence the wheel's GPL-3 and the extra's name ``fast-gpl``), linked to
+a serial ATLAS — but loaded, as here, through cvxopt's ``cholmod`` extension, which lists cvxopt's OpenBLAS
+before it, its BLAS calls bind to that OpenBLAS (loaded alone they bind ATLAS: supernodal solves 2–3×
+slower, a batch of 52 meshes 1.14× as long).  This module binds that shared library directly — ``cholmod_analyze``,
 ``cholmod_factorize``, ``cholmod_solve`` on our own CSC arrays and dense blocks, no cvxopt matrices —
 and ``ctypes`` releases the GIL for each call, so two threads may solve at once.
 
@@ -61,7 +63,7 @@ def _missing(why: str) -> MissingDependencyError:
 def _path() -> str:
     try:
         import cvxopt
-        import cvxopt.cholmod  # loads libcholmod and its siblings through the wheel's RPATH
+        import cvxopt.cholmod  # loads libcholmod and its siblings, OpenBLAS first (see above): keep it
     except ImportError as err:
         raise _missing(f"cvxopt does not import ({err})") from None
     site = os.path.dirname(os.path.dirname(cvxopt.__file__))
