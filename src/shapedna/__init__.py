@@ -7,9 +7,9 @@ eigenproblem) → fingerprints and the command line at the edge.
 
 from __future__ import annotations
 
-import importlib as _importlib
 import logging as _logging
 
+from ._lazy import lazy_getattr
 from ._version import __version__
 
 _logging.getLogger(__name__).addHandler(_logging.NullHandler())
@@ -62,12 +62,7 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> object:
-    if name in _LAZY:
-        value = getattr(_importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())
 
 
 def __dir__() -> list[str]:
