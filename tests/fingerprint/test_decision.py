@@ -148,8 +148,8 @@ def test_store_identification_one_shape_one_vote_and_its_exit_codes(tmp_path, ca
         (_moved(30 * TAU), 1e-5, 3, "verdict: no copy"),
         (EXACT, 0.03, 4, "verdict: undetermined"),
     ):
-        spec = tmp_path / "q.json"
-        spec.write_text(json.dumps(_spectrum(lam, errors * np.asarray(lam), source="q").to_dict()))
+        spec, lam = tmp_path / "q.json", np.sort(lam)  # a spectrum file lists its eigenvalues ascending
+        spec.write_text(json.dumps(_spectrum(lam, errors * lam, source="q").to_dict()))
         assert main(["identify", str(spec), "--db", str(path)]) == status
         out = capsys.readouterr().out
         assert word in out and "worst λ" in out

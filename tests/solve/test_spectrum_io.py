@@ -2,12 +2,14 @@
 
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
 
 from shapedna.errors import SpectrumFormatError
 from shapedna.solve import Spectrum
+from shapedna.solve.spectrum import not_ascending
 from shapedna.solve.spectrum_io import read_if_spectrum, read_spectrum, spectrum_text, write_spectrum
 
 
@@ -93,3 +95,39 @@ def test_exact_spectra_say_so_and_keep_it_through_files_and_stores(tmp_path, cap
     assert main(["db", "list", "--db", str(tmp_path / "s.sqlite")]) == 0
     out = capsys.readouterr().out
     assert " exact " in out and "unknown degree" in out  # not "PNone"
+
+
+@pytest.mark.parametrize(
+    ("change", "says"),
+    [
+        (lambda ev, er: (ev[[0, 1, 3, 2, 4, 5]], er), "not ascending (eigenvalue 2"),
+        (lambda ev, er: (np.where(np.arange(6) == 4, np.nan, ev), er), "eigenvalue 4 is nan"),
+        (lambda ev, er: (np.where(np.arange(6) == 5, np.inf, ev), er), "eigenvalue 5 is inf"),
+        (lambda ev, er: (ev, np.where(np.arange(6) == 1, -1e-3, er)), "error estimate 1 is -0.001"),
+    ],
+)
+def test_a_spectrum_file_that_is_not_ascending_or_finite_is_refused_and_in_code_not_finite(tmp_path, change, says):
+    # a fingerprint of unsorted or NaN eigenvalues would be quietly wrong; the files name the problem and themselves
+    good = Spectrum(np.array([0.0, 2.0, 2.0, 6.0, 6.0, 12.0]), 1, 100, "neumann", 4 * np.pi, errors=np.full(6, 1e-3))
+    ev, er = change(good.eigenvalues.copy(), good.errors.copy())
+    if "ascending" in says:  # in code a row of per-index values may come in any order (tests perturb them so)
+        assert says in not_ascending(ev)
+    else:
+        with pytest.raises(ValueError, match=re.escape(says)):
+            Spectrum(ev, 1, 100, "neumann", 4 * np.pi, errors=er)
+    for suffix in (".json", ".ev"):
+        path = tmp_path / f"bad{suffix}"
+        write_spectrum(good, path)
+        text = path.read_text()
+        if suffix == ".json":
+            data = json.loads(text)
+            data["eigenvalues"], data["errors"] = [float(x) for x in ev], [float(x) for x in er]
+            path.write_text(json.dumps(data))
+        else:
+            evs, ers = "; ".join(repr(float(x)) for x in ev), "; ".join(repr(float(x)) for x in er)
+            text = re.sub(r"Eigenvalues:\s*\{[^}]*\}", "Eigenvalues: { " + evs + " }", text)
+            path.write_text(re.sub(r"Errors:\s*\{[^}]*\}", "Errors: { " + ers + " }", text))
+        with pytest.raises(SpectrumFormatError, match=re.escape(says)) as info:
+            read_spectrum(path)
+        assert path.name in str(info.value)
+    assert not_ascending(good.eigenvalues - np.r_[0, 0, 1e-14, 0, 0, 0]) is None  # a drop at rounding is none

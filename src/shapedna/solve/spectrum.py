@@ -15,7 +15,15 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["BOUNDARY_CONDITIONS", "EigenResult", "ProblemKind", "SolverInfo", "Spectrum", "problem_kind"]
+__all__ = [
+    "BOUNDARY_CONDITIONS",
+    "EigenResult",
+    "ProblemKind",
+    "SolverInfo",
+    "Spectrum",
+    "not_ascending",
+    "problem_kind",
+]
 
 BOUNDARY_CONDITIONS = ("neumann", "dirichlet")
 
@@ -77,6 +85,38 @@ class EigenResult:
     eigenvalues: np.ndarray
     eigenvectors: np.ndarray | None
     info: SolverInfo
+
+
+def _check_values(eigenvalues: np.ndarray, errors: np.ndarray | None) -> None:
+    """ValueError unless the eigenvalues are one row of finite numbers and the error estimates finite and
+    not negative: a fingerprint of anything else would be quietly wrong.  (Their order is checked where
+    spectra come in from files, :func:`not_ascending`: the tests build per-index perturbations in code.)"""
+    ev = eigenvalues
+    if ev.ndim != 1:
+        raise ValueError(f"the eigenvalues must be one row of numbers, not an array of shape {ev.shape}")
+    bad = np.flatnonzero(~np.isfinite(ev))
+    if len(bad):
+        raise ValueError(f"eigenvalue {bad[0]} is {ev[bad[0]]}: a spectrum holds finite numbers only")
+    if errors is not None:
+        wrong = np.flatnonzero(~(np.isfinite(errors) & (errors >= 0)))
+        if len(wrong):
+            raise ValueError(f"error estimate {wrong[0]} is {errors[wrong[0]]}: estimates are finite and not negative")
+
+
+def not_ascending(eigenvalues: np.ndarray) -> str | None:
+    """Why these eigenvalues are not a spectrum's ascending list (to rounding: a drop below 1e-10 of the
+    largest is none), or ``None`` if they are."""
+    ev = np.asarray(eigenvalues, dtype=float)
+    if len(ev) < 2:
+        return None
+    drops = np.flatnonzero(np.diff(ev) < -1e-10 * float(np.abs(ev).max()))
+    if not len(drops):
+        return None
+    i = int(drops[0])
+    return (
+        f"the eigenvalues are not ascending (eigenvalue {i} is {ev[i]:.10g}, eigenvalue {i + 1} "
+        f"{ev[i + 1]:.10g}): a spectrum lists them from the smallest; sort them, or check where they came from"
+    )
 
 
 def _readonly(a: Any) -> np.ndarray | None:
@@ -230,6 +270,7 @@ class Spectrum:
         object.__setattr__(self, "errors", _readonly(self.errors))
         if self.errors is not None and self.errors.shape != self.eigenvalues.shape:
             raise ValueError(f"{len(self.errors)} error estimates for {len(self.eigenvalues)} eigenvalues")
+        _check_values(self.eigenvalues, self.errors)
         object.__setattr__(self, "eigenvectors", _readonly(self.eigenvectors))
         if self.vertex_dofs is not None:
             vd = np.array(self.vertex_dofs, dtype=np.intp, copy=True)

@@ -25,7 +25,7 @@ import numpy as np
 from .._optional import require
 from ..errors import SpectrumFormatError
 from ..geometry import Shape
-from .spectrum import BOUNDARY_CONDITIONS, Spectrum
+from .spectrum import BOUNDARY_CONDITIONS, Spectrum, not_ascending
 
 __all__ = [
     "EIGENFUNCTION_FORMATS",
@@ -256,9 +256,10 @@ def _from_json(data: Any, path: Path) -> Spectrum:
         data["has_boundary"] = True  # Dirichlet conditions need a boundary
     data.setdefault("source", str(path))
     try:
-        return Spectrum.from_dict(data)
+        spectrum = Spectrum.from_dict(data)
     except (TypeError, ValueError, KeyError) as err:
         raise SpectrumFormatError(f"{path} is not a readable spectrum: {' '.join(str(err).split())}") from None
+    return _ascending(spectrum, path)
 
 
 def _ev_fields(path: Path) -> dict[str, Any]:
@@ -293,7 +294,7 @@ def _from_ev(f: dict[str, Any], path: Path) -> Spectrum:
             has_boundary = f["Has boundary"].lower() in ("yes", "true", "1")
         else:
             has_boundary = bc == "dirichlet" or float(f.get("BLength", 0) or 0) > 0
-        return Spectrum(
+        fields = dict(
             eigenvalues=f["eigenvalues"],
             degree=int(f["Degree"]) if f.get("Degree") else None,
             n_dofs=int(f.get("DoF", 0)),
@@ -310,6 +311,19 @@ def _from_ev(f: dict[str, Any], path: Path) -> Spectrum:
         )
     except ValueError as err:
         raise SpectrumFormatError(f"{path}: a header field of the .ev file is not readable ({err})") from None
+    try:
+        spectrum = Spectrum(**fields)
+    except ValueError as err:
+        raise SpectrumFormatError(f"{path}: {err}") from None
+    return _ascending(spectrum, path)
+
+
+def _ascending(spectrum: Spectrum, path: Path) -> Spectrum:
+    """``spectrum``, read from ``path``, if its eigenvalues are ascending; SpectrumFormatError naming both if not."""
+    why = not_ascending(spectrum.eigenvalues)
+    if why:
+        raise SpectrumFormatError(f"{path} is not a readable spectrum: {why}")
+    return spectrum
 
 
 def read_if_spectrum(source: str | Path | object) -> Spectrum | None:
