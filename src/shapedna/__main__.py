@@ -2,10 +2,9 @@
 
 import sys
 
-from .cli.entry import defer_numpy_extras, one_blas_thread
+from .cli.entry import start_process
 
-one_blas_thread()  # before NumPy loads OpenBLAS (see there)
-defer_numpy_extras()
+start_process(sys.argv[1:])  # before NumPy loads OpenBLAS (see there)
 
 from .cli.main import main  # noqa: E402
 

@@ -55,3 +55,14 @@ def test_a_deferred_numpy_subpackage_loads_on_first_use():
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert run.stdout.strip() == "ok"
+
+
+def test_the_commands_that_run_threads_import_numpy_whole():
+    # Python 3.11's LazyLoader has no lock: the web server's and a batch's processes load NumPy whole
+    code = (
+        "import importlib.util, sys; from shapedna.cli.entry import start_process; start_process(sys.argv[1:]); "
+        "import numpy; print(isinstance(sys.modules.get('numpy.testing'), importlib.util._LazyModule))"
+    )
+    for argv, lazy in ((["-v", "serve"], "False"), (["db", "add"], "False"), (["spectrum", "x.off"], "True")):
+        run = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, check=True)
+        assert run.stdout.strip() == lazy, argv

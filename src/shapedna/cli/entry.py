@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["defer_numpy_extras", "main", "one_blas_thread"]
+__all__ = ["defer_numpy_extras", "main", "one_blas_thread", "start_process"]
 
 
 def one_blas_thread() -> None:
@@ -25,6 +25,10 @@ def one_blas_thread() -> None:
 #: NumPy's subpackages that SciPy's array-API layer touches at import (it walks ``dir(numpy)``) and
 #: the command line never uses: loaded on their first attribute access instead.
 _DEFERRED = ("numpy.f2py", "numpy.testing", "numpy.polynomial", "numpy.ma")
+#: Commands whose process runs threads that may reach NumPy (the web server's request threads, a batch's
+#: or a cluster client's): Python 3.11's LazyLoader loads a module on first access without a lock, so two
+#: threads could meet a half-loaded one; these import NumPy whole (their start-up does not count).
+_THREADED_COMMANDS = ("serve", "db")
 
 
 def defer_numpy_extras() -> None:
@@ -47,6 +51,15 @@ def defer_numpy_extras() -> None:
         setattr(numpy, name.rpartition(".")[2], module)
 
 
+def start_process(argv: list[str]) -> None:
+    """For the process that is the command line ``argv``: one BLAS thread, and NumPy's unused subpackages
+    deferred unless the command runs threads (:data:`_THREADED_COMMANDS`)."""
+    one_blas_thread()
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command not in _THREADED_COMMANDS:
+        defer_numpy_extras()
+
+
 def main() -> int:
     """``shapedna``: the version at once, everything else through :func:`shapedna.cli.main.main`."""
     if sys.argv[1:] == ["--version"]:
@@ -54,8 +67,7 @@ def main() -> int:
 
         print(f"shapedna {__version__}")
         return 0
-    one_blas_thread()
-    defer_numpy_extras()
+    start_process(sys.argv[1:])
     from .main import main as run
 
     return run()
