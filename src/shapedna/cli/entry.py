@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-__all__ = ["defer_numpy_extras", "main", "one_blas_thread", "start_process"]
+__all__ = ["command_word", "defer_numpy_extras", "main", "one_blas_thread", "start_process"]
 
 
 def one_blas_thread() -> None:
@@ -51,12 +51,21 @@ def defer_numpy_extras() -> None:
         setattr(numpy, name.rpartition(".")[2], module)
 
 
+def command_word(argv: list[str] | tuple[str, ...]) -> str | None:
+    """The first word of ``argv`` after the top-level ``-v`` flags (the command, if it names one);
+    ``None`` when another option comes first (``--help``, ``--version``) or there is none."""
+    for arg in argv:
+        if arg == "--verbose" or (arg.startswith("-v") and set(arg[1:]) == {"v"}):
+            continue
+        return None if arg.startswith("-") else arg
+    return None
+
+
 def start_process(argv: list[str]) -> None:
     """For the process that is the command line ``argv``: one BLAS thread, and NumPy's unused subpackages
     deferred unless the command runs threads (:data:`_THREADED_COMMANDS`)."""
     one_blas_thread()
-    command = next((a for a in argv if not a.startswith("-")), None)
-    if command not in _THREADED_COMMANDS:
+    if command_word(argv) not in _THREADED_COMMANDS:
         defer_numpy_extras()
 
 

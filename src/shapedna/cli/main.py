@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from .._version import __version__
 from ..errors import ShapeDNAError, failure_text
 from .arguments import EXIT_STATUS, check_arguments, leaf_parser, prepare, tighten
+from .entry import command_word
 
 __all__ = ["build_parser", "main"]
 
@@ -41,17 +42,6 @@ _SUBCOMMANDS = {
     "plot": ("plot", "add_plot_parser"),
     "serve": ("serve", "add_serve_parser"),
 }
-#: The top-level options that take no value (anything else before the command: build every parser).
-_TOP_FLAGS = ("-v", "--verbose")
-
-
-def _named_command(argv: Sequence[str]) -> str | None:
-    """The subcommand ``argv`` names before any other option, or ``None`` (help, version, unknown, none)."""
-    for arg in argv:
-        if arg in _TOP_FLAGS or (arg.startswith("-v") and set(arg[1:]) == {"v"}):
-            continue
-        return arg if arg in _SUBCOMMANDS else None
-    return None
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -65,7 +55,8 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (-vv for debug)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    named = None if argv is None else _named_command(argv)
+    named = None if argv is None else command_word(list(argv))
+    named = named if named in _SUBCOMMANDS else None
     for command, (module, function) in _SUBCOMMANDS.items():
         if named in (None, command):
             getattr(importlib.import_module(f".{module}", __package__), function)(sub)

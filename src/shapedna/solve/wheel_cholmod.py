@@ -100,6 +100,7 @@ def library() -> ctypes.CDLL:
     lib.cholmod_start(common)
     doubles = [ctypes.c_double.from_buffer(common, off).value for off in (8, 16, 40, 80, 88, 96)]
     sizes = [ctypes.c_size_t.from_buffer(common, off).value for off in (24, 32, 104, 112, 120)]
+    # supernodal, final_asis, final_super, final_ll, final_pack, print
     ints = [ctypes.c_int.from_buffer(common, off).value for off in (_SUPERNODAL, 52, 56, _FINAL_LL, 64, _PRINT)]
     lib.cholmod_finish(common)
     if doubles != [1.2, 1.2, 40.0, 0.8, 0.1, 0.05] or sizes != [5, 8, 4, 16, 48] or ints != [1, 1, 1, 0, 1, 3]:
