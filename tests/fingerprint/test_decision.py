@@ -8,6 +8,7 @@ all known; the rule must say "same" inside its bound, "different" beyond it and
 
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
@@ -329,3 +330,15 @@ def test_error_reach_is_the_largest_log_gap_between_a_value_and_its_lower_bound_
     )
     assert rows[0] == one and np.isinf(rows[1]) and np.isinf(rows[2])  # κ unmeasured; κe ≥ λ somewhere
     assert error_reach(lam, None, 1, 2.8) == np.inf and error_reach(lam, 0 * e, 1, 1.0) == 3 * ROUNDOFF
+
+
+def test_a_p5_mesh_spectrum_is_unbounded_for_its_degree_and_no_advice_goes_above_p4():
+    from shapedna.fingerprint import compare_spectra
+    from shapedna.fingerprint.bounds import error_reach
+
+    p5 = _spectrum(EXACT * 1.001, 1e-3 * EXACT, degree=5)
+    reason = compare_spectra(p5, _spectrum(EXACT, 1e-3 * EXACT, degree=2)).reason
+    assert "no safety factor" in reason and "no error estimates" not in reason  # it has estimates
+    wide = decide(_spectrum(EXACT, 0.03 * EXACT, degree=4), _spectrum(EXACT * 1.01, 0.03 * EXACT, degree=4))
+    assert wide.verdict == "undetermined" and wide.resolution["degree"] is None  # P5 would bound nothing
+    assert error_reach(np.zeros(0), np.zeros(0), 0, 2.8) == math.inf  # no values: no reach

@@ -230,6 +230,9 @@ def test_refinement_steps_stay_within_the_dof_limit():
     # 40k P2 DOFs: subdivided once 160k, twice 640k > 500k
     assert refinement_steps(2, 40_000, subdividable=True) == [(2, 1)]
     assert refinement_steps(1, 10_000, dim=3) == [(2, 0)]
+    # not above P4 but on smooth geometry: above it no κ was measured, so a P5 step could decide nothing
+    assert refinement_steps(4, 1_000) == [] and refinement_steps(3, 1_000, predicted=5) == [(4, 0)]
+    assert refinement_steps(3, 1_000, predicted=5, smooth=True) == [(5, 0)]
 
 
 def test_the_polyhedral_note_is_told_by_the_shape_not_by_its_source_string():

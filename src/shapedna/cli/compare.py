@@ -309,6 +309,7 @@ def _refine(args, db, suspect, result, options):
     """
     from ..compute import compute_spectrum
     from ..fingerprint import refinement_steps
+    from ..fingerprint.reliability import smooth_geometry
     from ..geometry import TriangleMesh
     from ..store import identify
     from ..store.mesh_maps import load_stored
@@ -328,8 +329,10 @@ def _refine(args, db, suspect, result, options):
             done.append(f"--refine: #{i} {row.name} could not be read from {row.spectrum.source!r}: {err}")
     meshes = all(isinstance(x, TriangleMesh) for x in [loaded, *stored.values()])
     n_dofs = max([suspect.n_dofs] + [row.spectrum.n_dofs or 0 for row in rows.values()])
+    smooth = all(smooth_geometry(s) for s in [suspect, *(row.spectrum for row in rows.values())])
+    predicted = (result.resolution or {}).get("degree")
     for degree, levels in refinement_steps(
-        suspect.degree, n_dofs, dim=suspect.dim, subdividable=meshes, predicted=(result.resolution or {}).get("degree")
+        suspect.degree, n_dofs, dim=suspect.dim, subdividable=meshes, predicted=predicted, smooth=smooth
     ):
         args.degree = degree
         suspect = spectrum_of(loaded.subdivided(levels) if levels else loaded, args)

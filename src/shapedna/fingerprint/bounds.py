@@ -93,6 +93,8 @@ def error_reach(
     lam = np.atleast_2d(np.asarray(eigenvalues, dtype=np.float64))
     e = np.maximum(np.atleast_2d(np.asarray(errors, dtype=np.float64)), 0.0)
     m, k = lam.shape
+    if k == 0:  # no values: nothing is bounded
+        return math.inf if np.ndim(eigenvalues) == 1 else np.full(m, math.inf)
     kappa = np.broadcast_to(np.asarray(safety, dtype=np.float64), (m,))
     nonzero = np.arange(k)[None, :] >= np.broadcast_to(np.asarray(n_zero), (m,))[:, None]
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):

@@ -161,7 +161,7 @@ def _why_no_rule(a: Spectrum, b: Spectrum, normalization: str, reweight: bool, r
         )
     missing = [(label, x) for label, x in (("A", a), ("B", b)) if not has_error_bounds(x)]
     if missing and ratio is None:
-        if all(x.degree is not None for _, x in missing):
+        if all(x.degree is not None and x.errors is None for _, x in missing):
             which = " and ".join(label for label, _ in missing)
             return (
                 f"{which} {'has' if len(missing) == 1 else 'have'} no error estimates, so no bound says how far "
@@ -169,7 +169,7 @@ def _why_no_rule(a: Spectrum, b: Spectrum, normalization: str, reweight: bool, r
                 "compute with error estimates (shapedna compare does unless --no-estimate-errors; "
                 "compute_spectrum(..., estimate_errors=True)) or give spectrum files written with them"
             )
-        label, x = next((label, x) for label, x in missing if x.degree is None)
+        label, x = next((label, x) for label, x in missing if x.degree is None or x.errors is not None)
         return f"{label} {missing_bounds(x)}; no difference of its values proves anything"
     return None
 

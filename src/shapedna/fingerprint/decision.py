@@ -96,7 +96,14 @@ import numpy as np
 from ..solve import Spectrum
 from .bounds import DECIDABLE_NORMALIZATIONS, DEFAULT_NORMALIZATION, ROUNDOFF, LogBounds, log_bounds, missing_bounds
 from .ratio_bound import RatioBound
-from .reliability import SAFETY, SAFETY_BY_DEGREE, SMOOTH_SAFETY_BY_DEGREE, safety_factor, smooth_geometry
+from .reliability import (
+    MAX_BOUNDED_DEGREE,
+    SAFETY,
+    SAFETY_BY_DEGREE,
+    SMOOTH_SAFETY_BY_DEGREE,
+    safety_factor,
+    smooth_geometry,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -413,8 +420,9 @@ def _resolution(a: Spectrum, b: Spectrum, ga: LogBounds, gb: LogBounds, toleranc
     out["dof_factor"] = rho ** (-dim / (2.0 * p))
     rel = max(float(np.max(g.errors / g.eigenvalues)) for g in (ga, gb))
     degree = None
+    top = 8 if all(smooth_geometry(s) for s in (a, b)) else MAX_BOUNDED_DEGREE  # degrees whose estimates bound
     if 0 < rel < 1:
-        for q in range(p + 1, 9):  # predicted relative error at degree q: rel^(q/p) against rel·rho
+        for q in range(p + 1, top + 1):  # predicted relative error at degree q: rel^(q/p) against rel·rho
             if rel ** (q / p) <= rel * rho:
                 degree = q
                 break

@@ -19,6 +19,8 @@ within a DOF limit; ``identify --refine`` tries them until the rule decides.
 
 from __future__ import annotations
 
+from .reliability import MAX_BOUNDED_DEGREE
+
 __all__ = ["REFINE_DOF_LIMIT", "refinement_steps"]
 
 #: The most DOFs one recomputed spectrum of ``--refine`` may have (P3: about 3 GB and 2 minutes with SuperLU).
@@ -37,6 +39,7 @@ def refinement_steps(
     subdividable: bool = False,
     predicted: int | None = None,
     dof_limit: int = REFINE_DOF_LIMIT,
+    smooth: bool = False,
 ) -> list[tuple[int, int]]:
     """The recomputations to try, cheapest first: ``(degree, subdivision levels)``.
 
@@ -55,6 +58,10 @@ def refinement_steps(
         (``Decision.resolution["degree"]``); used when it is one or two above ``degree``.
     dof_limit : int
         Steps predicted to need more DOFs are left out.
+    smooth : bool
+        Both are of smooth geometry (:func:`~shapedna.fingerprint.reliability.smooth_geometry`); else no
+        step goes above :data:`~shapedna.fingerprint.reliability.MAX_BOUNDED_DEGREE`, whose estimates
+        are the last that bound anything.
 
     Returns
     -------
@@ -68,6 +75,7 @@ def refinement_steps(
         q = min(q, MESH_REFINE_DEGREE)
         steps = ([(q, 0)] if q > degree else []) + [(q, 1), (q, 2)]
     else:
-        steps = [(q, 0)]
+        q = q if smooth else min(q, MAX_BOUNDED_DEGREE)
+        steps = [(q, 0)] if q > degree else []
     grow = (q / max(degree, 1)) ** dim
     return [(d, lev) for d, lev in steps if n_dofs * grow * 2 ** (dim * lev) <= dof_limit]

@@ -16,7 +16,14 @@ import math
 
 from ..solve import Spectrum
 
-__all__ = ["SAFETY", "SAFETY_BY_DEGREE", "SMOOTH_SAFETY_BY_DEGREE", "safety_factor", "smooth_geometry"]
+__all__ = [
+    "MAX_BOUNDED_DEGREE",
+    "SAFETY",
+    "SAFETY_BY_DEGREE",
+    "SMOOTH_SAFETY_BY_DEGREE",
+    "safety_factor",
+    "smooth_geometry",
+]
 
 #: κ by element degree for meshes and anything not known to be smooth: the exact eigenvalue is at least
 #: ``λ − κ e``.  About 1.5 × the largest ``E/e`` measured, rounded up: P1 1.87 (``pipe.off``), P2 4.69
@@ -25,6 +32,9 @@ __all__ = ["SAFETY", "SAFETY_BY_DEGREE", "SMOOTH_SAFETY_BY_DEGREE", "safety_fact
 #: and P2, ``benchmarks/estimate_reliability.py``) — on coarse meshes the step from p to p + 1 can miss
 #: most of the error at high degree.  Above P4 nothing was measured: no bound (``safety_factor`` is inf).
 SAFETY_BY_DEGREE = {1: 2.8, 2: 7.0, 3: 190.0, 4: 680.0}
+#: The highest degree whose estimates bound anything for geometry not known to be smooth: advice and
+#: ``--refine`` never go above it there (a spectrum above it could not be decided).
+MAX_BOUNDED_DEGREE = max(SAFETY_BY_DEGREE)
 #: κ by element degree for smooth exact geometry (built-in parametrized shapes, boxes): 1.5 × the largest
 #: ``E/e`` measured on exact spectra (P1 1.34, P2 1.15), rounded up; P2's for every degree above (P3 and P4
 #: measured 1.07 and 1.04).

@@ -292,7 +292,7 @@ class QueryMixin:
         """
         from ..fingerprint import compared_length, fingerprint
         from ..fingerprint.bounds import error_reach, has_error_bounds
-        from ..fingerprint.reliability import safety_factor
+        from ..fingerprint.reliability import safety_factor, smooth_geometry
 
         matrix = self._matrix()
         if matrix.n_rows == 0 or spectrum.n_nonzero < 1:
@@ -302,7 +302,7 @@ class QueryMixin:
             spectrum.eigenvalues,
             own_errors if has_error_bounds(spectrum) else None,
             spectrum.n_zero_modes,
-            safety_factor(spectrum.degree),
+            safety_factor(spectrum.degree, smooth_geometry(spectrum)),
         )
         own = compared_length(spectrum.n_nonzero, n=n)
         counts = matrix.nonzero_counts(spectrum.problem)

@@ -263,6 +263,8 @@ def test_one_hash_one_shape_for_moved_and_unnamed_maps(tmp_path):
         for c in (1.0, 1.1)
     )  # both named "map"
     assert a.content_hash() != b.content_hash()
+    move = np.diag([1.0, 2.0, 1.0])  # two unnamed maps moved alike stay two shapes (review: one hash)
+    assert a.transformed(move).content_hash() != b.transformed(move).content_hash()
     with Store(tmp_path / "s.sqlite") as db:
         first = db.add(compute_spectrum(surf.transformed(np.eye(3)), k=6, degree=1))
         second = db.add(compute_spectrum(stretched, k=6, degree=1, estimate_errors=True))

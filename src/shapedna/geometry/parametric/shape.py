@@ -89,15 +89,15 @@ def _patches_hash(patches: Sequence[ParametricPatch]) -> str:
 
     A map's name stands for the map (the built-in shapes name every parameter; a moved map names
     its matrix: :func:`_moved_patches`), so stored hashes stay those of earlier versions.  A map
-    left with the default name is hashed by the images of its parameter vertices, so that two
-    such maps are two shapes: the store and ``identify`` take one hash for one shape.
+    left with the default name (moved or not) is hashed by the images of its parameter vertices,
+    so that two such maps are two shapes: the store and ``identify`` take one hash for one shape.
     """
     h = hashlib.sha256()
     for p in patches:
         h.update(p.surface.name.encode())
         h.update(np.ascontiguousarray(p.uv).tobytes())
         h.update(np.ascontiguousarray(p.cells, dtype=np.int64).tobytes())
-        if p.surface.name == _DEFAULT_MAP_NAME:
+        if p.surface.name.split("∘")[0] == _DEFAULT_MAP_NAME:  # unnamed, or unnamed and moved
             h.update(np.ascontiguousarray(p.surface.point(np.ascontiguousarray(p.uv)), dtype="<f8").tobytes())
     return h.hexdigest()
 
